@@ -1,0 +1,36 @@
+# The robot of the paper (Sec. 6, Fig. 7): 15 wheel pairs on 29 XM540-W270-R servos.
+# Format: docs/robot-file.md. Angles: a number is radians; { deg: x } is degrees.
+name: paper_snake15
+wheel_pairs: 15            # n
+head_wheels: 2             # n_h: wheels 1..2 are lifted while the head is raised
+link_length_m: 0.0985      # l
+wheel_radius_m: 0.04       # r
+joint_limits:
+  yaw: { deg: 100 }        # 5π/9 rad
+  pitch: { deg: 120 }      # 2π/3 rad
+max_adjacent_lifted: 2     # n_c of condition (i)
+hook_offset_m: [0.03, 0.0, -0.02]   # hook tip in the head frame
+body_radius_m: 0.045       # capsule radius of each link, for collision checks
+lift_height_m: 0.01        # a lifted base wheel is raised this much
+servos:
+  model: XM540-W270-R
+  baud: 1000000
+  # ids default to joint k on id k; zero_offsets and directions default to 0 and +1.
+mode_sets:
+  # Table 3 of the paper.
+  s1:
+    phase: 1
+    modes:
+      - LLGGGLGGLLGGLLG
+      - LLGGGLGLGLGLGLG
+      - LLGGGLLGGLLGGLG
+      - LLGGLGGLLGGLLGG
+      - LLGGLGLGLGLGLGG
+  s2:
+    phase: 2
+    modes:
+      - LLGLLGGLGLGLGLL
+      - LLGGLGLGLLGLLGL
+      - LLGLLGGLGLGLLGL
+      - LLGLLGLLGGLGLGL
+      - LLGLLGLLGLGGLGL

@@ -1,0 +1,134 @@
+//! The one interface between the runtime and a robot: the [`Backend`] trait.
+//!
+//! Two implementations: the simulator (`sim`, the default, used by every test) and the Dynamixel
+//! Protocol 2.0 bus (`dynamixel`). A mission never names its backend.
+//!
+//! ## Contract
+//! - Timing belongs to the runtime. Each control cycle the runtime calls, in this order,
+//!   [`Backend::read_joints`], then [`Backend::command`], then [`Backend::advance`] with the control
+//!   step `t_s`. A simulator integrates `t_s` internally at its own finer step and never sleeps; a
+//!   hardware backend ignores the step (real time passes on its own).
+//! - Joint goals are **positions** (rad, model joint angles before calibration). The runtime turns
+//!   the controller's velocity input into position goals by integration,
+//!   `goal(t + t_s) = goal(t) + u·t_s`, clamped to the joint limits.
+//! - The wheel mode is commanded with the goals. The backend lifts the lifted base wheels by
+//!   overriding the base pitch-joint goals with [`lift::base_pitch_goals`] (one shared mapping for
+//!   every backend), so the runtime never writes base pitch joints directly.
+
+pub mod lift;
+
+use thiserror::Error;
+
+use crate::kinematics::mode::Mode;
+
+/// Measured joint state, joint k at index k−1.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct JointReading {
+    /// Measured joint angles (rad).
+    pub positions_rad: Vec<f64>,
+    /// Measured joint velocities (rad/s), where the backend has them.
+    pub velocities_rad_s: Option<Vec<f64>>,
+}
+
+/// The state of the head's hook as far as the backend can tell.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HookState {
+    /// The backend has no way to tell (e.g. hardware without a hook sensor).
+    #[default]
+    Unknown,
+    /// The hook holds the knob.
+    Engaged,
+    /// The hook is free.
+    Free,
+}
+
+/// A fault the backend reports. Any fault stops the mission safely.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum Fault {
+    #[error("servo {id} (joint {joint}): {what}")]
+    Servo { id: u8, joint: usize, what: String },
+    #[error("bus: {0}")]
+    Bus(String),
+    #[error("plant: {0}")]
+    Plant(String),
+}
+
+/// An error from a backend call.
+#[derive(Debug, Error)]
+pub enum BackendError {
+    #[error("backend configuration: {0}")]
+    Config(String),
+    #[error(transparent)]
+    Fault(#[from] Fault),
+    #[error("backend I/O: {0}")]
+    Io(String),
+}
+
+/// What the runtime commands once per control cycle.
+#[derive(Debug, Clone, Copy)]
+pub struct Command<'a> {
+    /// Goal angle of every joint (rad), joint k at index k−1. Base pitch goals are overridden by
+    /// the lift mapping of `mode`.
+    pub goals_rad: &'a [f64],
+    /// The wheel mode σ to realise (which base wheels to lift).
+    pub mode: &'a Mode,
+}
+
+/// Ground truth that only a simulator has. The runtime passes it to tests and reports, never to
+/// a mission's logic (missions see it only under `sim_truth`).
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct SimTruth {
+    /// True head pose `[x, y, z, R, P, Y]` (m, rad).
+    pub head_pose: [f64; 6],
+    /// True tail pose `[x_t, y_t, Y_t]` (m, rad).
+    pub tail_pose: [f64; 3],
+    /// True joint angles (rad), before quantisation.
+    pub joints_rad: Vec<f64>,
+    /// Grounded state of every wheel, head to tail, as the plant's geometry has it.
+    pub grounded: Vec<bool>,
+    /// Door opening angle (rad, 0 = closed), if the world has a door.
+    pub door_angle_rad: Option<f64>,
+    /// Has the robot passed (every link inside and the door closed again)?
+    pub passed: bool,
+    /// Number of collisions recorded so far.
+    pub collisions: usize,
+    /// Largest no-slip residual of the last internal step (m/s).
+    pub slip_m_s: f64,
+}
+
+/// One robot: a simulator or a servo bus.
+pub trait Backend: Send {
+    /// A short name for logs (`sim`, `dynamixel`).
+    fn name(&self) -> &str;
+
+    /// Configures the joints and enables torque. Called once before the first cycle.
+    fn enable(&mut self) -> Result<(), BackendError>;
+
+    /// Reads the measured joint angles (and velocities where available).
+    fn read_joints(&mut self) -> Result<JointReading, BackendError>;
+
+    /// Commands joint goal positions and the wheel mode for the coming cycle.
+    fn command(&mut self, command: Command<'_>) -> Result<(), BackendError>;
+
+    /// Lets `dt_s` of time pass: a simulator integrates its plant, hardware does nothing.
+    fn advance(&mut self, dt_s: f64) -> Result<(), BackendError>;
+
+    /// The state of the hook on the head.
+    fn hook_state(&self) -> HookState {
+        HookState::Unknown
+    }
+
+    /// Faults raised since the last call (drained).
+    fn take_faults(&mut self) -> Vec<Fault> {
+        Vec::new()
+    }
+
+    /// Stops safely: hold the present posture (servos keep position) and stop commanding.
+    fn stop(&mut self) -> Result<(), BackendError>;
+
+    /// Ground truth, in simulation only.
+    fn sim_truth(&self) -> Option<SimTruth> {
+        None
+    }
+}

@@ -1,0 +1,461 @@
+//! The robot description file (`missions/robots/*.yaml`), documented in `docs/robot-file.md`.
+//!
+//! Angles are given either as a plain number (radians) or as `{ deg: 100 }` / `{ rad: 1.745 }`.
+//! Parse errors name the file, line and column; validation errors name the field path.
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+use thiserror::Error;
+
+use crate::kinematics::mode::{Mode, ModelPhase};
+
+/// An angle in a description file: a number in radians, or `{ deg: x }` / `{ rad: x }`.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(untagged)]
+pub enum Angle {
+    Radians(f64),
+    Tagged(TaggedAngle),
+}
+
+/// The tagged form of an [`Angle`].
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaggedAngle {
+    #[serde(default)]
+    deg: Option<f64>,
+    #[serde(default)]
+    rad: Option<f64>,
+}
+
+impl Angle {
+    /// The angle in radians (`{ deg, rad }` both given: their sum, which is rarely meant but exact).
+    pub fn radians(self) -> f64 {
+        match self {
+            Angle::Radians(r) => r,
+            Angle::Tagged(t) => t.deg.unwrap_or(0.0).to_radians() + t.rad.unwrap_or(0.0),
+        }
+    }
+}
+
+/// Joint limits of the yaw and pitch joints (symmetric: `|ψ_k| ≤ limit`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointLimitsSpec {
+    pub yaw: Angle,
+    pub pitch: Angle,
+}
+
+/// Servo chain description: model, ids and calibration.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ServoSpec {
+    /// Servo model, e.g. `XM540-W270-R`.
+    pub model: String,
+    /// Servo id of each joint `1..2n-1`; default: joint k on id k.
+    #[serde(default)]
+    pub ids: Option<Vec<u8>>,
+    /// Per-joint zero offset (rad, added to the joint angle to get the servo angle); default 0.
+    #[serde(default)]
+    pub zero_offsets: Option<Vec<Angle>>,
+    /// Per-joint direction (+1 or −1); default +1.
+    #[serde(default)]
+    pub directions: Option<Vec<i8>>,
+    /// Bus baud rate for the Dynamixel backend (bit/s); default 1 000 000.
+    #[serde(default)]
+    pub baud: Option<u32>,
+}
+
+/// Named mode sets shipped with the robot (e.g. Table 3's `s1`, `s2`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModeSetSpec {
+    /// `1` (head pose control) or `2` (two-point control).
+    pub phase: u32,
+    pub modes: Vec<String>,
+}
+
+/// The file as written.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotFile {
+    pub name: String,
+    /// `n`, the number of wheel pairs.
+    pub wheel_pairs: usize,
+    /// `n_h`, the number of head-part wheel pairs.
+    pub head_wheels: usize,
+    pub link_length_m: f64,
+    pub wheel_radius_m: f64,
+    pub joint_limits: JointLimitsSpec,
+    /// `n_c` of condition (i): adjacent lifted base wheel pairs at most.
+    pub max_adjacent_lifted: usize,
+    /// Hook tip in the head frame (m); default 3 cm ahead of the head tip, 2 cm below.
+    #[serde(default)]
+    pub hook_offset_m: Option<[f64; 3]>,
+    /// Radius of the capsule around each link for collision checks (m); default 0.045.
+    #[serde(default)]
+    pub body_radius_m: Option<f64>,
+    /// Height by which a lifted base wheel is raised (m); default 0.01.
+    #[serde(default)]
+    pub lift_height_m: Option<f64>,
+    pub servos: ServoSpec,
+    #[serde(default)]
+    pub mode_sets: std::collections::BTreeMap<String, ModeSetSpec>,
+}
+
+/// A validated robot description.
+#[derive(Debug, Clone)]
+pub struct Robot {
+    pub name: String,
+    /// `n`, the number of wheel pairs (`2n` links, `2n−1` joints).
+    pub n: usize,
+    /// `n_h`, the number of head-part wheel pairs.
+    pub n_h: usize,
+    /// `l`, the link length (m).
+    pub link_length_m: f64,
+    /// `r`, the wheel radius (m).
+    pub wheel_radius_m: f64,
+    /// Limit of the yaw joints (rad).
+    pub yaw_limit_rad: f64,
+    /// Limit of the pitch joints (rad).
+    pub pitch_limit_rad: f64,
+    /// `n_c` of condition (i).
+    pub n_c: usize,
+    /// Hook tip in the head frame (m).
+    pub hook_offset_m: [f64; 3],
+    /// Capsule radius of every link for collision checks (m).
+    pub body_radius_m: f64,
+    /// Lift height of a lifted base wheel (m).
+    pub lift_height_m: f64,
+    pub servo_model: String,
+    /// Servo id of joint k at index k−1.
+    pub servo_ids: Vec<u8>,
+    /// Zero offset of joint k at index k−1 (rad).
+    pub zero_offsets_rad: Vec<f64>,
+    /// Direction of joint k at index k−1 (+1 or −1).
+    pub directions: Vec<i8>,
+    pub baud: u32,
+    /// Named mode sets with their phase.
+    pub mode_sets: Vec<(String, ModelPhase, Vec<Mode>)>,
+}
+
+/// An error in a robot file.
+#[derive(Debug, Error)]
+pub enum RobotError {
+    #[error("{path}: cannot read: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}:{line}:{column}: {message}")]
+    Parse {
+        path: PathBuf,
+        line: usize,
+        column: usize,
+        message: String,
+    },
+    #[error("{path}: {field}: {message}")]
+    Invalid {
+        path: PathBuf,
+        field: String,
+        message: String,
+    },
+}
+
+impl Robot {
+    /// Reads and validates a robot file.
+    pub fn load(path: &Path) -> Result<Robot, RobotError> {
+        let text = std::fs::read_to_string(path).map_err(|source| RobotError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_yaml_str(&text, path)
+    }
+
+    /// Parses and validates a robot description; `path` is used in error messages only.
+    pub fn from_yaml_str(text: &str, path: &Path) -> Result<Robot, RobotError> {
+        let file: RobotFile = serde_yaml::from_str(text).map_err(|e| yaml_error(path, &e))?;
+        Self::from_file(file, path)
+    }
+
+    /// Validates a parsed description.
+    pub fn from_file(f: RobotFile, path: &Path) -> Result<Robot, RobotError> {
+        let invalid = |field: &str, message: String| RobotError::Invalid {
+            path: path.to_path_buf(),
+            field: field.to_string(),
+            message,
+        };
+        let n = f.wheel_pairs;
+        let n_h = f.head_wheels;
+        if n < 4 {
+            return Err(invalid("wheel_pairs", format!("need n ≥ 4, got {n}")));
+        }
+        if n_h < 1 || n_h + 3 > n {
+            return Err(invalid(
+                "head_wheels",
+                format!("need 1 ≤ n_h ≤ n − 3 = {}, got {n_h}", n - 3),
+            ));
+        }
+        let positive = |field: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(invalid(
+                    field,
+                    format!("must be a positive number, got {v}"),
+                ))
+            }
+        };
+        let link_length_m = positive("link_length_m", f.link_length_m)?;
+        let wheel_radius_m = positive("wheel_radius_m", f.wheel_radius_m)?;
+        let yaw_limit_rad = positive("joint_limits.yaw", f.joint_limits.yaw.radians())?;
+        let pitch_limit_rad = positive("joint_limits.pitch", f.joint_limits.pitch.radians())?;
+        let body_radius_m = positive("body_radius_m", f.body_radius_m.unwrap_or(0.045))?;
+        let lift_height_m = positive("lift_height_m", f.lift_height_m.unwrap_or(0.01))?;
+        if lift_height_m >= link_length_m {
+            return Err(invalid(
+                "lift_height_m",
+                "must be smaller than the link length".into(),
+            ));
+        }
+        let joints = 2 * n - 1;
+        let servo_ids = match f.servos.ids {
+            Some(ids) => {
+                if ids.len() != joints {
+                    return Err(invalid(
+                        "servos.ids",
+                        format!("need {joints} ids, got {}", ids.len()),
+                    ));
+                }
+                let mut sorted = ids.clone();
+                sorted.sort_unstable();
+                if sorted.windows(2).any(|w| w[0] == w[1]) {
+                    return Err(invalid("servos.ids", "ids must be unique".into()));
+                }
+                if let Some(bad) = ids.iter().find(|&&id| id > 252) {
+                    return Err(invalid(
+                        "servos.ids",
+                        format!("id {bad} is outside 0..=252"),
+                    ));
+                }
+                ids
+            }
+            None => {
+                if joints > 252 {
+                    return Err(invalid(
+                        "servos.ids",
+                        "too many joints for default ids".into(),
+                    ));
+                }
+                (1..=joints as u8).collect()
+            }
+        };
+        let zero_offsets_rad = match f.servos.zero_offsets {
+            Some(v) if v.len() != joints => {
+                return Err(invalid(
+                    "servos.zero_offsets",
+                    format!("need {joints} entries, got {}", v.len()),
+                ))
+            }
+            Some(v) => v.into_iter().map(Angle::radians).collect(),
+            None => vec![0.0; joints],
+        };
+        let directions = match f.servos.directions {
+            Some(v) if v.len() != joints => {
+                return Err(invalid(
+                    "servos.directions",
+                    format!("need {joints} entries, got {}", v.len()),
+                ))
+            }
+            Some(v) => {
+                if let Some(i) = v.iter().position(|d| *d != 1 && *d != -1) {
+                    return Err(invalid(
+                        &format!("servos.directions[{i}]"),
+                        "must be 1 or -1".into(),
+                    ));
+                }
+                v
+            }
+            None => vec![1; joints],
+        };
+        let mut mode_sets = Vec::new();
+        for (name, set) in f.mode_sets {
+            let field = format!("mode_sets.{name}");
+            let phase = ModelPhase::from_number(set.phase).ok_or_else(|| {
+                invalid(
+                    &format!("{field}.phase"),
+                    format!("must be 1 or 2, got {}", set.phase),
+                )
+            })?;
+            let mut modes = Vec::new();
+            for (i, s) in set.modes.iter().enumerate() {
+                let m = Mode::parse_for(s, n)
+                    .and_then(|m| m.check(phase, n_h, f.max_adjacent_lifted).map(|_| m))
+                    .map_err(|e| invalid(&format!("{field}.modes[{i}]"), e.to_string()))?;
+                modes.push(m);
+            }
+            if modes.is_empty() {
+                return Err(invalid(
+                    &format!("{field}.modes"),
+                    "a mode set needs at least one mode".into(),
+                ));
+            }
+            mode_sets.push((name, phase, modes));
+        }
+        Ok(Robot {
+            name: f.name,
+            n,
+            n_h,
+            link_length_m,
+            wheel_radius_m,
+            yaw_limit_rad,
+            pitch_limit_rad,
+            n_c: f.max_adjacent_lifted,
+            hook_offset_m: f.hook_offset_m.unwrap_or([0.03, 0.0, -0.02]),
+            body_radius_m,
+            lift_height_m,
+            servo_model: f.servos.model,
+            servo_ids,
+            zero_offsets_rad,
+            directions,
+            baud: f.servos.baud.unwrap_or(1_000_000),
+            mode_sets,
+        })
+    }
+
+    /// Number of joints, `2n − 1`.
+    pub fn joint_count(&self) -> usize {
+        2 * self.n - 1
+    }
+
+    /// Length of the model joint vector `ψ~` (Eq. 2): `n + n_h + 1`.
+    pub fn model_dof(&self) -> usize {
+        self.n + self.n_h + 1
+    }
+
+    /// Limit of joint `k` (1-based): yaw limit for odd k, pitch limit for even k.
+    pub fn joint_limit_rad(&self, k: usize) -> f64 {
+        if k % 2 == 1 {
+            self.yaw_limit_rad
+        } else {
+            self.pitch_limit_rad
+        }
+    }
+
+    /// A named mode set.
+    pub fn mode_set(&self, name: &str) -> Option<(ModelPhase, &[Mode])> {
+        self.mode_sets
+            .iter()
+            .find(|(n, _, _)| n == name)
+            .map(|(_, p, m)| (*p, m.as_slice()))
+    }
+}
+
+/// Turns a YAML error into file:line:column form (the column of the offending token).
+pub fn yaml_error(path: &Path, e: &serde_yaml::Error) -> RobotError {
+    let (line, column) = e
+        .location()
+        .map(|l| (l.line(), l.column()))
+        .unwrap_or((0, 0));
+    RobotError::Parse {
+        path: path.to_path_buf(),
+        line,
+        column,
+        message: strip_location(&e.to_string()),
+    }
+}
+
+/// Removes the trailing " at line L column C" that serde_yaml appends to its messages, since we
+/// print the location in front.
+pub fn strip_location(message: &str) -> String {
+    match message.rfind(" at line ") {
+        Some(i) => message[..i].to_string(),
+        None => message.to_string(),
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    pub(crate) fn paper_robot() -> Robot {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/robots/paper_snake15.yaml");
+        Robot::load(&path).expect("paper robot loads")
+    }
+
+    pub(crate) fn second_robot() -> Robot {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/robots/snake10_h3.yaml");
+        Robot::load(&path).expect("second robot loads")
+    }
+
+    #[test]
+    fn paper_robot_matches_section_6() {
+        let r = paper_robot();
+        assert_eq!((r.n, r.n_h, r.n_c), (15, 2, 2));
+        assert!((r.yaw_limit_rad - 5.0 * std::f64::consts::PI / 9.0).abs() < 1e-12);
+        assert!((r.pitch_limit_rad - 2.0 * std::f64::consts::PI / 3.0).abs() < 1e-12);
+        assert_eq!(r.servo_ids, (1..=29).collect::<Vec<u8>>());
+        let (p1, s1) = r.mode_set("s1").unwrap();
+        assert_eq!(p1, ModelPhase::HeadPose);
+        assert_eq!(s1.len(), 5);
+        let (p2, s2) = r.mode_set("s2").unwrap();
+        assert_eq!(p2, ModelPhase::TwoPoint);
+        assert_eq!(s2.len(), 5);
+        for m in s1.iter() {
+            assert_eq!(m.n_sigma(), 8, "{m}");
+            assert!(m.check(ModelPhase::HeadPose, r.n_h, r.n_c).is_ok());
+        }
+        for m in s2.iter() {
+            assert_eq!(m.n_sigma(), 6, "{m}");
+            assert!(m.check(ModelPhase::TwoPoint, r.n_h, r.n_c).is_ok());
+        }
+    }
+
+    #[test]
+    fn parse_error_names_line_and_column() {
+        let text = "name: x\nwheel_pairs: 15\nhead_wheels: two\n";
+        let err = Robot::from_yaml_str(text, Path::new("r.yaml"))
+            .unwrap_err()
+            .to_string();
+        assert!(err.starts_with("r.yaml:3:"), "{err}");
+    }
+
+    #[test]
+    fn unknown_field_is_rejected() {
+        let text = std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/robots/paper_snake15.yaml"),
+        )
+        .unwrap()
+        .replace("wheel_pairs:", "wheel_pears:");
+        let err = Robot::from_yaml_str(&text, Path::new("r.yaml"))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("wheel_pears"), "{err}");
+        assert!(err.starts_with("r.yaml:"), "{err}");
+    }
+
+    #[test]
+    fn degrees_and_radians_agree() {
+        assert!(
+            (Angle::Tagged(TaggedAngle {
+                deg: Some(100.0),
+                rad: None
+            })
+            .radians()
+                - 1.745329)
+                .abs()
+                < 1e-6
+        );
+        let err = Robot::from_yaml_str(
+            &std::fs::read_to_string(
+                Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/robots/paper_snake15.yaml"),
+            )
+            .unwrap()
+            .replace("head_wheels: 2", "head_wheels: 13"),
+            Path::new("r.yaml"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(err.contains("head_wheels"), "{err}");
+    }
+}
