@@ -9,6 +9,7 @@
 #![forbid(unsafe_code)]
 
 pub mod backend;
+pub mod control;
 pub mod kinematics;
 pub mod math;
 pub mod robot;

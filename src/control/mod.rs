@@ -1,0 +1,5 @@
+//! The controller (Sec. 4.1, 5; Eq. 9–30).
+
+pub mod params;
+
+pub use params::ControlParams;
