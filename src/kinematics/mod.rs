@@ -11,7 +11,7 @@ pub mod mode;
 pub mod rank;
 pub mod rows;
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;
 
 pub use chain::{head_pose_for_base, Chain, Geometry};
 pub use mode::{Mode, ModelPhase};
