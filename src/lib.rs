@@ -10,6 +10,8 @@
 
 pub mod backend;
 pub mod control;
+pub mod inspect;
 pub mod kinematics;
 pub mod math;
+pub mod perf;
 pub mod robot;

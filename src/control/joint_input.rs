@@ -178,7 +178,8 @@ impl JointInput {
         let u_ker = (projector * &ev.eta) * params.k_v;
         let raw = &u_c + &u_ker;
         let u_norm = raw.norm();
-        let limited = !(u_norm <= params.u_lim);
+        // A NaN norm (a degenerate model) counts as excessive too.
+        let limited = u_norm.is_nan() || u_norm > params.u_lim;
         let u = if limited { VecX::zeros(dof) } else { raw };
         let w_rate = (pinv(&self.a) * (&self.b * &u)).iter().copied().collect();
         StepOutput {

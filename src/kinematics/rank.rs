@@ -148,7 +148,7 @@ mod tests {
         assert!((mpm - &m).abs().max() < 1e-12);
         let pmp = &p * &m * &p;
         assert!((pmp - &p).abs().max() < 1e-12);
-        assert_eq!(gram_det_rows(&m).abs() < 1e-20, true);
+        assert!(gram_det_rows(&m).abs() < 1e-20);
     }
 
     #[test]
