@@ -15,3 +15,4 @@ pub mod kinematics;
 pub mod math;
 pub mod perf;
 pub mod robot;
+pub mod telemetry;

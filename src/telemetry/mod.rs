@@ -1,0 +1,14 @@
+//! Telemetry: the per-tick JSON-lines log (`docs/telemetry.md`) and the mission report.
+//!
+//! - [`record`]: the schema (version 1).
+//! - [`log`]: writing (flushed per line) and reading back.
+//! - [`report`]: the self-contained HTML report with plots and a replay.
+//! - [`svg`]: small SVG plots written directly.
+
+pub mod log;
+pub mod record;
+pub mod report;
+pub mod svg;
+
+pub use log::{Telemetry, TelemetryError, TelemetryWriter};
+pub use record::{Header, Line, Summary, TickRecord};

@@ -1,0 +1,187 @@
+//! The telemetry schema (version 1), documented in `docs/telemetry.md`.
+//!
+//! A telemetry file is JSON lines: one [`Header`] line, one [`TickRecord`] line per control cycle,
+//! then (if the run ended normally or by an abort) one [`SummaryRecord`] line. Every line carries
+//! a `"type"` tag. Readers must ignore fields they do not know; writers only add fields.
+
+use serde::{Deserialize, Serialize};
+
+/// Version of the schema written by this build.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// The robot's geometry, enough to redraw it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RobotInfo {
+    pub name: String,
+    pub n: usize,
+    pub n_h: usize,
+    pub link_length_m: f64,
+    pub wheel_radius_m: f64,
+    pub body_radius_m: f64,
+    /// Limit of each joint k at index k−1 (rad).
+    pub joint_limits_rad: Vec<f64>,
+    /// Dead-zone threshold of each joint in `V1` (rad).
+    pub joint_thresholds_rad: Vec<f64>,
+}
+
+/// A line segment of the world in top view (walls, jambs), with a height.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SegmentInfo {
+    pub kind: String,
+    pub a: [f64; 2],
+    pub b: [f64; 2],
+    pub height_m: f64,
+}
+
+/// The door, enough to redraw it at any angle.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DoorInfo {
+    /// Hinge position in the world (m).
+    pub hinge: [f64; 2],
+    /// Direction of the closed leaf from the hinge (unit, world).
+    pub closed_direction: [f64; 2],
+    /// Sign of the opening rotation about z (+1: counter-clockwise seen from above).
+    pub opening_sign: f64,
+    pub width_m: f64,
+    pub height_m: f64,
+    pub knob_height_m: f64,
+}
+
+/// The world, for drawing.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct WorldInfo {
+    pub segments: Vec<SegmentInfo>,
+    pub door: Option<DoorInfo>,
+}
+
+/// First line of a telemetry file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Header {
+    pub schema_version: u32,
+    pub mission: String,
+    pub backend: String,
+    pub robot: RobotInfo,
+    pub world: WorldInfo,
+    pub t_s: f64,
+    pub w_v: [f64; 3],
+    /// Phase names in mission order.
+    pub phases: Vec<String>,
+}
+
+/// Poses of the head and tail.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Poses {
+    /// `[x, y, z, R, P, Y]`.
+    pub head: [f64; 6],
+    /// `[x_t, y_t, Y_t]`.
+    pub tail: [f64; 3],
+}
+
+/// What the controller was asked for this tick.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct TargetRecord {
+    pub head: Option<[f64; 6]>,
+    pub tail: Option<[f64; 3]>,
+    /// `s_h` of shape fitting (m).
+    pub s_h_m: Option<f64>,
+}
+
+/// One candidate's score in a mode selection.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScoreRecord {
+    pub mode: String,
+    pub j: f64,
+    pub excluded: bool,
+    pub admissible_steps: usize,
+}
+
+/// A mode selection that ran this tick.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SelectionRecord {
+    pub chosen: String,
+    pub scores: Vec<ScoreRecord>,
+}
+
+/// Ground truth of a simulated run.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct TruthRecord {
+    pub poses: Poses,
+    /// Positions of the head tip, every joint and the tail tip (2n+1 points, m).
+    pub body: Vec<[f64; 3]>,
+    pub grounded: Vec<bool>,
+    pub door_angle_rad: Option<f64>,
+    pub passed: bool,
+    pub collisions: usize,
+    pub slip_m_s: f64,
+}
+
+/// One control cycle.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct TickRecord {
+    pub t: f64,
+    pub phase: String,
+    pub phase_t: f64,
+    pub controller: String,
+    /// The wheel mode commanded this tick (`G`/`L`, head to tail).
+    pub mode: String,
+    pub target: TargetRecord,
+    pub estimate: Poses,
+    /// Estimated body points (head tip, joints, tail tip).
+    pub estimate_body: Vec<[f64; 3]>,
+    pub joints_commanded: Vec<f64>,
+    pub joints_measured: Vec<f64>,
+    pub u_c: Vec<f64>,
+    pub u_ker: Vec<f64>,
+    pub u: Vec<f64>,
+    pub u_norm: f64,
+    pub limited: bool,
+    /// `[V1, V2, V3]`, unweighted.
+    pub v: [f64; 3],
+    /// `[w1 V1, w2 V2, w3 V3]`.
+    pub v_weighted: [f64; 3],
+    pub selection: Option<SelectionRecord>,
+    /// `engaged`, `free` or `unknown`.
+    pub hook: String,
+    pub truth: Option<TruthRecord>,
+    /// Things that happened this tick (phase changes, script messages, faults).
+    pub events: Vec<String>,
+}
+
+/// One phase in the summary.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PhaseSummary {
+    pub name: String,
+    pub start_s: f64,
+    pub end_s: f64,
+    /// How the phase was left: the transition taken, `abort: …`, or `running`.
+    pub exit: String,
+}
+
+/// The end of a run; the JSON of `serpens run --summary-json` (keys are a contract).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// `passed`, `failed` or `aborted`.
+    pub outcome: String,
+    pub reason: String,
+    pub duration_s: f64,
+    pub phases: Vec<PhaseSummary>,
+    pub collisions: usize,
+    /// Largest `|ψ_k| / limit_k` over the run.
+    pub max_joint_ratio: f64,
+    pub min_v2: f64,
+    pub min_v3: f64,
+    pub mode_switches: usize,
+    pub door_max_angle_rad: Option<f64>,
+    pub limit_trips: usize,
+    /// Largest distance between estimated and true head position (m), in simulation.
+    pub max_estimate_error_m: Option<f64>,
+}
+
+/// Any line of a telemetry file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum Line {
+    Header(Header),
+    Tick(Box<TickRecord>),
+    Summary(Summary),
+}

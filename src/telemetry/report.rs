@@ -1,0 +1,467 @@
+//! The mission report: one self-contained HTML file (no network) with the summary, Fig. 9(b)
+//! (weighted `V'_1..V'_3` with phase boundaries and the mode raster), joint angles against their
+//! limits and thresholds, the door angle, head and tail (target, estimate, truth), and a replay of
+//! Fig. 9(a) — top and side views with play/pause, a time slider and snapshots at the phase
+//! transitions.
+
+use std::fmt::Write;
+use std::path::Path;
+
+use crate::telemetry::log::{Telemetry, TelemetryError};
+use crate::telemetry::record::{TickRecord, WorldInfo};
+use crate::telemetry::svg::{escape, line_plot, mode_raster, Marker, Series};
+
+const COLORS: [&str; 6] = [
+    "#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b", "#17becf",
+];
+const MAX_REPLAY_FRAMES: usize = 1500;
+
+/// Writes `report.html` for a telemetry file.
+pub fn write_report(telemetry_path: &Path, out: &Path) -> Result<(), TelemetryError> {
+    let t = Telemetry::read(telemetry_path)?;
+    let html = render(&t);
+    std::fs::write(out, html).map_err(|source| TelemetryError::Io {
+        path: out.to_path_buf(),
+        source,
+    })
+}
+
+fn body_of(t: &TickRecord) -> &[[f64; 3]] {
+    match &t.truth {
+        Some(tr) if !tr.body.is_empty() => &tr.body,
+        _ => &t.estimate_body,
+    }
+}
+
+fn phase_markers(ticks: &[TickRecord]) -> Vec<(f64, String)> {
+    let mut out: Vec<(f64, String)> = Vec::new();
+    for t in ticks {
+        if out.last().is_none_or(|(_, p)| *p != t.phase) {
+            out.push((t.t, t.phase.clone()));
+        }
+    }
+    out
+}
+
+/// Renders the whole report.
+pub fn render(tel: &Telemetry) -> String {
+    let ticks = &tel.ticks;
+    let phases = phase_markers(ticks);
+    let markers: Vec<Marker> = phases
+        .iter()
+        .map(|(x, l)| Marker { x: *x, label: l })
+        .collect();
+    let mut html = String::new();
+    let title = format!("Serpens report: {}", tel.header.mission);
+    let _ = write!(
+        html,
+        "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title><style>{}</style></head><body>",
+        escape(&title),
+        STYLE
+    );
+    let _ = write!(html, "<h1>{}</h1>", escape(&title));
+    html.push_str(&summary_section(tel));
+
+    // Fig. 9(b): weighted evaluation functions and the mode raster.
+    html.push_str("<h2>Evaluation functions and modes (Fig. 9(b))</h2>");
+    for (i, name) in ["V'1 = w1 V1", "V'2 = w2 V2", "V'3 = w3 V3"]
+        .iter()
+        .enumerate()
+    {
+        let pts = ticks
+            .iter()
+            .filter(|t| t.controller_is_model())
+            .map(|t| (t.t, t.v_weighted[i]))
+            .collect();
+        html.push_str(&line_plot(
+            name,
+            name,
+            &[Series {
+                name,
+                color: COLORS[i],
+                points: pts,
+                dashed: false,
+            }],
+            &markers,
+            900.0,
+            200.0,
+        ));
+    }
+    let modes: Vec<(f64, String)> = ticks.iter().map(|t| (t.t, t.mode.clone())).collect();
+    html.push_str(&mode_raster(&modes, &markers, 900.0, 260.0));
+
+    // Joint angles against limits and thresholds, as fractions.
+    html.push_str("<h2>Joint angles</h2>");
+    let r = &tel.header.robot;
+    let joints = r.joint_limits_rad.len();
+    let mut series = Vec::new();
+    for k in 0..joints {
+        let lim = r.joint_limits_rad[k];
+        let pts: Vec<(f64, f64)> = ticks
+            .iter()
+            .filter_map(|t| t.joints_measured.get(k).map(|p| (t.t, p.abs() / lim)))
+            .collect();
+        if pts.iter().any(|p| p.1 > 1e-6) {
+            series.push((format!("joint {}", k + 1), pts));
+        }
+    }
+    series.sort_by(|a, b| {
+        let m = |s: &(String, Vec<(f64, f64)>)| s.1.iter().map(|p| p.1).fold(0.0, f64::max);
+        m(b).total_cmp(&m(a))
+    });
+    let mut plot_series: Vec<Series> = series
+        .iter()
+        .take(6)
+        .enumerate()
+        .map(|(i, (n, p))| Series {
+            name: n,
+            color: COLORS[i],
+            points: p.clone(),
+            dashed: false,
+        })
+        .collect();
+    let (t0, t1) = (
+        ticks.first().map_or(0.0, |t| t.t),
+        ticks.last().map_or(1.0, |t| t.t),
+    );
+    let yaw_thr = r.joint_thresholds_rad.first().copied().unwrap_or(0.0)
+        / r.joint_limits_rad.first().copied().unwrap_or(1.0);
+    plot_series.push(Series {
+        name: "limit",
+        color: "#000",
+        points: vec![(t0, 1.0), (t1, 1.0)],
+        dashed: true,
+    });
+    plot_series.push(Series {
+        name: "yaw threshold",
+        color: "#888",
+        points: vec![(t0, yaw_thr), (t1, yaw_thr)],
+        dashed: true,
+    });
+    html.push_str(&line_plot(
+        "|ψ_k| / limit (the six largest joints)",
+        "fraction of limit",
+        &plot_series,
+        &markers,
+        900.0,
+        240.0,
+    ));
+
+    if ticks
+        .iter()
+        .any(|t| t.truth.as_ref().and_then(|tr| tr.door_angle_rad).is_some())
+    {
+        html.push_str("<h2>Door</h2>");
+        let pts = ticks
+            .iter()
+            .filter_map(|t| {
+                t.truth
+                    .as_ref()
+                    .and_then(|tr| tr.door_angle_rad)
+                    .map(|a| (t.t, a.to_degrees()))
+            })
+            .collect();
+        html.push_str(&line_plot(
+            "Door angle (truth)",
+            "deg",
+            &[Series {
+                name: "door",
+                color: COLORS[0],
+                points: pts,
+                dashed: false,
+            }],
+            &markers,
+            900.0,
+            200.0,
+        ));
+    }
+
+    html.push_str("<h2>Head and tail</h2>");
+    for (label, idx, is_head) in [
+        ("head x", 0, true),
+        ("head y", 1, true),
+        ("head z", 2, true),
+        ("tail x", 0, false),
+        ("tail y", 1, false),
+    ] {
+        let get =
+            |p: &crate::telemetry::record::Poses| if is_head { p.head[idx] } else { p.tail[idx] };
+        let target: Vec<(f64, f64)> = ticks
+            .iter()
+            .filter_map(|t| {
+                if is_head {
+                    t.target.head.map(|h| (t.t, h[idx]))
+                } else {
+                    t.target.tail.map(|h| (t.t, h[idx]))
+                }
+            })
+            .collect();
+        let est: Vec<(f64, f64)> = ticks.iter().map(|t| (t.t, get(&t.estimate))).collect();
+        let truth: Vec<(f64, f64)> = ticks
+            .iter()
+            .filter_map(|t| t.truth.as_ref().map(|tr| (t.t, get(&tr.poses))))
+            .collect();
+        let mut s = vec![Series {
+            name: "estimate",
+            color: COLORS[0],
+            points: est,
+            dashed: false,
+        }];
+        if !target.is_empty() {
+            s.push(Series {
+                name: "target",
+                color: COLORS[1],
+                points: target,
+                dashed: true,
+            });
+        }
+        if !truth.is_empty() {
+            s.push(Series {
+                name: "truth",
+                color: COLORS[2],
+                points: truth,
+                dashed: false,
+            });
+        }
+        html.push_str(&line_plot(label, "m", &s, &markers, 900.0, 180.0));
+    }
+
+    html.push_str(&replay_section(tel, &phases));
+    html.push_str("</body></html>\n");
+    html
+}
+
+impl TickRecord {
+    fn controller_is_model(&self) -> bool {
+        self.controller == "head_pose" || self.controller == "two_point"
+    }
+}
+
+fn summary_section(tel: &Telemetry) -> String {
+    let mut s = String::from("<h2>Summary</h2><table class=\"summary\">");
+    let row = |s: &mut String, k: &str, v: String| {
+        let _ = write!(s, "<tr><th>{}</th><td>{}</td></tr>", escape(k), escape(&v));
+    };
+    row(&mut s, "backend", tel.header.backend.clone());
+    row(
+        &mut s,
+        "robot",
+        format!(
+            "{} (n = {}, n_h = {})",
+            tel.header.robot.name, tel.header.robot.n, tel.header.robot.n_h
+        ),
+    );
+    match &tel.summary {
+        Some(sum) => {
+            row(&mut s, "outcome", format!("{} {}", sum.outcome, sum.reason));
+            row(&mut s, "duration", format!("{:.1} s", sum.duration_s));
+            for p in &sum.phases {
+                row(
+                    &mut s,
+                    &format!("phase {}", p.name),
+                    format!("{:.1} s … {:.1} s ({})", p.start_s, p.end_s, p.exit),
+                );
+            }
+            row(&mut s, "collisions", sum.collisions.to_string());
+            row(
+                &mut s,
+                "largest joint angle",
+                format!("{:.1} % of its limit", 100.0 * sum.max_joint_ratio),
+            );
+            row(
+                &mut s,
+                "minimum V2 / V3",
+                format!("{:.4e} / {:.4e}", sum.min_v2, sum.min_v3),
+            );
+            row(&mut s, "mode switches", sum.mode_switches.to_string());
+            row(&mut s, "input-limit trips", sum.limit_trips.to_string());
+            if let Some(a) = sum.door_max_angle_rad {
+                row(
+                    &mut s,
+                    "largest door angle",
+                    format!("{:.1}°", a.to_degrees()),
+                );
+            }
+            if let Some(e) = sum.max_estimate_error_m {
+                row(&mut s, "largest head estimate error", format!("{:.3} m", e));
+            }
+        }
+        None => row(
+            &mut s,
+            "outcome",
+            "no summary: the run was cut short (telemetry up to the last tick)".into(),
+        ),
+    }
+    s.push_str("</table>");
+    s
+}
+
+/// The world's segments and the door at `angle`, as SVG in top view (x right, y up).
+fn world_svg(world: &WorldInfo, door_angle: Option<f64>) -> String {
+    let mut s = String::new();
+    for seg in &world.segments {
+        let _ = write!(
+            s,
+            r##"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="#444" stroke-width="0.02"/>"##,
+            seg.a[0], -seg.a[1], seg.b[0], -seg.b[1]
+        );
+    }
+    if let Some(d) = &world.door {
+        let a = door_angle.unwrap_or(0.0) * d.opening_sign;
+        let (c, sn) = (a.cos(), a.sin());
+        let dir = [
+            d.closed_direction[0] * c - d.closed_direction[1] * sn,
+            d.closed_direction[0] * sn + d.closed_direction[1] * c,
+        ];
+        let end = [
+            d.hinge[0] + d.width_m * dir[0],
+            d.hinge[1] + d.width_m * dir[1],
+        ];
+        let _ = write!(
+            s,
+            r##"<line class="door" x1="{}" y1="{}" x2="{}" y2="{}" stroke="#8c564b" stroke-width="0.025"/>"##,
+            d.hinge[0], -d.hinge[1], end[0], -end[1]
+        );
+    }
+    s
+}
+
+fn points_attr(body: &[[f64; 3]], side: bool) -> String {
+    body.iter()
+        .map(|p| {
+            if side {
+                format!("{:.4},{:.4}", p[0], -p[2])
+            } else {
+                format!("{:.4},{:.4}", p[0], -p[1])
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+fn extent(tel: &Telemetry) -> (f64, f64, f64, f64) {
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    let mut add = |x: f64, y: f64| {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    };
+    for t in &tel.ticks {
+        for p in body_of(t) {
+            add(p[0], p[1]);
+        }
+    }
+    for seg in &tel.header.world.segments {
+        add(seg.a[0], seg.a[1]);
+        add(seg.b[0], seg.b[1]);
+    }
+    if !x0.is_finite() {
+        return (-1.0, 1.0, -1.0, 1.0);
+    }
+    (x0 - 0.2, x1 + 0.2, y0 - 0.2, y1 + 0.2)
+}
+
+fn replay_section(tel: &Telemetry, phases: &[(f64, String)]) -> String {
+    let (x0, x1, y0, y1) = extent(tel);
+    let (w, h) = (x1 - x0, y1 - y0);
+    let top_box = format!("{x0:.3} {:.3} {w:.3} {h:.3}", -y1);
+    let side_box = format!("{x0:.3} -0.7 {w:.3} 0.8");
+    let mut s = String::from("<h2>Replay (Fig. 9(a))</h2>");
+    let stride = tel.ticks.len().div_ceil(MAX_REPLAY_FRAMES).max(1);
+    let frames: Vec<serde_json::Value> = tel
+        .ticks
+        .iter()
+        .step_by(stride)
+        .map(|t| {
+            serde_json::json!({
+                "t": t.t,
+                "phase": t.phase,
+                "mode": t.mode,
+                "top": points_attr(body_of(t), false),
+                "side": points_attr(body_of(t), true),
+                "door": t.truth.as_ref().and_then(|tr| tr.door_angle_rad),
+            })
+        })
+        .collect();
+    let door = serde_json::to_string(&tel.header.world.door).unwrap_or_else(|_| "null".into());
+    let data = serde_json::to_string(&frames).unwrap_or_else(|_| "[]".into());
+    let first = tel.ticks.first();
+    let _ = write!(
+        s,
+        r##"<div id="replay"><div><button id="play">play</button> <input id="slider" type="range" min="0" max="{}" value="0" step="1" style="width:600px"> <span id="clock"></span></div>
+<svg id="top" xmlns="http://www.w3.org/2000/svg" width="600" height="{:.0}" viewBox="{top_box}">{}<polyline id="body-top" fill="none" stroke="#1f77b4" stroke-width="0.05" stroke-linejoin="round" points="{}"/></svg>
+<svg id="side" xmlns="http://www.w3.org/2000/svg" width="600" height="{:.0}" viewBox="{side_box}"><line x1="{x0}" x2="{x1}" y1="0" y2="0" stroke="#444" stroke-width="0.01"/><polyline id="body-side" fill="none" stroke="#1f77b4" stroke-width="0.03" points="{}"/></svg></div>"##,
+        frames.len().saturating_sub(1),
+        600.0 * h / w,
+        world_svg(
+            &tel.header.world,
+            first.and_then(|t| t.truth.as_ref().and_then(|tr| tr.door_angle_rad))
+        ),
+        first
+            .map(|t| points_attr(body_of(t), false))
+            .unwrap_or_default(),
+        600.0 * 0.8 / w,
+        first
+            .map(|t| points_attr(body_of(t), true))
+            .unwrap_or_default(),
+    );
+    let _ = write!(
+        s,
+        "<script>const FRAMES={data};const DOOR={door};{REPLAY_JS}</script>"
+    );
+    // Snapshots at the phase transitions.
+    s.push_str("<h3>Snapshots at the phase transitions</h3><div class=\"snaps\">");
+    for (t, name) in phases {
+        let Some(tick) = tel.ticks.iter().find(|k| k.t >= *t) else {
+            continue;
+        };
+        let door_angle = tick.truth.as_ref().and_then(|tr| tr.door_angle_rad);
+        let _ = write!(
+            s,
+            r##"<figure><svg xmlns="http://www.w3.org/2000/svg" width="280" height="{:.0}" viewBox="{top_box}">{}<polyline fill="none" stroke="#1f77b4" stroke-width="0.05" points="{}"/></svg><figcaption>{} at {:.1} s</figcaption></figure>"##,
+            280.0 * h / w,
+            world_svg(&tel.header.world, door_angle),
+            points_attr(body_of(tick), false),
+            escape(name),
+            t
+        );
+    }
+    s.push_str("</div>");
+    s
+}
+
+const STYLE: &str = "body{font-family:sans-serif;margin:24px;max-width:1000px}svg.plot{display:block;margin:8px 0}\
+.title{font-size:13px;font-weight:bold}.tick{font-size:10px}table.summary th{text-align:left;padding-right:16px}\
+.snaps{display:flex;flex-wrap:wrap;gap:8px}#replay svg{border:1px solid #ccc;margin:4px 0;display:block}";
+
+const REPLAY_JS: &str = r#"
+(function(){
+  const slider=document.getElementById('slider'), clock=document.getElementById('clock'),
+        top=document.getElementById('body-top'), side=document.getElementById('body-side'),
+        door=document.querySelector('#top .door'), play=document.getElementById('play');
+  function draw(i){
+    const f=FRAMES[i]; if(!f) return;
+    top.setAttribute('points', f.top); side.setAttribute('points', f.side);
+    clock.textContent = f.t.toFixed(1)+' s · '+f.phase+' · '+f.mode;
+    if(door && DOOR && f.door!==null){
+      const a=f.door*DOOR.opening_sign, c=Math.cos(a), s=Math.sin(a);
+      const dx=DOOR.closed_direction[0]*c-DOOR.closed_direction[1]*s, dy=DOOR.closed_direction[0]*s+DOOR.closed_direction[1]*c;
+      door.setAttribute('x2', DOOR.hinge[0]+DOOR.width_m*dx); door.setAttribute('y2', -(DOOR.hinge[1]+DOOR.width_m*dy));
+    }
+  }
+  let timer=null;
+  slider.addEventListener('input', ()=>draw(+slider.value));
+  play.addEventListener('click', ()=>{
+    if(timer){clearInterval(timer); timer=null; play.textContent='play'; return;}
+    play.textContent='pause';
+    timer=setInterval(()=>{ let i=+slider.value+1; if(i>=FRAMES.length){i=0;} slider.value=i; draw(i); }, 50);
+  });
+  draw(0);
+})();
+"#;
