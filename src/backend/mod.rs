@@ -16,6 +16,7 @@
 //!   every backend), so the runtime never writes base pitch joints directly.
 
 pub mod lift;
+pub mod sim;
 
 use thiserror::Error;
 
@@ -95,6 +96,22 @@ pub struct SimTruth {
     pub collisions: usize,
     /// Largest no-slip residual of the last internal step (m/s).
     pub slip_m_s: f64,
+    /// Simulated time since the backend was built (s).
+    pub time_s: f64,
+    /// Axle-centre height of every wheel pair above the ground (m), head to tail.
+    pub wheel_heights_m: Vec<f64>,
+    /// Hook tip in the world (m).
+    pub hook_tip_m: [f64; 3],
+    /// Does the hook hold the knob?
+    pub hook_engaged: bool,
+    /// Is the door leaf resting on the robot's body (intended contact)?
+    pub door_contact: bool,
+    /// Every collision recorded so far (onsets only), in time order.
+    pub collision_log: Vec<sim::CollisionRecord>,
+    /// Plant events (too few grounded wheels, ground penetration, lost knob), in time order.
+    pub events: Vec<sim::PlantEvent>,
+    /// The first time the robot was found passed (s).
+    pub passed_at_s: Option<f64>,
 }
 
 /// One robot: a simulator or a servo bus.

@@ -1,0 +1,163 @@
+//! Collisions: link capsules against walls (top view; the walls' ends are the door's jambs)
+//! and against each other (3D, non-adjacent links only). Contacts of the door leaf with the body
+//! are handled by `door.rs` and are not collisions.
+//!
+//! Collisions are *recorded*, never faults: the mission decides. A record is made at the onset
+//! of each (link, obstacle) overlap; an overlap that persists is not recorded again until it
+//! has cleared.
+
+use super::capsule::Capsule;
+use super::world::Wall;
+use crate::kinematics::Chain;
+
+/// What a link collided with.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Obstacle {
+    /// A wall (or its end, a jamb), by name.
+    Wall(String),
+    /// Another link of the robot (1-based link number).
+    Link(usize),
+}
+
+/// One recorded collision onset.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct CollisionRecord {
+    /// Simulated time (s).
+    pub time_s: f64,
+    /// Link number (1-based, link k runs from frame k's origin to frame k+1's; link 2n ends at
+    /// the tail tip).
+    pub link: usize,
+    pub with: Obstacle,
+    /// Overlap depth at the onset (m, positive).
+    pub depth_m: f64,
+}
+
+/// The link capsules of a chain, link 1 (head) to link 2n (tail).
+pub fn link_capsules(chain: &Chain, radius_m: f64, out: &mut Vec<Capsule>) {
+    out.clear();
+    let frames = 2 * chain.geometry().n;
+    for k in 1..=frames {
+        let b = if k < frames {
+            chain.origin(k + 1)
+        } else {
+            chain.tail_tip()
+        };
+        out.push(Capsule {
+            a: chain.origin(k),
+            b,
+            radius_m,
+        });
+    }
+}
+
+/// Tracks which overlaps are active, to record onsets only.
+#[derive(Debug, Clone, Default)]
+pub struct CollisionTracker {
+    /// `active_walls[link−1][wall]`.
+    active_walls: Vec<Vec<bool>>,
+    /// `active_self[i][j]` for links i < j (0-based), flattened `i·links + j`.
+    active_self: Vec<bool>,
+    links: usize,
+}
+
+impl CollisionTracker {
+    pub fn new(links: usize, walls: usize) -> Self {
+        CollisionTracker {
+            active_walls: vec![vec![false; walls]; links],
+            active_self: vec![false; links * links],
+            links,
+        }
+    }
+
+    /// Checks every pair and appends onsets to `log`.
+    pub fn check(
+        &mut self,
+        time_s: f64,
+        links: &[Capsule],
+        walls: &[Wall],
+        log: &mut Vec<CollisionRecord>,
+    ) {
+        for (i, link) in links.iter().enumerate() {
+            let top = link.top_view();
+            for (w, wall) in walls.iter().enumerate() {
+                let c = top.clearance(&wall.capsule);
+                let hit = c < 0.0;
+                if hit && !self.active_walls[i][w] {
+                    log.push(CollisionRecord {
+                        time_s,
+                        link: i + 1,
+                        with: Obstacle::Wall(wall.name.clone()),
+                        depth_m: -c,
+                    });
+                }
+                self.active_walls[i][w] = hit;
+            }
+        }
+        for i in 0..links.len() {
+            for j in i + 2..links.len() {
+                let c = links[i].clearance(&links[j]);
+                let hit = c < 0.0;
+                let slot = i * self.links + j;
+                if hit && !self.active_self[slot] {
+                    log.push(CollisionRecord {
+                        time_s,
+                        link: i + 1,
+                        with: Obstacle::Link(j + 1),
+                        depth_m: -c,
+                    });
+                }
+                self.active_self[slot] = hit;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::DVec3;
+
+    fn cap(ax: f64, ay: f64, bx: f64, by: f64) -> Capsule {
+        Capsule {
+            a: DVec3::new(ax, ay, 0.04),
+            b: DVec3::new(bx, by, 0.04),
+            radius_m: 0.045,
+        }
+    }
+
+    #[test]
+    fn onsets_are_recorded_once() {
+        let wall = Wall {
+            name: "w".into(),
+            capsule: Capsule {
+                a: DVec3::new(0.0, -1.0, 0.0),
+                b: DVec3::new(0.0, 1.0, 0.0),
+                radius_m: 0.02,
+            },
+        };
+        let links = vec![cap(0.5, 0.0, 0.2, 0.0), cap(0.2, 0.0, -0.1, 0.0)];
+        let mut t = CollisionTracker::new(2, 1);
+        let mut log = Vec::new();
+        t.check(0.0, &links, std::slice::from_ref(&wall), &mut log);
+        t.check(0.1, &links, std::slice::from_ref(&wall), &mut log);
+        assert_eq!(log.len(), 1);
+        assert_eq!(log[0].link, 2);
+        assert_eq!(log[0].with, Obstacle::Wall("w".into()));
+    }
+
+    #[test]
+    fn non_adjacent_links_collide_adjacent_do_not() {
+        // A tight hairpin: link 3 folds back onto link 1.
+        let links = vec![
+            cap(0.0, 0.0, 0.1, 0.0),
+            cap(0.1, 0.0, 0.1, 0.05),
+            cap(0.1, 0.05, 0.0, 0.05),
+        ];
+        let mut t = CollisionTracker::new(3, 0);
+        let mut log = Vec::new();
+        t.check(0.0, &links, &[], &mut log);
+        assert_eq!(log.len(), 1);
+        assert_eq!((log[0].link, log[0].with.clone()), (1, Obstacle::Link(3)));
+    }
+}

@@ -1,0 +1,98 @@
+//! The simulated backend (issue 4): a kinematic plant of the wheeled snake robot on a flat
+//! floor, servos, and a world with walls and a self-closing door. Documented in
+//! `docs/simulator.md`; the world file in `docs/world-file.md`.
+//!
+//! | file | concept |
+//! |---|---|
+//! | [`servo`] | position servos: bounded speed, limits, lag, 4096-tick readings |
+//! | [`plant`] | head pose + joints, wheel constraints solved for the head-pose rates, RK2 |
+//! | [`ground`] | vertical settling on the support plane of the wheel contacts |
+//! | [`world`] | the world file: walls, door, door frame, initial posture |
+//! | [`door`] | door leaf dynamics, body contact, the hook and the knob |
+//! | [`contact`] | collision records: links against walls and each other |
+//! | [`capsule`] | capsules and segment distances |
+//! | [`backend`] | [`SimBackend`], the [`crate::backend::Backend`] implementation, [`SimParams`] |
+//! | [`rng`] | the seeded PRNG of the optional noise |
+
+pub mod backend;
+pub mod capsule;
+pub mod contact;
+pub mod door;
+pub mod ground;
+pub mod plant;
+pub mod rng;
+pub mod servo;
+pub mod world;
+
+use std::path::PathBuf;
+
+use thiserror::Error;
+
+pub use backend::{SimBackend, SimParams};
+pub use contact::{CollisionRecord, Obstacle};
+pub use door::KnobLoss;
+pub use world::{DoorFrame, Posture, World};
+
+/// Errors of the simulator: world files, construction and commands.
+#[derive(Debug, Error)]
+pub enum SimError {
+    #[error("{path}: cannot read world file: {message}")]
+    WorldIo { path: PathBuf, message: String },
+    #[error("{path}:{line}:{column}: {message}")]
+    WorldParse {
+        path: PathBuf,
+        line: usize,
+        column: usize,
+        message: String,
+    },
+    #[error("{path}: {field}: {message}")]
+    WorldInvalid {
+        path: PathBuf,
+        field: String,
+        message: String,
+    },
+    #[error("simulator parameter {field}: {message}")]
+    Params {
+        field: &'static str,
+        message: String,
+    },
+    #[error("initial posture: {0}")]
+    Posture(String),
+    #[error("command: {0}")]
+    Command(String),
+}
+
+impl From<SimError> for crate::backend::BackendError {
+    fn from(e: SimError) -> Self {
+        crate::backend::BackendError::Config(e.to_string())
+    }
+}
+
+/// Something the plant noticed, logged in [`crate::backend::SimTruth::events`].
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct PlantEvent {
+    /// Simulated time (s).
+    pub time_s: f64,
+    pub kind: PlantEventKind,
+}
+
+/// The kinds of [`PlantEvent`].
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlantEventKind {
+    /// Fewer than two wheels grounded: the body is not supported (also raised as a
+    /// [`crate::backend::Fault::Plant`], at the onset).
+    TooFewGrounded { grounded: usize },
+    /// A frame origin, the tail tip or the hook tip went below the ground (onset; logged only).
+    GroundPenetration { depth_m: f64 },
+    /// The contact points were collinear in top view; settled by a vertical shift only.
+    NoSupportPlane,
+    /// The hook engaged the knob.
+    HookEngaged,
+    /// The hook lost the knob.
+    KnobLost { reason: KnobLoss },
+    /// The door leaf overlaps the body and no clear angle exists.
+    LeafBlocked,
+    /// The robot passed the door (first time).
+    Passed,
+}

@@ -1,0 +1,446 @@
+//! The world around the robot: walls and a self-closing door (Fig. 1, Sec. 6), read from a
+//! world file (`missions/worlds/*.yaml`, format in `docs/world-file.md`).
+//!
+//! World axes of the shipped `paper_door.yaml`: z up, ground z = 0; the wall runs along the
+//! world y axis at x = 0; *inside* is x < 0, the robot starts *outside* at x > 0; the hinge is at
+//! the origin and the doorway spans y ∈ [0, 0.47]. Missions express door-related targets in the
+//! [`DoorFrame`]: origin at the hinge, `along` from the hinge toward the free edge of the closed
+//! leaf, `inside` the inside normal of the wall, z up.
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use super::capsule::Capsule;
+use super::SimError;
+use crate::math::DVec3;
+use crate::robot::{strip_location, Angle};
+
+/// A wall segment in the file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WallSpec {
+    pub name: String,
+    /// Start of the wall's centre line `[x, y]` (m).
+    pub from_m: [f64; 2],
+    /// End of the wall's centre line `[x, y]` (m).
+    pub to_m: [f64; 2],
+    pub thickness_m: f64,
+}
+
+/// The knob on the outside face of the leaf.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct KnobSpec {
+    /// Distance of the knob from the hinge axis, along the leaf (m).
+    pub distance_from_hinge_m: f64,
+    /// Height of the knob above the ground (m) (Sec. 6: 0.25).
+    pub height_m: f64,
+    /// How far the knob stands off the leaf's outside face (m).
+    pub standoff_m: f64,
+}
+
+/// The closing spring and damper at the hinge.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpringSpec {
+    /// Force at the knob that holds the door closed, i.e. the force needed to start opening
+    /// it (N) (Sec. 6: about 2.0).
+    pub closing_force_n: f64,
+    /// Extra closing torque per radian of opening (N·m/rad).
+    pub stiffness_n_m_per_rad: f64,
+    /// Viscous damping of the hinge (N·m·s/rad).
+    pub damping_n_m_s_per_rad: f64,
+    /// Moment of inertia of the leaf about the hinge (kg·m²).
+    pub inertia_kg_m2: f64,
+}
+
+/// How the hook holds the knob.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HookSpec {
+    /// The hook engages when its tip comes this close to the knob, and loses the knob when it
+    /// strays this far from the knob's arc (m).
+    pub capture_distance_m: f64,
+    /// Fastest door rotation the hook can drive without the knob slipping off (rad/s).
+    pub max_angular_speed_rad_s: f64,
+}
+
+/// The door in the file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DoorSpec {
+    /// The hinge axis position `[x, y]` (m); the axis is vertical.
+    pub hinge_m: [f64; 2],
+    /// Direction from the hinge to the free edge of the closed leaf (normalised on load).
+    pub closed_direction: [f64; 2],
+    /// The wall's inside normal (normalised on load; must be perpendicular to `closed_direction`).
+    pub inside_normal: [f64; 2],
+    /// Leaf width (m) (Sec. 6: 0.47).
+    pub width_m: f64,
+    /// Leaf height (m) (Sec. 6: 0.62).
+    pub height_m: f64,
+    pub thickness_m: f64,
+    /// Largest opening angle (the door stop).
+    pub max_opening: Angle,
+    /// Opening angle at the start; default closed.
+    #[serde(default)]
+    pub initial_opening: Option<Angle>,
+    pub knob: KnobSpec,
+    pub spring: SpringSpec,
+    pub hook: HookSpec,
+}
+
+/// The robot's initial posture in the file (missions may override it).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PostureSpec {
+    /// Centre of wheel `n_h+1` on the ground `[x, y]` (m).
+    pub base_xy_m: [f64; 2],
+    /// Yaw of the first base link (frame `2n_h+3`).
+    pub base_yaw: Angle,
+    /// All `2n−1` joint angles; default straight.
+    #[serde(default)]
+    pub joints: Option<Vec<Angle>>,
+}
+
+/// The file as written.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WorldFile {
+    pub name: String,
+    #[serde(default)]
+    pub walls: Vec<WallSpec>,
+    #[serde(default)]
+    pub door: Option<DoorSpec>,
+    #[serde(default)]
+    pub robot_start: Option<PostureSpec>,
+}
+
+/// The robot's placement: by its base (see [`crate::kinematics::head_pose_for_base`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Posture {
+    pub base_x_m: f64,
+    pub base_y_m: f64,
+    pub base_yaw_rad: f64,
+    /// All `2n−1` joint angles (rad); `None` = straight.
+    pub joints_rad: Option<Vec<f64>>,
+}
+
+impl Default for Posture {
+    /// Straight, wheel `n_h+1` at the origin, base yaw 0.
+    fn default() -> Self {
+        Posture {
+            base_x_m: 0.0,
+            base_y_m: 0.0,
+            base_yaw_rad: 0.0,
+            joints_rad: None,
+        }
+    }
+}
+
+/// A wall: a vertical slab, in top view a capsule around its centre line.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Wall {
+    pub name: String,
+    pub capsule: Capsule,
+}
+
+/// The door frame missions express targets in: origin at the hinge (on the ground), `along`
+/// toward the free edge of the closed leaf, `inside` the inside normal, z up.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DoorFrame {
+    pub hinge: DVec3,
+    pub along: DVec3,
+    pub inside: DVec3,
+}
+
+impl DoorFrame {
+    /// World point of door-frame coordinates `(along, inside, up)` (m).
+    pub fn to_world(&self, along_m: f64, inside_m: f64, up_m: f64) -> DVec3 {
+        self.hinge + along_m * self.along + inside_m * self.inside + DVec3::new(0.0, 0.0, up_m)
+    }
+
+    /// Door-frame coordinates `(along, inside, up)` of a world point.
+    pub fn from_world(&self, p: DVec3) -> (f64, f64, f64) {
+        let d = p - self.hinge;
+        (d.dot(self.along), d.dot(self.inside), d.z)
+    }
+
+    /// World yaw of a direction given by its door-frame yaw (0 = `along`, π/2 = `inside`).
+    pub fn yaw_to_world(&self, yaw_door_rad: f64) -> f64 {
+        let d = yaw_door_rad.cos() * self.along + yaw_door_rad.sin() * self.inside;
+        d.y.atan2(d.x)
+    }
+}
+
+/// Validated door parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DoorParams {
+    pub frame: DoorFrame,
+    pub width_m: f64,
+    pub height_m: f64,
+    pub thickness_m: f64,
+    pub max_opening_rad: f64,
+    pub initial_opening_rad: f64,
+    pub knob_distance_m: f64,
+    pub knob_height_m: f64,
+    pub knob_standoff_m: f64,
+    pub closing_force_n: f64,
+    pub stiffness_n_m_per_rad: f64,
+    pub damping_n_m_s_per_rad: f64,
+    pub inertia_kg_m2: f64,
+    pub capture_distance_m: f64,
+    pub max_angular_speed_rad_s: f64,
+}
+
+/// A validated world.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct World {
+    pub name: String,
+    pub walls: Vec<Wall>,
+    pub door: Option<DoorParams>,
+    pub start: Option<Posture>,
+}
+
+impl World {
+    /// An empty floor.
+    pub fn empty() -> World {
+        World {
+            name: "empty".into(),
+            ..World::default()
+        }
+    }
+
+    /// Reads and validates a world file.
+    pub fn load(path: &Path) -> Result<World, SimError> {
+        let text = std::fs::read_to_string(path).map_err(|e| SimError::WorldIo {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        Self::from_yaml_str(&text, path)
+    }
+
+    /// Parses and validates a world file; `path` is for messages only.
+    pub fn from_yaml_str(text: &str, path: &Path) -> Result<World, SimError> {
+        let file: WorldFile = serde_yaml::from_str(text).map_err(|e| {
+            let (line, column) = e
+                .location()
+                .map(|l| (l.line(), l.column()))
+                .unwrap_or((0, 0));
+            SimError::WorldParse {
+                path: path.to_path_buf(),
+                line,
+                column,
+                message: strip_location(&e.to_string()),
+            }
+        })?;
+        Self::from_file(file, path)
+    }
+
+    /// Validates a parsed file.
+    pub fn from_file(f: WorldFile, path: &Path) -> Result<World, SimError> {
+        let invalid = |field: &str, message: String| SimError::WorldInvalid {
+            path: PathBuf::from(path),
+            field: field.to_string(),
+            message,
+        };
+        let positive = |field: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(invalid(
+                    field,
+                    format!("must be a positive number, got {v}"),
+                ))
+            }
+        };
+        let non_negative = |field: &str, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(v)
+            } else {
+                Err(invalid(field, format!("must be ≥ 0, got {v}")))
+            }
+        };
+        let finite2 = |field: &str, v: [f64; 2]| {
+            if v.iter().all(|x| x.is_finite()) {
+                Ok(DVec3::new(v[0], v[1], 0.0))
+            } else {
+                Err(invalid(field, format!("must be finite, got {v:?}")))
+            }
+        };
+        let mut walls = Vec::new();
+        for (i, w) in f.walls.iter().enumerate() {
+            let field = format!("walls[{i}]");
+            let a = finite2(&format!("{field}.from_m"), w.from_m)?;
+            let b = finite2(&format!("{field}.to_m"), w.to_m)?;
+            let t = positive(&format!("{field}.thickness_m"), w.thickness_m)?;
+            walls.push(Wall {
+                name: w.name.clone(),
+                capsule: Capsule {
+                    a,
+                    b,
+                    radius_m: 0.5 * t,
+                },
+            });
+        }
+        let door = match f.door {
+            None => None,
+            Some(d) => {
+                let hinge = finite2("door.hinge_m", d.hinge_m)?;
+                let unit = |field: &str, v: [f64; 2]| {
+                    let v = finite2(field, v)?;
+                    if v.length() < 1e-9 {
+                        return Err(invalid(field, "must not be zero".into()));
+                    }
+                    Ok(v.normalize())
+                };
+                let along = unit("door.closed_direction", d.closed_direction)?;
+                let inside = unit("door.inside_normal", d.inside_normal)?;
+                if along.dot(inside).abs() > 1e-6 {
+                    return Err(invalid(
+                        "door.inside_normal",
+                        "must be perpendicular to closed_direction".into(),
+                    ));
+                }
+                let width_m = positive("door.width_m", d.width_m)?;
+                let max_opening_rad = positive("door.max_opening", d.max_opening.radians())?;
+                if max_opening_rad > std::f64::consts::PI {
+                    return Err(invalid("door.max_opening", "must be at most 180°".into()));
+                }
+                let initial = non_negative(
+                    "door.initial_opening",
+                    d.initial_opening.map(Angle::radians).unwrap_or(0.0),
+                )?;
+                if initial > max_opening_rad {
+                    return Err(invalid(
+                        "door.initial_opening",
+                        "must not exceed max_opening".into(),
+                    ));
+                }
+                let knob_distance_m = positive(
+                    "door.knob.distance_from_hinge_m",
+                    d.knob.distance_from_hinge_m,
+                )?;
+                if knob_distance_m > width_m {
+                    return Err(invalid(
+                        "door.knob.distance_from_hinge_m",
+                        "the knob must be on the leaf (≤ width_m)".into(),
+                    ));
+                }
+                let height_m = positive("door.height_m", d.height_m)?;
+                let knob_height_m = positive("door.knob.height_m", d.knob.height_m)?;
+                if knob_height_m > height_m {
+                    return Err(invalid("door.knob.height_m", "above the leaf".into()));
+                }
+                Some(DoorParams {
+                    frame: DoorFrame {
+                        hinge,
+                        along,
+                        inside,
+                    },
+                    width_m,
+                    height_m,
+                    thickness_m: positive("door.thickness_m", d.thickness_m)?,
+                    max_opening_rad,
+                    initial_opening_rad: initial,
+                    knob_distance_m,
+                    knob_height_m,
+                    knob_standoff_m: non_negative("door.knob.standoff_m", d.knob.standoff_m)?,
+                    closing_force_n: non_negative(
+                        "door.spring.closing_force_n",
+                        d.spring.closing_force_n,
+                    )?,
+                    stiffness_n_m_per_rad: non_negative(
+                        "door.spring.stiffness_n_m_per_rad",
+                        d.spring.stiffness_n_m_per_rad,
+                    )?,
+                    damping_n_m_s_per_rad: positive(
+                        "door.spring.damping_n_m_s_per_rad",
+                        d.spring.damping_n_m_s_per_rad,
+                    )?,
+                    inertia_kg_m2: positive("door.spring.inertia_kg_m2", d.spring.inertia_kg_m2)?,
+                    capture_distance_m: positive(
+                        "door.hook.capture_distance_m",
+                        d.hook.capture_distance_m,
+                    )?,
+                    max_angular_speed_rad_s: positive(
+                        "door.hook.max_angular_speed_rad_s",
+                        d.hook.max_angular_speed_rad_s,
+                    )?,
+                })
+            }
+        };
+        let start = match f.robot_start {
+            None => None,
+            Some(s) => {
+                let xy = finite2("robot_start.base_xy_m", s.base_xy_m)?;
+                let yaw = s.base_yaw.radians();
+                if !yaw.is_finite() {
+                    return Err(invalid("robot_start.base_yaw", "must be finite".into()));
+                }
+                Some(Posture {
+                    base_x_m: xy.x,
+                    base_y_m: xy.y,
+                    base_yaw_rad: yaw,
+                    joints_rad: s
+                        .joints
+                        .map(|j| j.into_iter().map(Angle::radians).collect()),
+                })
+            }
+        };
+        Ok(World {
+            name: f.name,
+            walls,
+            door,
+            start,
+        })
+    }
+
+    /// The door frame, if the world has a door.
+    pub fn door_frame(&self) -> Option<DoorFrame> {
+        self.door.as_ref().map(|d| d.frame)
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    pub(crate) fn paper_door_path() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/worlds/paper_door.yaml")
+    }
+
+    #[test]
+    fn paper_door_loads_with_section_6_sizes() {
+        let w = World::load(&paper_door_path()).unwrap();
+        let d = w.door.as_ref().unwrap();
+        assert_eq!((d.width_m, d.height_m, d.knob_height_m), (0.47, 0.62, 0.25));
+        assert!((d.closing_force_n - 2.0).abs() < 1e-12);
+        assert!(w.walls.len() >= 2);
+        let f = w.door_frame().unwrap();
+        let p = f.to_world(0.2, -0.5, 0.1);
+        let (a, i, u) = f.from_world(p);
+        assert!((a - 0.2).abs() < 1e-12 && (i + 0.5).abs() < 1e-12 && (u - 0.1).abs() < 1e-12);
+        // Inside is x < 0 in the shipped world.
+        assert!(f.inside.x < -0.99);
+    }
+
+    #[test]
+    fn unknown_field_is_an_error_with_line_and_column() {
+        let text = "name: x\nwalls: []\nwindow: 3\n";
+        let e = World::from_yaml_str(text, Path::new("w.yaml")).unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.starts_with("w.yaml:3:"), "{msg}");
+        assert!(msg.contains("window"), "{msg}");
+    }
+
+    #[test]
+    fn invalid_values_name_the_field() {
+        let text = std::fs::read_to_string(paper_door_path())
+            .unwrap()
+            .replace("width_m: 0.47", "width_m: -1");
+        let e = World::from_yaml_str(&text, Path::new("w.yaml")).unwrap_err();
+        assert!(e.to_string().contains("door.width_m"), "{e}");
+    }
+}
