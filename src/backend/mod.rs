@@ -96,6 +96,8 @@ pub struct SimTruth {
     pub collisions: usize,
     /// Largest no-slip residual of the last internal step (m/s).
     pub slip_m_s: f64,
+    /// Largest no-slip residual over the internal steps of the last `advance` (m/s).
+    pub max_slip_m_s: f64,
     /// Simulated time since the backend was built (s).
     pub time_s: f64,
     /// Axle-centre height of every wheel pair above the ground (m), head to tail.

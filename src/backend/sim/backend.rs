@@ -42,8 +42,10 @@ pub struct SimParams {
     pub slip_ratio: f64,
     /// Track width of a wheel pair (m): distance between its two contact points. Default 0.1.
     pub track_width_m: f64,
-    /// A wheel is grounded when its axle centre is within this of the wheel radius (m).
-    /// Default 0.001.
+    /// A wheel pair is grounded when its lower axle end is within this of the wheel radius
+    /// (m). Default 0.002: a fifth of the paper robot's 0.01 m lift height. The lift mapping is
+    /// exact for a straight base only; with yaw bends of 0.25 rad it leaves the neighbours of a
+    /// lifted wheel up to ≈1.5 mm off the ground, which silicone wheels would still touch.
     pub ground_tolerance_m: f64,
     /// Sleep so that simulated time keeps pace with wall time. Default false.
     pub realtime: bool,
@@ -59,7 +61,7 @@ impl Default for SimParams {
             seed: 0,
             slip_ratio: 0.0,
             track_width_m: 0.1,
-            ground_tolerance_m: 0.001,
+            ground_tolerance_m: 0.002,
             realtime: false,
         }
     }
@@ -111,6 +113,7 @@ pub struct SimBackend {
     faults: Vec<Fault>,
     passed_at_s: Option<f64>,
     pending_s: f64,
+    max_slip_m_s: f64,
     stopped: bool,
     too_few_active: bool,
     penetration_active: bool,
@@ -196,6 +199,7 @@ impl SimBackend {
             faults: Vec::new(),
             passed_at_s: None,
             pending_s: 0.0,
+            max_slip_m_s: 0.0,
             stopped: false,
             too_few_active: false,
             penetration_active: false,
@@ -392,10 +396,12 @@ impl Backend for SimBackend {
         let start = self.params.realtime.then(Instant::now);
         self.pending_s += dt_s;
         let h = self.params.step_s;
+        self.max_slip_m_s = 0.0;
         // Tolerance: a control step that is a multiple of the internal step must not lose a
         // step to rounding.
         while self.pending_s >= h * (1.0 - 1e-9) {
             self.step();
+            self.max_slip_m_s = self.max_slip_m_s.max(self.plant.slip_m_s());
             self.pending_s -= h;
         }
         if self.pending_s < 0.0 {
@@ -444,6 +450,7 @@ impl Backend for SimBackend {
             passed: self.passed(),
             collisions: self.collision_log.len(),
             slip_m_s: self.plant.slip_m_s(),
+            max_slip_m_s: self.max_slip_m_s,
             time_s: self.plant.time_s(),
             wheel_heights_m: self.plant.wheel_heights_m(),
             hook_tip_m: [hook.x, hook.y, hook.z],

@@ -13,8 +13,8 @@
 //!    the largest residual of the lateral rows is the *slip* (m/s);
 //! 3. `p_h` is integrated by the midpoint rule (RK2) with the grounded set held;
 //! 4. the body is settled vertically (`ground.rs`), which changes only z, roll and pitch;
-//! 5. the grounded set is re-derived: a wheel is grounded when its axle centre is within
-//!    `ground_tolerance_m` of the wheel-radius height.
+//! 5. the grounded set is re-derived: a wheel pair is grounded when its lower axle end (for a
+//!    level axle: its axle centre) is within `ground_tolerance_m` of the wheel-radius height.
 //!
 //! Optional slip (`slip_ratio ρ > 0`): the wheels get a rolling resistance `ρ` times their
 //! lateral one. The rows then are the lateral rows with weight 1 and rolling-direction rows
@@ -278,11 +278,20 @@ impl Plant {
         report
     }
 
+    /// A wheel pair is grounded when the lower of its two axle ends (its contact points, see
+    /// `ground.rs`) is within `ground_tolerance_m` of the wheel-radius height. For a level
+    /// axle this is the axle centre's height; a pair whose axle is rolled (the body twists when
+    /// a base pitch joint bends next to a yaw bend) and that rests on one wheel counts as
+    /// grounded too, since that wheel still keeps the pair from sliding sideways.
     fn update_grounded(&mut self) {
         let r = self.geometry.wheel_radius_m;
         let tol = self.params.ground_tolerance_m;
+        let half = 0.5 * self.params.track_width_m;
         for i in 1..=self.geometry.n {
-            self.grounded[i - 1] = (self.chain.wheel_center(i).z - r).abs() <= tol;
+            let c = self.chain.wheel_center(i).z;
+            let a = self.chain.wheel_axle(i).z;
+            let low = c - half * a.abs();
+            self.grounded[i - 1] = (low - r).abs() <= tol;
         }
     }
 

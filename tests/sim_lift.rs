@@ -1,0 +1,118 @@
+//! Wheel lifting: the lift mapping's sign against the forward kinematics, and the plant lifting
+//! exactly the mode's lifted base wheels once the servos have settled.
+
+use std::path::Path;
+
+use serpens::backend::lift::base_pitch_goals;
+use serpens::backend::sim::{Posture, SimBackend, SimParams};
+use serpens::backend::{Backend, Command};
+use serpens::kinematics::{head_pose_for_base, Chain, Geometry, Mode};
+use serpens::robot::Robot;
+
+fn robot() -> Robot {
+    Robot::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/robots/paper_snake15.yaml"))
+        .expect("paper robot")
+}
+
+/// Modes of Table 3 that keep wheel n_h+2 grounded. Lifting wheel n_h+2 needs a slope of the
+/// segment from wheel n_h+1 to n_h+2, i.e. a change of head-part joint 2n_h+2, which
+/// `lift::base_pitch_goals` does not write (see docs/simulator.md, "Known issues").
+const MODES: [&str; 4] = [
+    "LLGGGLGGLLGGLLG",
+    "LLGGLGGLLGGLLGG",
+    "LLGGLGLGLGLGLGG",
+    "LLGGLGLGLLGLLGL",
+];
+
+#[test]
+fn lift_mapping_sign_raises_the_lifted_wheels_in_forward_kinematics() {
+    let r = robot();
+    let g = Geometry::of(&r);
+    for m in MODES {
+        let mode: Mode = m.parse().unwrap();
+        let mut psi = vec![0.0; r.joint_count()];
+        for (joint, angle) in base_pitch_goals(&r, &mode) {
+            psi[joint - 1] = angle;
+        }
+        let p = head_pose_for_base(&g, 0.0, 0.0, 0.0, &psi);
+        let chain = Chain::new(&g, &p, &psi);
+        for i in r.n_h + 1..=r.n {
+            let z = chain.wheel_center(i).z;
+            let expected = r.wheel_radius_m
+                + if mode.is_grounded(i) {
+                    0.0
+                } else {
+                    r.lift_height_m
+                };
+            assert!(
+                (z - expected).abs() < 1e-12,
+                "{m}: wheel {i} at {z}, expected {expected}"
+            );
+        }
+    }
+}
+
+fn lifted_after_settling(joints: Vec<f64>, m: &str) -> (Vec<bool>, Vec<f64>) {
+    let r = robot();
+    let posture = Posture {
+        base_x_m: 0.0,
+        base_y_m: 0.0,
+        base_yaw_rad: 0.2,
+        joints_rad: Some(joints.clone()),
+    };
+    let mut sim = SimBackend::new(&r, None, Some(posture), SimParams::default()).unwrap();
+    let mode: Mode = m.parse().unwrap();
+    for _ in 0..5 {
+        sim.command(Command {
+            goals_rad: &joints,
+            mode: &mode,
+        })
+        .unwrap();
+        sim.advance(0.1).unwrap();
+    }
+    let t = sim.sim_truth().unwrap();
+    (t.grounded, t.wheel_heights_m)
+}
+
+#[test]
+fn commanding_a_mode_lifts_exactly_its_lifted_base_wheels() {
+    let r = robot();
+    let straight = vec![0.0; r.joint_count()];
+    let curved: Vec<f64> = (1..=r.joint_count())
+        .map(|k| {
+            if k % 2 == 1 {
+                0.25 * (0.6 * k as f64).sin()
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    // With yaw bends the pitch axes are not parallel and the mapping (derived for a straight
+    // base) lifts by only approximately lift_height_m.
+    for (name, joints, tol) in [("straight", straight, 1e-9), ("curved", curved, 3e-3)] {
+        for m in MODES {
+            let mode: Mode = m.parse().unwrap();
+            let (grounded, heights) = lifted_after_settling(joints.clone(), m);
+            for i in r.n_h + 1..=r.n {
+                assert_eq!(
+                    grounded[i - 1],
+                    mode.is_grounded(i),
+                    "{name} {m}: wheel {i}"
+                );
+                let lift = heights[i - 1] - r.wheel_radius_m;
+                let expected = if mode.is_grounded(i) {
+                    0.0
+                } else {
+                    r.lift_height_m
+                };
+                assert!(
+                    (lift - expected).abs() < tol,
+                    "{name} {m}: wheel {i} lifted {lift} m"
+                );
+            }
+            // The lift mapping never touches the head part: its wheels stay down here (the
+            // head is not raised).
+            assert!(grounded[..r.n_h].iter().all(|g| *g), "{name} {m}");
+        }
+    }
+}

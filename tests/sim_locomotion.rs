@@ -1,0 +1,190 @@
+//! Locomotion on the simulator, all from the wheel constraints: joints still → no motion;
+//! shape fitting (Eq. 9–11) along a line or an arc → no propulsion; a serpenoid wave → the robot
+//! moves along the curve, head first when `s_h` increases and tail first when it decreases.
+//!
+//! The serpenoid joint angles are computed here directly from Eq. (10) until the lead's
+//! `crate::control::shape` lands: for `κ_y(s) = −αω sin(ωs + β)`,
+//! `ψ_i = −∫_{s_i−l}^{s_i+l} κ_y ds = 2α sin(ωl) sin(ω s_i + β)` with `s_i = s_h − i·l` for the
+//! yaw joints (odd i), pitch joints 0.
+
+use std::path::Path;
+
+use serpens::backend::sim::{Posture, SimBackend, SimParams};
+use serpens::backend::{Backend, Command, SimTruth};
+use serpens::kinematics::Mode;
+use serpens::robot::Robot;
+
+fn robot() -> Robot {
+    Robot::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/robots/paper_snake15.yaml"))
+        .expect("paper robot")
+}
+
+const ALPHA: f64 = 0.5;
+/// Two wavelengths over the body (2n·l = 2.955 m).
+const OMEGA: f64 = 2.0 * std::f64::consts::TAU / 2.955;
+
+fn serpenoid(robot: &Robot, s_h: f64) -> Vec<f64> {
+    let l = robot.link_length_m;
+    (1..=robot.joint_count())
+        .map(|i| {
+            if i % 2 == 1 {
+                let s_i = s_h - i as f64 * l;
+                2.0 * ALPHA * (OMEGA * l).sin() * (OMEGA * s_i).sin()
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
+/// Constant yaw curvature κ: Eq. (10) gives ψ_i = −2lκ for every yaw joint, whatever s_h.
+fn arc(robot: &Robot, kappa: f64, _s_h: f64) -> Vec<f64> {
+    (1..=robot.joint_count())
+        .map(|i| {
+            if i % 2 == 1 {
+                -2.0 * robot.link_length_m * kappa
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
+fn sim(robot: &Robot, joints: Vec<f64>, params: SimParams) -> SimBackend {
+    let posture = Posture {
+        base_x_m: 0.0,
+        base_y_m: 0.0,
+        base_yaw_rad: 0.0,
+        joints_rad: Some(joints),
+    };
+    SimBackend::new(robot, None, Some(posture), params).expect("sim")
+}
+
+/// Runs the shape-fitting motion: `s_h` moves at `speed` for `seconds`, control step 0.1 s.
+fn run_shape(
+    sim: &mut SimBackend,
+    robot: &Robot,
+    shape: impl Fn(&Robot, f64) -> Vec<f64>,
+    speed_m_s: f64,
+    seconds: f64,
+) -> SimTruth {
+    let mode = Mode::all_grounded(robot.n);
+    let cycles = (seconds / 0.1).round() as usize;
+    for c in 1..=cycles {
+        let goals = shape(robot, speed_m_s * 0.1 * c as f64);
+        sim.read_joints().unwrap();
+        sim.command(Command {
+            goals_rad: &goals,
+            mode: &mode,
+        })
+        .unwrap();
+        sim.advance(0.1).unwrap();
+    }
+    sim.sim_truth().unwrap()
+}
+
+fn wheel_centroid(t: &SimTruth) -> [f64; 2] {
+    // The head tip and tail tip average is a poor centroid for an undulating body; use the
+    // head pose and tail pose average over a whole number of wavelengths instead.
+    [
+        0.5 * (t.head_pose[0] + t.tail_pose[0]),
+        0.5 * (t.head_pose[1] + t.tail_pose[1]),
+    ]
+}
+
+#[test]
+fn joints_still_all_wheels_grounded_no_motion_exactly() {
+    let r = robot();
+    let mut s = sim(&r, serpenoid(&r, 0.0), SimParams::default());
+    let before = s.sim_truth().unwrap();
+    assert!(before.grounded.iter().all(|g| *g));
+    let after = run_shape(&mut s, &r, |r, _| serpenoid(r, 0.0), 0.0, 2.0);
+    assert_eq!(after.head_pose, before.head_pose);
+    assert_eq!(after.tail_pose, before.tail_pose);
+    assert_eq!(after.slip_m_s, 0.0);
+}
+
+#[test]
+fn shape_fitting_along_a_line_or_an_arc_gives_no_propulsion() {
+    let r = robot();
+    for kappa in [0.0, 0.3] {
+        let mut s = sim(&r, arc(&r, kappa, 0.0), SimParams::default());
+        let before = s.sim_truth().unwrap();
+        let after = run_shape(&mut s, &r, |r, s_h| arc(r, kappa, s_h), 0.1, 2.0);
+        assert_eq!(after.joints_rad, before.joints_rad, "κ = {kappa}");
+        assert_eq!(after.head_pose, before.head_pose, "κ = {kappa}");
+    }
+}
+
+#[test]
+fn serpenoid_propels_along_the_curve_head_first_and_tail_first() {
+    let r = robot();
+    let start = sim(&r, serpenoid(&r, 0.0), SimParams::default());
+    let t0 = start.sim_truth().unwrap();
+    // The curve's axis: from the tail tip to the head tip (two whole wavelengths).
+    let axis = {
+        let d = [
+            t0.head_pose[0] - t0.tail_pose[0],
+            t0.head_pose[1] - t0.tail_pose[1],
+        ];
+        let n = d[0].hypot(d[1]);
+        [d[0] / n, d[1] / n]
+    };
+    let c0 = wheel_centroid(&t0);
+    let ds = 0.3;
+    let mut progress = Vec::new();
+    for speed in [0.1, -0.1] {
+        let mut s = start.clone();
+        let t = run_shape(&mut s, &r, serpenoid, speed, ds / 0.1);
+        let c = wheel_centroid(&t);
+        let along = (c[0] - c0[0]) * axis[0] + (c[1] - c0[1]) * axis[1];
+        let across = -(c[0] - c0[0]) * axis[1] + (c[1] - c0[1]) * axis[0];
+        assert!(t.grounded.iter().all(|g| *g), "wheels stay on the ground");
+        assert!(t.wheel_heights_m.iter().all(|z| (z - 0.04).abs() < 1e-9));
+        progress.push((along, across, t.max_slip_m_s));
+    }
+    eprintln!("serpenoid progress (along, across, slip): {progress:?}");
+    let (fwd, fwd_across, _) = progress[0];
+    let (back, _, _) = progress[1];
+    // Head first when s_h increases, tail first when it decreases, by a good part of |Δs_h|.
+    assert!(fwd > 0.5 * ds, "forward progress {fwd} m ({progress:?})");
+    assert!(
+        back < -0.5 * ds,
+        "backward progress {back} m ({progress:?})"
+    );
+    assert!(
+        fwd_across.abs() < 0.5 * fwd,
+        "drift across the axis {fwd_across} m"
+    );
+}
+
+#[test]
+fn slip_reduces_the_propulsion_measurably() {
+    let r = robot();
+    let mut ideal = sim(&r, serpenoid(&r, 0.0), SimParams::default());
+    let mut slipping = sim(
+        &r,
+        serpenoid(&r, 0.0),
+        SimParams {
+            slip_ratio: 0.05,
+            ..SimParams::default()
+        },
+    );
+    let c0 = wheel_centroid(&ideal.sim_truth().unwrap());
+    let a = run_shape(&mut ideal, &r, serpenoid, 0.1, 2.0);
+    let b = run_shape(&mut slipping, &r, serpenoid, 0.1, 2.0);
+    let dist = |t: &SimTruth| {
+        let c = wheel_centroid(t);
+        (c[0] - c0[0]).hypot(c[1] - c0[1])
+    };
+    eprintln!(
+        "ideal {} m (slip {} m/s), slipping {} m (slip {} m/s)",
+        dist(&a),
+        a.max_slip_m_s,
+        dist(&b),
+        b.max_slip_m_s
+    );
+    assert!(b.max_slip_m_s > a.max_slip_m_s);
+    assert!(dist(&b) < 0.95 * dist(&a), "{} vs {}", dist(&b), dist(&a));
+    assert!(dist(&b) > 0.0);
+}
