@@ -12,4 +12,5 @@ pub mod backend;
 pub mod control;
 pub mod kinematics;
 pub mod math;
+pub mod mission;
 pub mod robot;

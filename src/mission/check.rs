@@ -1,0 +1,268 @@
+//! `serpens check MISSION` as a library function: every problem a mission has, before it runs.
+//!
+//! Beyond what loading finds (unknown fields, bad values, unknown controllers or phases,
+//! unreachable phases, mode sets the robot lacks, bad `generate` counts, missing targets),
+//! the check compiles every script in the sandbox (syntax errors with file:line:col), scans
+//! the scripts' tokens for calls of our API with the wrong number of arguments, for imports
+//! the sandbox would refuse, and — in missions marked `hardware: true` — for any use of
+//! `sim_truth`, which exists only in simulation.
+
+use std::path::{Path, PathBuf};
+
+use super::diagnostic::Diagnostic;
+use super::script::{mission_scripts, stdlib_dir, SandboxResolver, ScriptHost, ScriptLimits, API};
+use super::spec::{Mission, Origin, Script};
+
+/// Every diagnostic of the mission at `path`, sorted by file and position. `serpens check`
+/// prints them one a line and exits with 2 if any is an error.
+pub fn check_mission(path: &Path) -> Vec<Diagnostic> {
+    let (mission, mut diags) = match super::compile(path) {
+        Ok(r) => r,
+        Err(e) => return vec![Diagnostic::error(path, 0, 0, e.to_string())],
+    };
+    if let Some(m) = &mission {
+        diags.extend(check_scripts(m));
+    }
+    diags.sort_by(|a, b| {
+        (&a.file, a.line, a.column).cmp(&(&b.file, b.line, b.column))
+    });
+    diags.dedup();
+    diags
+}
+
+/// Does any diagnostic count as an error?
+pub fn has_errors(diags: &[Diagnostic]) -> bool {
+    diags.iter().any(Diagnostic::is_error)
+}
+
+/// The script checks of a loaded mission.
+pub fn check_scripts(m: &Mission) -> Vec<Diagnostic> {
+    let mut out = Vec::new();
+    if let Err(errors) = ScriptHost::new(m, ScriptLimits::default()) {
+        out.extend(errors.iter().map(|e| e.to_diagnostic()));
+    }
+    let mut scripts: Vec<Script> = mission_scripts(m).into_iter().map(|(_, _, s)| s.clone()).collect();
+    let mut files: Vec<PathBuf> = m.script_path.iter().cloned().collect();
+    if let Some(dir) = stdlib_dir(&m.origin.file) {
+        files.extend(m.stdlib.iter().map(|n| dir.join(format!("{n}.rhai"))));
+    }
+    for f in files {
+        if let Ok(text) = std::fs::read_to_string(&f) {
+            scripts.push(Script {
+                source: text,
+                origin: Origin {
+                    file: f,
+                    line: 1,
+                    column: 1,
+                },
+                block_column: None,
+            });
+        }
+    }
+    let defined: Vec<String> = scripts
+        .iter()
+        .flat_map(|s| {
+            let t = tokens(&s.source);
+            t.windows(2)
+                .filter(|w| w[0].text == "fn" && w[1].kind == Kind::Ident)
+                .map(|w| w[1].text.clone())
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let resolver = SandboxResolver::new(&m.origin.file);
+    for s in &scripts {
+        let at = |t: &Token| {
+            let (line, column) = s.file_position(t.line, t.column);
+            (s.origin.file.clone(), line, column)
+        };
+        let toks = tokens(&s.source);
+        for (i, t) in toks.iter().enumerate() {
+            if t.kind == Kind::Ident && t.text == "sim_truth" && m.hardware {
+                let (f, l, c) = at(t);
+                out.push(Diagnostic::error(
+                    f,
+                    l,
+                    c,
+                    "`sim_truth` exists only in simulation; this mission is marked `hardware: true`".into(),
+                ));
+            }
+            if t.kind == Kind::Ident && t.text == "import" {
+                if let Some(p) = toks.get(i + 1).filter(|p| p.kind == Kind::Str) {
+                    if let Err(msg) = resolver.file_for(&p.text) {
+                        let (f, l, c) = at(p);
+                        out.push(Diagnostic::error(f, l, c, msg));
+                    }
+                }
+            }
+            if t.kind != Kind::Ident || defined.contains(&t.text) {
+                continue;
+            }
+            let Some(&(name, arity, _)) = API.iter().find(|(n, _, _)| *n == t.text) else {
+                continue;
+            };
+            let prev = i.checked_sub(1).map(|j| toks[j].text.as_str());
+            if matches!(prev, Some("." | "fn" | "::")) {
+                continue;
+            }
+            if toks.get(i + 1).map(|n| n.text.as_str()) != Some("(") {
+                continue;
+            }
+            if let Some(got) = count_args(&toks[i + 1..]) {
+                if got != arity {
+                    let (f, l, c) = at(t);
+                    out.push(Diagnostic::error(
+                        f,
+                        l,
+                        c,
+                        format!(
+                            "`{name}` takes {arity} argument{}, got {got}",
+                            if arity == 1 { "" } else { "s" }
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    out
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Ident,
+    Str,
+    Punct,
+    Other,
+}
+
+#[derive(Debug, Clone)]
+struct Token {
+    kind: Kind,
+    text: String,
+    line: usize,
+    column: usize,
+}
+
+/// A rough Rhai tokenizer: identifiers, string literals (content only), punctuation; comments
+/// and numbers skipped. Lines and columns are 1-based.
+fn tokens(src: &str) -> Vec<Token> {
+    let chars: Vec<char> = src.chars().collect();
+    let mut out = Vec::new();
+    let (mut i, mut line, mut col) = (0usize, 1usize, 1usize);
+    let advance = |i: &mut usize, line: &mut usize, col: &mut usize, chars: &[char]| {
+        if chars[*i] == '\n' {
+            *line += 1;
+            *col = 1;
+        } else {
+            *col += 1;
+        }
+        *i += 1;
+    };
+    while i < chars.len() {
+        let c = chars[i];
+        let (l0, c0) = (line, col);
+        if c == '/' && chars.get(i + 1) == Some(&'/') {
+            while i < chars.len() && chars[i] != '\n' {
+                advance(&mut i, &mut line, &mut col, &chars);
+            }
+        } else if c == '/' && chars.get(i + 1) == Some(&'*') {
+            while i < chars.len() && !(chars[i] == '*' && chars.get(i + 1) == Some(&'/')) {
+                advance(&mut i, &mut line, &mut col, &chars);
+            }
+            for _ in 0..2 {
+                if i < chars.len() {
+                    advance(&mut i, &mut line, &mut col, &chars);
+                }
+            }
+        } else if c == '"' || c == '`' || c == '\'' {
+            advance(&mut i, &mut line, &mut col, &chars);
+            let mut text = String::new();
+            while i < chars.len() && chars[i] != c {
+                if chars[i] == '\\' && i + 1 < chars.len() {
+                    advance(&mut i, &mut line, &mut col, &chars);
+                }
+                text.push(chars[i]);
+                advance(&mut i, &mut line, &mut col, &chars);
+            }
+            if i < chars.len() {
+                advance(&mut i, &mut line, &mut col, &chars);
+            }
+            out.push(Token { kind: Kind::Str, text, line: l0, column: c0 });
+        } else if c.is_alphabetic() || c == '_' {
+            let mut text = String::new();
+            while i < chars.len() && (chars[i].is_alphanumeric() || chars[i] == '_') {
+                text.push(chars[i]);
+                advance(&mut i, &mut line, &mut col, &chars);
+            }
+            out.push(Token { kind: Kind::Ident, text, line: l0, column: c0 });
+        } else if c.is_ascii_digit() {
+            while i < chars.len() && (chars[i].is_alphanumeric() || chars[i] == '_' || chars[i] == '.') {
+                if chars[i] == '.' && !chars.get(i + 1).is_some_and(|d| d.is_ascii_digit()) {
+                    break;
+                }
+                advance(&mut i, &mut line, &mut col, &chars);
+            }
+            out.push(Token { kind: Kind::Other, text: "0".into(), line: l0, column: c0 });
+        } else if c.is_whitespace() {
+            advance(&mut i, &mut line, &mut col, &chars);
+        } else {
+            let text = if c == ':' && chars.get(i + 1) == Some(&':') {
+                advance(&mut i, &mut line, &mut col, &chars);
+                "::".to_string()
+            } else {
+                c.to_string()
+            };
+            advance(&mut i, &mut line, &mut col, &chars);
+            out.push(Token { kind: Kind::Punct, text, line: l0, column: c0 });
+        }
+    }
+    out
+}
+
+/// Number of arguments of a call whose `(` is `toks[0]`; `None` if unbalanced.
+fn count_args(toks: &[Token]) -> Option<usize> {
+    let mut depth = 0usize;
+    let mut args = 0usize;
+    let mut any = false;
+    for t in toks {
+        if t.kind == Kind::Punct {
+            match t.text.as_str() {
+                "(" | "[" | "{" => {
+                    depth += 1;
+                    if depth == 1 {
+                        continue;
+                    }
+                }
+                ")" | "]" | "}" => {
+                    depth = depth.checked_sub(1)?;
+                    if depth == 0 {
+                        return Some(if any { args + 1 } else { 0 });
+                    }
+                }
+                "," if depth == 1 => {
+                    args += 1;
+                    continue;
+                }
+                _ => {}
+            }
+        }
+        if depth >= 1 {
+            any = true;
+        }
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn arguments_are_counted() {
+        let t = tokens("deg(a, f(b, c), [1, 2])");
+        assert_eq!(count_args(&t[1..]), Some(3));
+        let t = tokens("log()");
+        assert_eq!(count_args(&t[1..]), Some(0));
+        let t = tokens("x // deg(1, 2)\n \"deg(3)\" deg(1.5)");
+        assert_eq!(t.iter().filter(|t| t.text == "deg").count(), 1);
+    }
+}

@@ -1,0 +1,64 @@
+//! Diagnostics: `file:line:col: message`, as `serpens check` prints them.
+
+use std::fmt;
+use std::path::PathBuf;
+
+/// How bad a diagnostic is. Errors make a mission unloadable (`serpens check` exits with 2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Severity {
+    Warning,
+    Error,
+}
+
+/// One finding about a mission, with its position (line and column 1-based, 0 when unknown).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Diagnostic {
+    pub severity: Severity,
+    pub file: PathBuf,
+    pub line: usize,
+    pub column: usize,
+    pub message: String,
+}
+
+impl Diagnostic {
+    /// An error at a position.
+    pub fn error(file: impl Into<PathBuf>, line: usize, column: usize, message: String) -> Self {
+        Diagnostic {
+            severity: Severity::Error,
+            file: file.into(),
+            line,
+            column,
+            message,
+        }
+    }
+
+    /// A warning at a position.
+    pub fn warning(file: impl Into<PathBuf>, line: usize, column: usize, message: String) -> Self {
+        Diagnostic {
+            severity: Severity::Warning,
+            ..Diagnostic::error(file, line, column, message)
+        }
+    }
+
+    /// Is this an error?
+    pub fn is_error(&self) -> bool {
+        self.severity == Severity::Error
+    }
+}
+
+impl fmt::Display for Diagnostic {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let tag = match self.severity {
+            Severity::Warning => "warning: ",
+            Severity::Error => "",
+        };
+        write!(
+            f,
+            "{}:{}:{}: {tag}{}",
+            self.file.display(),
+            self.line,
+            self.column,
+            self.message
+        )
+    }
+}

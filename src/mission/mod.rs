@@ -1,0 +1,93 @@
+//! Missions: what a run does, phase by phase (issue 5).
+//!
+//! A mission is written in YAML (`*.yaml`, [`yaml`]) or built by a Rhai script (`*.rhai`,
+//! [`rhai_front`]); both compile to one validated [`Mission`] (see `docs/missions.md`), so the
+//! runtime cannot tell them apart. The door-passing motion of the paper (Sec. 3, 5, 6) is
+//! three phases: `head_pose` hooks the knob and pulls the door open, `two_point` drives head
+//! and tail (tail first through the door), `shape_fit` pushes the body through.
+//!
+//! - [`spec`]: the validated description — [`Mission`], [`Phase`], [`ControllerSpec`],
+//!   [`ModeSetChoice`], [`Trajectory`], [`Curve`], [`Transition`], [`Next`].
+//! - `raw`, `validate`, `source_map`: the file format, its checks, field positions.
+//! - [`script`]: the sandboxed Rhai engine and the [`ScriptHost`] (conditions, hooks, target
+//!   functions; budget; imports limited to `stdlib/` and the mission folder).
+//! - [`state`]: [`StateView`], the `state` scripts see.
+//! - [`trajectory`]: native target sampling ([`TargetSampler`]).
+//! - [`operator`]: [`OperatorInput`] and scripted operator files.
+//! - [`check`]: `serpens check` as a library function ([`check_mission`]).
+
+pub mod check;
+mod diagnostic;
+pub mod operator;
+pub mod raw;
+pub mod rhai_front;
+pub mod script;
+mod source_map;
+pub mod spec;
+pub mod state;
+pub mod trajectory;
+mod validate;
+pub mod yaml;
+
+use std::path::{Path, PathBuf};
+
+use thiserror::Error;
+
+pub use check::check_mission;
+pub use diagnostic::{Diagnostic, Severity};
+pub use operator::{OperatorInput, OperatorScript};
+pub use script::{ScriptError, ScriptHost, ScriptLimits, Slot};
+pub use spec::*;
+pub use state::StateView;
+pub use trajectory::{EntryState, TargetError, TargetSample, TargetSampler};
+
+/// A mission that cannot be loaded.
+#[derive(Debug, Error)]
+pub enum MissionError {
+    #[error("{path}: cannot read: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: a mission is a `.yaml` or a `.rhai` file")]
+    UnknownKind { path: PathBuf },
+    #[error("{}", join(.0))]
+    Invalid(Vec<Diagnostic>),
+}
+
+fn join(d: &[Diagnostic]) -> String {
+    d.iter()
+        .map(ToString::to_string)
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+impl Mission {
+    /// Reads and validates a mission file (`.yaml`/`.yml` or `.rhai`).
+    pub fn load(path: &Path) -> Result<Mission, MissionError> {
+        let (m, diags) = compile(path)?;
+        m.ok_or(MissionError::Invalid(
+            diags.into_iter().filter(Diagnostic::is_error).collect(),
+        ))
+    }
+}
+
+/// Reads a mission file and runs its front end: the mission if it has no errors, and every
+/// diagnostic found (warnings too).
+pub fn compile(path: &Path) -> Result<(Option<Mission>, Vec<Diagnostic>), MissionError> {
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+    if !matches!(ext, "yaml" | "yml" | "rhai") {
+        return Err(MissionError::UnknownKind {
+            path: path.to_path_buf(),
+        });
+    }
+    let text = std::fs::read_to_string(path).map_err(|source| MissionError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    Ok(if ext == "rhai" {
+        rhai_front::parse_rhai(&text, path)
+    } else {
+        yaml::parse_yaml(&text, path)
+    })
+}

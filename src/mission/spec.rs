@@ -1,0 +1,375 @@
+//! The validated mission description: what the YAML and the Rhai front ends both compile to.
+//!
+//! Everything here is plain data. Paths are already resolved against the mission's folder, angles
+//! are in radians, and every cross reference (transition targets, mode-set names) has been
+//! checked. The runtime reads a [`Mission`] and never the files it came from.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use crate::control::ControlParams;
+use crate::kinematics::mode::{enumerate, spread_set, Mode, ModelPhase};
+use crate::robot::Robot;
+
+/// Where something was written: file, 1-based line and column (0 when unknown).
+///
+/// Provenance is diagnostic metadata only: two origins always compare equal, so a YAML mission
+/// and the Rhai mission that builds the same thing compare equal as [`Mission`]s.
+#[derive(Debug, Clone, Default)]
+pub struct Origin {
+    pub file: PathBuf,
+    pub line: usize,
+    pub column: usize,
+}
+
+impl PartialEq for Origin {
+    fn eq(&self, _other: &Self) -> bool {
+        true
+    }
+}
+
+impl std::fmt::Display for Origin {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}:{}:{}", self.file.display(), self.line, self.column)
+    }
+}
+
+/// A piece of Rhai written inline (a condition, a hook or a target function) and where its first
+/// character sits in the mission file, so that Rhai's position inside it maps onto the file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Script {
+    pub source: String,
+    pub origin: Origin,
+    /// For a YAML block scalar (`|`), the column (1-based) at which every continuation line
+    /// starts; `None` when continuation lines start at column 1 (a `.rhai` file's own text).
+    pub block_column: Option<usize>,
+}
+
+impl Script {
+    /// Maps a position inside the script (1-based line and column, as Rhai reports them) onto
+    /// the mission file.
+    pub fn file_position(&self, line: usize, column: usize) -> (usize, usize) {
+        if line <= 1 {
+            (self.origin.line, self.origin.column + column.saturating_sub(1))
+        } else {
+            let base = self.block_column.unwrap_or(1);
+            (
+                self.origin.line + line - 1,
+                base + column.saturating_sub(1),
+            )
+        }
+    }
+}
+
+/// A frame's pose in the world: position (m) and yaw about the world z axis (rad).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FramePose {
+    pub x_m: f64,
+    pub y_m: f64,
+    pub z_m: f64,
+    pub yaw_rad: f64,
+}
+
+/// Where a named frame comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FrameSpec {
+    /// A frame the world file defines (e.g. `door` in simulation); the runtime supplies it.
+    World { name: String },
+    /// A measured pose (on hardware, where there is no world file).
+    Fixed(FramePose),
+}
+
+/// The controller of a phase, with the targets it needs.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ControllerSpec {
+    /// Phase 1 of the paper: head pose control (model of Eq. 3).
+    HeadPose {
+        modes: ModeSetChoice,
+        head: Trajectory,
+    },
+    /// Phase 2 of the paper: two-point control of head and tail (model of Eq. 7).
+    TwoPoint {
+        modes: ModeSetChoice,
+        head: Trajectory,
+        tail: Trajectory,
+    },
+    /// Phase 3 of the paper: shape fitting to a backbone curve (Eq. 9–11).
+    ShapeFit { curve: Curve, speed_m_s: f64 },
+    /// Interpolate the joints to a posture over a duration.
+    JointPose(JointTarget),
+    /// Keep the posture at phase entry.
+    Hold,
+}
+
+impl ControllerSpec {
+    /// The name used in files: `head_pose`, `two_point`, `shape_fit`, `joint_pose`, `hold`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            ControllerSpec::HeadPose { .. } => "head_pose",
+            ControllerSpec::TwoPoint { .. } => "two_point",
+            ControllerSpec::ShapeFit { .. } => "shape_fit",
+            ControllerSpec::JointPose(_) => "joint_pose",
+            ControllerSpec::Hold => "hold",
+        }
+    }
+
+    /// The kinematic model phase whose modes this controller uses, if any.
+    pub fn model_phase(&self) -> Option<ModelPhase> {
+        match self {
+            ControllerSpec::HeadPose { .. } => Some(ModelPhase::HeadPose),
+            ControllerSpec::TwoPoint { .. } => Some(ModelPhase::TwoPoint),
+            _ => None,
+        }
+    }
+}
+
+/// Which mode candidates a phase selects from (Sec. 4.2).
+#[derive(Debug, Clone, PartialEq)]
+pub enum ModeSetChoice {
+    /// A named set of the robot file (Table 3: `s1`, `s2`).
+    Named(String),
+    /// `k` admissible modes as different from each other as possible ([`spread_set`]).
+    Generate(usize),
+    /// Every admissible mode of the phase ([`enumerate`]).
+    All,
+}
+
+impl ModeSetChoice {
+    /// The candidate modes for `robot` in model phase `phase`. `None` if a named set is missing.
+    pub fn resolve(&self, robot: &Robot, phase: ModelPhase) -> Option<Vec<Mode>> {
+        match self {
+            ModeSetChoice::Named(name) => robot.mode_set(name).map(|(_, m)| m.to_vec()),
+            ModeSetChoice::Generate(k) => Some(spread_set(
+                &enumerate(robot.n, robot.n_h, robot.n_c, phase),
+                *k,
+            )),
+            ModeSetChoice::All => Some(enumerate(robot.n, robot.n_h, robot.n_c, phase)),
+        }
+    }
+}
+
+/// A time law: how the path parameter `s ∈ [0, 1]` grows with time over a duration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TimeLaw {
+    /// `s = τ`: constant rate.
+    Linear,
+    /// `s = 10τ³ − 15τ⁴ + 6τ⁵`: zero velocity and acceleration at both ends.
+    #[default]
+    MinimumJerk,
+}
+
+/// One waypoint: the pose (6 numbers for the head, 3 for the tail) to reach at `t_s`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Waypoint {
+    pub t_s: f64,
+    pub pose: Vec<f64>,
+}
+
+/// An arc about a point, e.g. the door hinge.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArcSpec {
+    /// Centre of the arc in the trajectory's frame (m).
+    pub center_m: [f64; 3],
+    /// Unit rotation axis (right-handed; `[0, 0, 1]` turns counter-clockwise seen from above).
+    pub axis: [f64; 3],
+    /// Radius (m).
+    pub radius_m: f64,
+    /// Start and end angle about the axis (rad), measured from the frame's x axis projected
+    /// into the arc plane (or from the y axis when the axis is the x axis).
+    pub from_rad: f64,
+    pub to_rad: f64,
+    /// Offset along the axis from the centre (m).
+    pub along_axis_m: f64,
+    /// Orientation at the start: `[R, P, Y]` for the head, `[Y]` for the tail (rad).
+    pub orientation_rad: Vec<f64>,
+    /// Whether the orientation turns with the arc.
+    pub turn: bool,
+    pub duration_s: f64,
+    pub law: TimeLaw,
+}
+
+/// One pose component driven by an operator axis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TeleopAxis {
+    /// Index of the pose component (head: x y z R P Y = 0..6; tail: x y Y = 0..3).
+    pub component: usize,
+    /// Operator axis name, e.g. `left_y`.
+    pub axis: String,
+    /// Rate at full deflection (m/s or rad/s); the axis value is in `[-1, 1]`.
+    pub rate: f64,
+}
+
+/// How a target moves.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TrajectoryKind {
+    /// Interpolate waypoints; before the first, start from the pose at phase entry.
+    Waypoints { points: Vec<Waypoint>, law: TimeLaw },
+    Arc(ArcSpec),
+    /// The pose at phase entry.
+    Hold,
+    /// A Rhai expression of `t` (phase time, s) and `state` returning the pose as an array, or
+    /// a map `#{ pose: [..], rate: [..] }`.
+    Rhai(Script),
+    /// Operator teleoperation: the axes give `ẇ_d`, integrated to `w_d` (the paper's `K_p = 0`).
+    Teleop(Vec<TeleopAxis>),
+}
+
+/// A target trajectory in a named frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trajectory {
+    /// Frame name (`world` or a key of [`Mission::frames`]).
+    pub frame: String,
+    pub kind: TrajectoryKind,
+}
+
+/// A curvature profile of a backbone curve (Eq. 9): `κ_y(s)`, `κ_p(s)`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Curve {
+    /// `κ(s) = amplitude·sin(frequency·s + phase) + bias`, in the yaw or pitch plane.
+    Serpenoid {
+        amplitude_per_m: f64,
+        spatial_frequency_rad_m: f64,
+        phase_rad: f64,
+        bias_per_m: f64,
+        pitch: bool,
+    },
+    /// Piecewise-constant curvature, segments laid from `s = start_s_m` towards larger `s`; the
+    /// last segment continues beyond its end, the first before its start.
+    Segments {
+        start_s_m: f64,
+        segments: Vec<CurveSegment>,
+    },
+    /// The body's own shape at phase entry (head at `s = 0`, tail at `s = −2nl`), extended
+    /// beyond both ends by `extend` (straight if `None`).
+    OwnShape { extend: Option<Box<Curve>> },
+}
+
+/// One piece of a piecewise-constant curve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CurveSegment {
+    pub length_m: f64,
+    pub kappa_yaw_per_m: f64,
+    pub kappa_pitch_per_m: f64,
+}
+
+/// The target of a `joint_pose` phase.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointTarget {
+    /// Goal angle of every joint (rad), joint k at index k−1.
+    pub joints_rad: Vec<f64>,
+    pub duration_s: f64,
+    pub law: TimeLaw,
+}
+
+/// Rhai hooks of a phase.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Hooks {
+    pub on_enter: Option<Script>,
+    pub on_tick: Option<Script>,
+    pub on_exit: Option<Script>,
+    pub on_abort: Option<Script>,
+}
+
+/// What triggers a transition.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Trigger {
+    /// A Rhai condition over `state`.
+    When(Script),
+    /// Phase time reached (s).
+    Timeout { after_s: f64 },
+    /// An operator button is down.
+    Button(String),
+}
+
+/// Where a transition goes.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Next {
+    /// Another phase, by index into [`Mission::phases`] (and its name).
+    Phase { index: usize, name: String },
+    /// The mission is over and succeeded.
+    Done,
+    /// The mission is aborted.
+    Abort { reason: String },
+}
+
+/// One transition; a phase tries its transitions in order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Transition {
+    pub trigger: Trigger,
+    pub next: Next,
+    pub origin: Origin,
+}
+
+/// One phase.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Phase {
+    pub name: String,
+    pub controller: ControllerSpec,
+    pub hooks: Hooks,
+    pub transitions: Vec<Transition>,
+    pub origin: Origin,
+}
+
+/// The outcome a `serpens test` run expects.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    Passed,
+    Failed,
+    Aborted,
+}
+
+/// Expectations for `serpens test`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Expect {
+    pub outcome: Outcome,
+    pub max_duration_s: Option<f64>,
+}
+
+/// A validated mission.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mission {
+    pub name: String,
+    /// The mission file (metadata; does not take part in equality).
+    pub origin: Origin,
+    /// Meant for hardware: may not read `sim_truth`.
+    pub hardware: bool,
+    /// Robot description file, resolved against the mission folder.
+    pub robot_path: PathBuf,
+    /// World file (simulation), resolved against the mission folder.
+    pub world_path: Option<PathBuf>,
+    /// Controller parameters: defaults overridden by the mission.
+    pub params: ControlParams,
+    /// Names of the `stdlib/` modules whose functions every script of the mission sees.
+    pub stdlib: Vec<String>,
+    /// The mission-local Rhai script (functions every script of the mission sees).
+    pub script_path: Option<PathBuf>,
+    pub frames: BTreeMap<String, FrameSpec>,
+    pub phases: Vec<Phase>,
+    pub expect: Option<Expect>,
+}
+
+impl Mission {
+    /// Index of the phase called `name`.
+    pub fn phase_index(&self, name: &str) -> Option<usize> {
+        self.phases.iter().position(|p| p.name == name)
+    }
+
+    /// The world poses of every frame a target may name: `world` (identity), the fixed frames,
+    /// and the world-file frames taken from `world_frames` (which the runtime fills from the
+    /// world file). Returns the name of a world frame the runtime did not supply as the error.
+    pub fn resolve_frames(
+        &self,
+        world_frames: &BTreeMap<String, FramePose>,
+    ) -> Result<BTreeMap<String, FramePose>, String> {
+        let mut out = BTreeMap::new();
+        out.insert("world".to_string(), FramePose::default());
+        for (name, spec) in &self.frames {
+            let pose = match spec {
+                FrameSpec::Fixed(p) => *p,
+                FrameSpec::World { name: w } => *world_frames.get(w).ok_or_else(|| w.clone())?,
+            };
+            out.insert(name.clone(), pose);
+        }
+        Ok(out)
+    }
+}

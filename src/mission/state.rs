@@ -1,0 +1,162 @@
+//! The state that conditions, hooks and target functions see, as the Rhai map `state`.
+
+use rhai::{Array, Dynamic, Map};
+
+use super::operator::OperatorInput;
+use crate::backend::{HookState, SimTruth};
+use crate::control::ControlParams;
+
+/// What the runtime knows at one control cycle. Built by the runtime, turned into the Rhai
+/// object map `state` by [`StateView::to_rhai`] (fields as below, numbers as floats).
+#[derive(Debug, Clone, Default)]
+pub struct StateView {
+    /// `t`: mission time (s).
+    pub t_s: f64,
+    /// `phase_t`: time since the present phase was entered (s).
+    pub phase_t_s: f64,
+    /// `phase`: name of the present phase.
+    pub phase: String,
+    /// `head`: estimated head pose `[x, y, z, R, P, Y]` in the world (m, rad).
+    pub head: [f64; 6],
+    /// `tail`: estimated tail pose `[x, y, Y]` in the world (m, rad).
+    pub tail: [f64; 3],
+    /// `joints`: measured joint angles (rad), joint k at index k−1.
+    pub joints_rad: Vec<f64>,
+    /// `mode`: the present wheel mode, e.g. `"LLGGGLGGLLGGLLG"`.
+    pub mode: String,
+    /// `v1`, `v2`, `v3`: the evaluation functions of the selected mode (Eq. 23–30).
+    pub v: [f64; 3],
+    /// `limited`: the input limit (Eq. 22) tripped in the last cycle.
+    pub limited: bool,
+    /// `hook`: `"engaged"`, `"free"` or `"unknown"`.
+    pub hook: HookState,
+    /// `operator`: `#{ buttons: [..], axes: #{..} }`.
+    pub operator: OperatorInput,
+    /// `params`: the controller parameters in force.
+    pub params: ControlParams,
+    /// `sim_truth`: ground truth, in simulation only (`()` on hardware).
+    pub sim_truth: Option<SimTruth>,
+}
+
+fn floats(v: &[f64]) -> Dynamic {
+    Dynamic::from_array(v.iter().map(|x| Dynamic::from_float(*x)).collect())
+}
+
+/// JSON → Rhai value (numbers become floats unless they are integers).
+pub(crate) fn json_to_dynamic(v: &serde_json::Value) -> Dynamic {
+    match v {
+        serde_json::Value::Null => Dynamic::UNIT,
+        serde_json::Value::Bool(b) => Dynamic::from_bool(*b),
+        serde_json::Value::Number(n) => match n.as_i64() {
+            Some(i) => Dynamic::from_int(i),
+            None => Dynamic::from_float(n.as_f64().unwrap_or(f64::NAN)),
+        },
+        serde_json::Value::String(s) => Dynamic::from(s.clone()),
+        serde_json::Value::Array(a) => {
+            Dynamic::from_array(a.iter().map(json_to_dynamic).collect::<Array>())
+        }
+        serde_json::Value::Object(o) => {
+            let mut m = Map::new();
+            for (k, v) in o {
+                m.insert(k.as_str().into(), json_to_dynamic(v));
+            }
+            Dynamic::from_map(m)
+        }
+    }
+}
+
+/// Rhai value → JSON; `Err` names the type that has no JSON form (functions, custom types).
+pub(crate) fn dynamic_to_json(v: &Dynamic) -> Result<serde_json::Value, String> {
+    use serde_json::Value;
+    if v.is_unit() {
+        return Ok(Value::Null);
+    }
+    if let Ok(b) = v.as_bool() {
+        return Ok(Value::Bool(b));
+    }
+    if let Ok(i) = v.as_int() {
+        return Ok(Value::from(i));
+    }
+    if let Ok(f) = v.as_float() {
+        return serde_json::Number::from_f64(f)
+            .map(Value::Number)
+            .ok_or_else(|| format!("number {f} is not finite"));
+    }
+    if v.is_string() {
+        return Ok(Value::String(v.clone().into_string().unwrap_or_default()));
+    }
+    if v.is_array() {
+        let a = v.clone().into_array().unwrap_or_default();
+        return a.iter().map(dynamic_to_json).collect::<Result<_, _>>().map(Value::Array);
+    }
+    if v.is_map() {
+        let mut out = serde_json::Map::new();
+        if let Some(m) = v.read_lock::<Map>() {
+            for (k, x) in m.iter() {
+                out.insert(k.to_string(), dynamic_to_json(x)?);
+            }
+        }
+        return Ok(Value::Object(out));
+    }
+    Err(format!("a value of type `{}`", v.type_name()))
+}
+
+impl StateView {
+    /// The Rhai object map `state`.
+    pub fn to_rhai(&self) -> Dynamic {
+        let mut m = Map::new();
+        let mut put = |k: &str, v: Dynamic| {
+            m.insert(k.into(), v);
+        };
+        put("t", Dynamic::from_float(self.t_s));
+        put("phase_t", Dynamic::from_float(self.phase_t_s));
+        put("phase", Dynamic::from(self.phase.clone()));
+        put("head", floats(&self.head));
+        put("tail", floats(&self.tail));
+        put("joints", floats(&self.joints_rad));
+        put("mode", Dynamic::from(self.mode.clone()));
+        put("v1", Dynamic::from_float(self.v[0]));
+        put("v2", Dynamic::from_float(self.v[1]));
+        put("v3", Dynamic::from_float(self.v[2]));
+        put("limited", Dynamic::from_bool(self.limited));
+        let hook = match self.hook {
+            HookState::Engaged => "engaged",
+            HookState::Free => "free",
+            HookState::Unknown => "unknown",
+        };
+        put("hook", Dynamic::from(hook.to_string()));
+        let mut op = Map::new();
+        op.insert(
+            "buttons".into(),
+            Dynamic::from_array(
+                self.operator
+                    .buttons
+                    .iter()
+                    .map(|b| Dynamic::from(b.clone()))
+                    .collect(),
+            ),
+        );
+        let mut axes = Map::new();
+        for (k, v) in &self.operator.axes {
+            axes.insert(k.as_str().into(), Dynamic::from_float(*v));
+        }
+        op.insert("axes".into(), Dynamic::from_map(axes));
+        put("operator", Dynamic::from_map(op));
+        put(
+            "params",
+            serde_json::to_value(&self.params)
+                .map(|v| json_to_dynamic(&v))
+                .unwrap_or(Dynamic::UNIT),
+        );
+        put(
+            "sim_truth",
+            match &self.sim_truth {
+                Some(s) => serde_json::to_value(s)
+                    .map(|v| json_to_dynamic(&v))
+                    .unwrap_or(Dynamic::UNIT),
+                None => Dynamic::UNIT,
+            },
+        );
+        Dynamic::from_map(m)
+    }
+}

@@ -1,0 +1,551 @@
+//! Native target sampling: what the controller should track at a given phase time.
+//!
+//! The runtime makes a [`TargetSampler`] at phase entry ([`TargetSampler::new`], with the
+//! [`EntryState`]) and calls [`TargetSampler::sample`] once per control cycle. Poses and rates
+//! come out in WORLD coordinates: a trajectory written in a frame (`frame: door`) is
+//! interpolated in that frame and transformed by the frame's pose (x, y, z, yaw).
+//!
+//! Angles are interpolated as plain numbers (no wrapping): write yaw waypoints continuously.
+//! Rates are exact derivatives of the sampled positions, except for arcs about a tilted axis
+//! (orientation rate by central difference) and Rhai target functions that return no rate
+//! (forward difference over [`RHAI_RATE_STEP_S`]).
+
+use std::collections::BTreeMap;
+
+use thiserror::Error;
+
+use super::script::{ScriptError, ScriptHost, Slot};
+use super::spec::*;
+use super::state::StateView;
+use crate::math::{euler_zyx, rot_zyx, wrap_angle, DMat3, DVec3};
+
+/// Time step of the forward difference that gives a Rhai target's rate when it returns none (s).
+pub const RHAI_RATE_STEP_S: f64 = 1e-3;
+
+/// The minimum-jerk law `s(τ) = 10τ³ − 15τ⁴ + 6τ⁵` and `ds/dτ`, τ clamped to `[0, 1]`.
+pub fn min_jerk(tau: f64) -> (f64, f64) {
+    let t = tau.clamp(0.0, 1.0);
+    let s = t * t * t * (10.0 - 15.0 * t + 6.0 * t * t);
+    let ds = 30.0 * t * t * (1.0 - t) * (1.0 - t);
+    (s, ds)
+}
+
+/// `s(τ)` and `ds/dτ` of a time law, τ clamped to `[0, 1]` (rate 0 outside).
+pub fn time_law(law: TimeLaw, tau: f64) -> (f64, f64) {
+    match law {
+        TimeLaw::Linear if tau <= 0.0 => (0.0, 0.0),
+        TimeLaw::Linear if tau >= 1.0 => (1.0, 0.0),
+        TimeLaw::Linear => (tau, 1.0),
+        TimeLaw::MinimumJerk => min_jerk(tau),
+    }
+}
+
+/// The robot at phase entry, in the world.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct EntryState {
+    /// Head pose `[x, y, z, R, P, Y]` (m, rad).
+    pub head: [f64; 6],
+    /// Tail pose `[x, y, Y]` (m, rad).
+    pub tail: [f64; 3],
+    /// Joint angles (rad).
+    pub joints_rad: Vec<f64>,
+    /// `l`, the link length (m), for `own_shape` curves.
+    pub link_length_m: f64,
+}
+
+/// The targets at one instant, in world coordinates.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TargetSample {
+    /// Head pose and its rate (m, rad; m/s, rad/s).
+    pub head: Option<([f64; 6], [f64; 6])>,
+    /// Tail pose `[x, y, Y]` and its rate.
+    pub tail: Option<([f64; 3], [f64; 3])>,
+    /// Joint goals (rad) of `joint_pose` and `hold`.
+    pub joints: Option<Vec<f64>>,
+    /// Head position `s_h` on the backbone curve of `shape_fit` (m, Sec. 4.1).
+    pub curve_s_m: Option<f64>,
+}
+
+/// Why a target could not be sampled.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum TargetError {
+    #[error(transparent)]
+    Script(#[from] ScriptError),
+    #[error("phase `{phase}`: frame `{frame}` has no pose (is it in the world file?)")]
+    Frame { phase: String, frame: String },
+    #[error("phase `{phase}`: {message}")]
+    Invalid { phase: String, message: String },
+}
+
+/// Head pose from a frame into the world.
+pub fn head_to_world(f: &FramePose, p: &[f64; 6]) -> [f64; 6] {
+    let (s, c) = f.yaw_rad.sin_cos();
+    [
+        f.x_m + c * p[0] - s * p[1],
+        f.y_m + s * p[0] + c * p[1],
+        f.z_m + p[2],
+        p[3],
+        p[4],
+        p[5] + f.yaw_rad,
+    ]
+}
+
+/// Head pose from the world into a frame (inverse of [`head_to_world`]).
+pub fn head_from_world(f: &FramePose, p: &[f64; 6]) -> [f64; 6] {
+    let (s, c) = f.yaw_rad.sin_cos();
+    let (dx, dy) = (p[0] - f.x_m, p[1] - f.y_m);
+    [
+        c * dx + s * dy,
+        -s * dx + c * dy,
+        p[2] - f.z_m,
+        p[3],
+        p[4],
+        p[5] - f.yaw_rad,
+    ]
+}
+
+/// Head pose rate from a frame into the world (Euler rates are unchanged by a yaw offset).
+pub fn head_rate_to_world(f: &FramePose, r: &[f64; 6]) -> [f64; 6] {
+    let (s, c) = f.yaw_rad.sin_cos();
+    [c * r[0] - s * r[1], s * r[0] + c * r[1], r[2], r[3], r[4], r[5]]
+}
+
+fn tail6(p: &[f64; 3]) -> [f64; 6] {
+    [p[0], p[1], 0.0, 0.0, 0.0, p[2]]
+}
+
+fn tail3(p: &[f64; 6]) -> [f64; 3] {
+    [p[0], p[1], p[5]]
+}
+
+struct Teleop {
+    pose: Vec<f64>,
+    rate: Vec<f64>,
+    last_t_s: f64,
+}
+
+/// Samples one phase's targets; made at phase entry.
+pub struct TargetSampler {
+    phase_index: usize,
+    phase_name: String,
+    controller: ControllerSpec,
+    entry: EntryState,
+    teleop: [Option<Teleop>; 2],
+}
+
+impl std::fmt::Debug for TargetSampler {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("TargetSampler")
+            .field("phase", &self.phase_name)
+            .finish()
+    }
+}
+
+impl TargetSampler {
+    /// A sampler for phase `index` of `mission`, entered in `entry`.
+    pub fn new(mission: &Mission, index: usize, entry: EntryState) -> Option<TargetSampler> {
+        let p = mission.phases.get(index)?;
+        Some(TargetSampler {
+            phase_index: index,
+            phase_name: p.name.clone(),
+            controller: p.controller.clone(),
+            entry,
+            teleop: [None, None],
+        })
+    }
+
+    /// The targets at phase time `t_phase_s` (s), in world coordinates. `frames` are the
+    /// world poses of the named frames ([`Mission::resolve_frames`]).
+    pub fn sample(
+        &mut self,
+        t_phase_s: f64,
+        state: &StateView,
+        frames: &BTreeMap<String, FramePose>,
+        host: &mut ScriptHost,
+    ) -> Result<TargetSample, TargetError> {
+        let mut out = TargetSample::default();
+        match self.controller.clone() {
+            ControllerSpec::HeadPose { head, .. } => {
+                out.head = Some(self.pose(0, &head, t_phase_s, state, frames, host)?);
+            }
+            ControllerSpec::TwoPoint { head, tail, .. } => {
+                out.head = Some(self.pose(0, &head, t_phase_s, state, frames, host)?);
+                let (p, r) = self.pose(1, &tail, t_phase_s, state, frames, host)?;
+                out.tail = Some((tail3(&p), tail3(&r)));
+            }
+            ControllerSpec::ShapeFit { speed_m_s, .. } => {
+                out.curve_s_m = Some(speed_m_s * t_phase_s.max(0.0));
+            }
+            ControllerSpec::JointPose(j) => {
+                if j.joints_rad.len() != self.entry.joints_rad.len() {
+                    return Err(TargetError::Invalid {
+                        phase: self.phase_name.clone(),
+                        message: format!(
+                            "joint_pose has {} joints, the robot reports {}",
+                            j.joints_rad.len(),
+                            self.entry.joints_rad.len()
+                        ),
+                    });
+                }
+                let (s, _) = time_law(j.law, t_phase_s / j.duration_s);
+                out.joints = Some(
+                    self.entry
+                        .joints_rad
+                        .iter()
+                        .zip(&j.joints_rad)
+                        .map(|(a, b)| a + (b - a) * s)
+                        .collect(),
+                );
+            }
+            ControllerSpec::Hold => out.joints = Some(self.entry.joints_rad.clone()),
+        }
+        Ok(out)
+    }
+
+    /// Curvatures `(κ_y, κ_p)` (1/m) of the phase's backbone curve at `s_m` (Eq. 9); zero for
+    /// phases without a curve.
+    pub fn curvature(&self, s_m: f64) -> (f64, f64) {
+        match &self.controller {
+            ControllerSpec::ShapeFit { curve, .. } => curvature(curve, s_m, &self.entry),
+            _ => (0.0, 0.0),
+        }
+    }
+
+    /// Samples target `which` (0 head, 1 tail) as a 6-vector in the world (tail: x, y, ·, Y).
+    fn pose(
+        &mut self,
+        which: usize,
+        traj: &Trajectory,
+        t: f64,
+        state: &StateView,
+        frames: &BTreeMap<String, FramePose>,
+        host: &mut ScriptHost,
+    ) -> Result<([f64; 6], [f64; 6]), TargetError> {
+        let frame = frames.get(&traj.frame).ok_or_else(|| TargetError::Frame {
+            phase: self.phase_name.clone(),
+            frame: traj.frame.clone(),
+        })?;
+        let dim = if which == 0 { 6 } else { 3 };
+        let entry_world = if which == 0 {
+            self.entry.head
+        } else {
+            tail6(&self.entry.tail)
+        };
+        let entry = head_from_world(frame, &entry_world);
+        let entry_v: Vec<f64> = if dim == 6 {
+            entry.to_vec()
+        } else {
+            tail3(&entry).to_vec()
+        };
+        let (p, r): (Vec<f64>, Vec<f64>) = match &traj.kind {
+            TrajectoryKind::Hold => (entry_v, vec![0.0; dim]),
+            TrajectoryKind::Waypoints { points, law } => waypoints(&entry_v, points, *law, t),
+            TrajectoryKind::Arc(a) => arc(a, t, dim),
+            TrajectoryKind::Rhai(_) => {
+                let slot = if which == 0 { Slot::Head } else { Slot::Tail };
+                let (p, r) = host.target(self.phase_index, slot, t, state, dim)?;
+                match r {
+                    Some(r) => (p, r),
+                    None => {
+                        let (q, _) =
+                            host.target(self.phase_index, slot, t + RHAI_RATE_STEP_S, state, dim)?;
+                        let r = p
+                            .iter()
+                            .zip(&q)
+                            .map(|(a, b)| (b - a) / RHAI_RATE_STEP_S)
+                            .collect();
+                        (p, r)
+                    }
+                }
+            }
+            TrajectoryKind::Teleop(axes) => {
+                let tel = self.teleop[which].get_or_insert_with(|| Teleop {
+                    pose: entry_v.clone(),
+                    rate: vec![0.0; dim],
+                    last_t_s: 0.0,
+                });
+                let dt = (t - tel.last_t_s).max(0.0);
+                for (x, v) in tel.pose.iter_mut().zip(&tel.rate) {
+                    *x += v * dt;
+                }
+                tel.last_t_s = t;
+                let mut rate = vec![0.0; dim];
+                for a in axes {
+                    if let Some(slot) = rate.get_mut(a.component) {
+                        *slot += a.rate * state.operator.axis(&a.axis);
+                    }
+                }
+                tel.rate = rate.clone();
+                (tel.pose.clone(), rate)
+            }
+        };
+        let (p6, r6) = if dim == 6 {
+            (to6(&p), to6(&r))
+        } else {
+            (
+                [p[0], p[1], 0.0, 0.0, 0.0, p[2]],
+                [r[0], r[1], 0.0, 0.0, 0.0, r[2]],
+            )
+        };
+        Ok((head_to_world(frame, &p6), head_rate_to_world(frame, &r6)))
+    }
+}
+
+fn to6(v: &[f64]) -> [f64; 6] {
+    let mut o = [0.0; 6];
+    for (a, b) in o.iter_mut().zip(v) {
+        *a = *b;
+    }
+    o
+}
+
+/// Waypoint interpolation; before the first waypoint (if it is after 0 s) from `entry`.
+pub fn waypoints(entry: &[f64], points: &[Waypoint], law: TimeLaw, t: f64) -> (Vec<f64>, Vec<f64>) {
+    let dim = entry.len();
+    let mut knots: Vec<(f64, &[f64])> = Vec::with_capacity(points.len() + 1);
+    if points.first().is_none_or(|p| p.t_s > 0.0) {
+        knots.push((0.0, entry));
+    }
+    knots.extend(points.iter().map(|p| (p.t_s, p.pose.as_slice())));
+    let zero = vec![0.0; dim];
+    let Some(&(t_first, p_first)) = knots.first() else {
+        return (entry.to_vec(), zero);
+    };
+    if t <= t_first || knots.len() == 1 {
+        let p = if t <= t_first { p_first } else { knots[knots.len() - 1].1 };
+        return (p.to_vec(), zero);
+    }
+    for w in knots.windows(2) {
+        let ((t0, p0), (t1, p1)) = (w[0], w[1]);
+        if t <= t1 {
+            let span = t1 - t0;
+            let (s, ds) = time_law(law, (t - t0) / span);
+            let pose = p0.iter().zip(p1).map(|(a, b)| a + (b - a) * s).collect();
+            let rate = p0.iter().zip(p1).map(|(a, b)| (b - a) * ds / span).collect();
+            return (pose, rate);
+        }
+    }
+    (knots[knots.len() - 1].1.to_vec(), zero)
+}
+
+fn v3(a: [f64; 3]) -> DVec3 {
+    DVec3::new(a[0], a[1], a[2])
+}
+
+/// The arc's in-plane basis: `e1` (angle 0) and `e2 = axis × e1`.
+fn arc_basis(axis: DVec3) -> (DVec3, DVec3) {
+    let reference = if axis.x.abs() > 0.9 { DVec3::Y } else { DVec3::X };
+    let e1 = (reference - axis * reference.dot(axis)).normalize();
+    (e1, axis.cross(e1))
+}
+
+/// An arc about a point: position on the circle and orientation turned with it.
+pub fn arc(a: &ArcSpec, t: f64, dim: usize) -> (Vec<f64>, Vec<f64>) {
+    let (s, ds) = time_law(a.law, t / a.duration_s);
+    let sweep = a.to_rad - a.from_rad;
+    let theta = a.from_rad + sweep * s;
+    let theta_dot = sweep * ds / a.duration_s;
+    let axis = v3(a.axis);
+    let (e1, e2) = arc_basis(axis);
+    let (sn, cs) = theta.sin_cos();
+    let pos = v3(a.center_m) + axis * a.along_axis_m + (e1 * cs + e2 * sn) * a.radius_m;
+    let vel = (e2 * cs - e1 * sn) * (a.radius_m * theta_dot);
+    let turned = if a.turn { theta - a.from_rad } else { 0.0 };
+    if dim == 3 {
+        let sign = if a.turn { axis.z.signum() } else { 0.0 };
+        let yaw0 = a.orientation_rad.first().copied().unwrap_or(0.0);
+        return (
+            vec![pos.x, pos.y, yaw0 + sign * turned],
+            vec![vel.x, vel.y, sign * theta_dot],
+        );
+    }
+    let o = |k: usize| a.orientation_rad.get(k).copied().unwrap_or(0.0);
+    let (r0, p0, y0) = (o(0), o(1), o(2));
+    let vertical = axis.x.abs() < 1e-12 && axis.y.abs() < 1e-12;
+    let (rpy, rpy_rate) = if !a.turn {
+        ([r0, p0, y0], [0.0; 3])
+    } else if vertical {
+        let sign = axis.z.signum();
+        ([r0, p0, y0 + sign * turned], [0.0, 0.0, sign * theta_dot])
+    } else {
+        let start = rot_zyx(r0, p0, y0);
+        let at = |angle: f64| {
+            let (r, p, y) = euler_zyx(&(DMat3::from_axis_angle(axis, angle) * start));
+            [r, p, y]
+        };
+        let now = at(turned);
+        let h = 1e-6;
+        let (before, after) = (at(turned - theta_dot * h), at(turned + theta_dot * h));
+        let mut rate = [0.0; 3];
+        for k in 0..3 {
+            rate[k] = wrap_angle(after[k] - before[k]) / (2.0 * h);
+        }
+        (now, rate)
+    };
+    (
+        vec![pos.x, pos.y, pos.z, rpy[0], rpy[1], rpy[2]],
+        vec![vel.x, vel.y, vel.z, rpy_rate[0], rpy_rate[1], rpy_rate[2]],
+    )
+}
+
+/// Curvatures `(κ_y, κ_p)` of a curve at `s` (1/m).
+pub fn curvature(curve: &Curve, s: f64, entry: &EntryState) -> (f64, f64) {
+    match curve {
+        Curve::Serpenoid {
+            amplitude_per_m,
+            spatial_frequency_rad_m,
+            phase_rad,
+            bias_per_m,
+            pitch,
+        } => {
+            let k = amplitude_per_m * (spatial_frequency_rad_m * s + phase_rad).sin() + bias_per_m;
+            if *pitch {
+                (0.0, k)
+            } else {
+                (k, 0.0)
+            }
+        }
+        Curve::Segments {
+            start_s_m,
+            segments,
+        } => {
+            let mut at = *start_s_m;
+            for seg in segments {
+                at += seg.length_m;
+                if s < at {
+                    return (seg.kappa_yaw_per_m, seg.kappa_pitch_per_m);
+                }
+            }
+            segments
+                .last()
+                .map(|g| (g.kappa_yaw_per_m, g.kappa_pitch_per_m))
+                .unwrap_or((0.0, 0.0))
+        }
+        Curve::OwnShape { extend } => {
+            let l = entry.link_length_m;
+            let joints = entry.joints_rad.len();
+            let body_m = (joints + 1) as f64 * l;
+            if l <= 0.0 || s > 0.0 || s < -body_m {
+                return extend
+                    .as_deref()
+                    .map(|c| curvature(c, s, entry))
+                    .unwrap_or((0.0, 0.0));
+            }
+            // Joint i (1-based) sits at s_i = −i·l and bends the interval [s_i − l, s_i + l]
+            // with constant κ = −ψ_i / (2l) (Eq. 10); odd joints yaw, even joints pitch.
+            let kappa = |odd: bool| {
+                let i = (-s / l).round() as i64;
+                let candidates = [i - 1, i, i + 1];
+                candidates
+                    .iter()
+                    .filter(|&&k| k >= 1 && (k as usize) <= joints && (k % 2 == 1) == odd)
+                    .find(|&&k| (s + k as f64 * l).abs() <= l + 1e-12)
+                    .map(|&k| -entry.joints_rad[k as usize - 1] / (2.0 * l))
+                    .unwrap_or(0.0)
+            };
+            (kappa(true), kappa(false))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fd_check(f: impl Fn(f64) -> (Vec<f64>, Vec<f64>), t_end: f64) {
+        let h = 1e-6;
+        let mut t = 0.013;
+        while t < t_end {
+            let (_, r) = f(t);
+            let (a, _) = f(t - h);
+            let (b, _) = f(t + h);
+            for k in 0..r.len() {
+                let fd = (b[k] - a[k]) / (2.0 * h);
+                assert!((fd - r[k]).abs() < 1e-5, "t={t} k={k}: rate {} vs fd {fd}", r[k]);
+            }
+            t += 0.137;
+        }
+    }
+
+    #[test]
+    fn min_jerk_ends_at_rest() {
+        assert_eq!(min_jerk(0.0), (0.0, 0.0));
+        assert_eq!(min_jerk(1.0), (1.0, 0.0));
+        assert!((min_jerk(0.5).0 - 0.5).abs() < 1e-12);
+        assert!((min_jerk(0.5).1 - 1.875).abs() < 1e-12);
+    }
+
+    #[test]
+    fn waypoint_rates_match_finite_differences() {
+        let entry = vec![0.0, 0.0, 0.1];
+        let pts = vec![
+            Waypoint { t_s: 1.0, pose: vec![0.2, 0.0, 0.5] },
+            Waypoint { t_s: 3.0, pose: vec![0.2, 0.4, -0.5] },
+        ];
+        for law in [TimeLaw::Linear, TimeLaw::MinimumJerk] {
+            fd_check(|t| waypoints(&entry, &pts, law, t), 3.5);
+        }
+        let (p, r) = waypoints(&entry, &pts, TimeLaw::MinimumJerk, 1.0);
+        assert!((p[0] - 0.2).abs() < 1e-12 && r.iter().all(|v| v.abs() < 1e-12));
+        let (p, r) = waypoints(&entry, &pts, TimeLaw::MinimumJerk, 0.0);
+        assert_eq!(p, entry);
+        assert!(r.iter().all(|v| *v == 0.0));
+        let (p, _) = waypoints(&entry, &pts, TimeLaw::Linear, 10.0);
+        assert_eq!(p, vec![0.2, 0.4, -0.5]);
+    }
+
+    #[test]
+    fn arc_rates_match_finite_differences_and_stay_on_circle() {
+        let mut a = ArcSpec {
+            center_m: [1.0, 0.5, 0.2],
+            axis: [0.0, 0.0, 1.0],
+            radius_m: 0.4,
+            from_rad: 0.3,
+            to_rad: -1.2,
+            along_axis_m: 0.05,
+            orientation_rad: vec![0.1, -0.2, 0.4],
+            turn: true,
+            duration_s: 2.0,
+            law: TimeLaw::MinimumJerk,
+        };
+        fd_check(|t| arc(&a, t, 6), 2.0);
+        fd_check(|t| arc(&a, t, 3), 2.0);
+        let (p, _) = arc(&a, 1.3, 6);
+        let d = ((p[0] - 1.0).powi(2) + (p[1] - 0.5).powi(2)).sqrt();
+        assert!((d - 0.4).abs() < 1e-12 && (p[2] - 0.25).abs() < 1e-12);
+        let (_, r_end) = arc(&a, 2.0, 6);
+        assert!(r_end.iter().all(|v| v.abs() < 1e-9));
+        let n = (0.2f64 * 0.2 + 0.3 * 0.3 + 1.0).sqrt();
+        a.axis = [0.2 / n, 0.3 / n, 1.0 / n];
+        a.law = TimeLaw::Linear;
+        fd_check(|t| arc(&a, t, 6), 1.9);
+    }
+
+    #[test]
+    fn frames_round_trip() {
+        let f = FramePose { x_m: 1.0, y_m: -2.0, z_m: 0.1, yaw_rad: 0.7 };
+        let p = [0.3, 0.4, 0.2, 0.1, 0.2, 0.3];
+        let back = head_from_world(&f, &head_to_world(&f, &p));
+        for k in 0..6 {
+            assert!((back[k] - p[k]).abs() < 1e-12);
+        }
+        let w = head_to_world(&f, &[1.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        assert!((w[0] - (1.0 + 0.7f64.cos())).abs() < 1e-12 && (w[5] - 0.7).abs() < 1e-12);
+    }
+
+    #[test]
+    fn own_shape_reproduces_joint_angles() {
+        let l = 0.1;
+        let joints: Vec<f64> = (1..=9).map(|k| 0.05 * k as f64 - 0.2).collect();
+        let entry = EntryState { joints_rad: joints.clone(), link_length_m: l, ..Default::default() };
+        let curve = Curve::OwnShape { extend: None };
+        for (k, q) in joints.iter().enumerate() {
+            let i = (k + 1) as f64;
+            // ψ_i = −∫ κ over [s_i − l, s_i + l] (Eq. 10), midpoint rule on each half.
+            let (a, b) = (curvature(&curve, -i * l - 0.5 * l, &entry), curvature(&curve, -i * l + 0.5 * l, &entry));
+            let (ka, kb) = if (k + 1) % 2 == 1 { (a.0, b.0) } else { (a.1, b.1) };
+            assert!((-(ka + kb) * l - q).abs() < 1e-12, "joint {}", k + 1);
+        }
+        assert_eq!(curvature(&curve, 0.5, &entry), (0.0, 0.0));
+    }
+}

@@ -1,0 +1,87 @@
+//! The YAML front end: `*.yaml` missions (`docs/missions.md`).
+//!
+//! yaml_serde parses into [`MissionFile`] with unknown fields rejected (its errors carry
+//! line and column); [`SourceMap`] places every field for the semantic checks and for inline
+//! Rhai, and [`super::validate`] produces the [`Mission`].
+
+use std::path::Path;
+
+use super::diagnostic::Diagnostic;
+use super::raw::MissionFile;
+use super::source_map::SourceMap;
+use super::spec::Mission;
+use super::validate::validate;
+use crate::robot::strip_location;
+
+/// Parses and validates a YAML mission held in `text`; `path` is the file it came from (paths
+/// in the mission are relative to its folder). Returns the mission if there are no errors,
+/// and every diagnostic.
+pub fn parse_yaml(text: &str, path: &Path) -> (Option<Mission>, Vec<Diagnostic>) {
+    let file: MissionFile = match serde_yaml::from_str(text) {
+        Ok(f) => f,
+        Err(e) => {
+            let (line, column) = e
+                .location()
+                .map(|l| (l.line(), l.column()))
+                .unwrap_or((0, 0));
+            return (
+                None,
+                vec![Diagnostic::error(
+                    path,
+                    line,
+                    column,
+                    strip_location(&e.to_string()),
+                )],
+            );
+        }
+    };
+    let map = SourceMap::new(path, text);
+    validate(&file, &map)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn robot_line() -> String {
+        format!(
+            "robot: {}/missions/robots/paper_snake15.yaml\n",
+            env!("CARGO_MANIFEST_DIR")
+        )
+    }
+
+    #[test]
+    fn unknown_field_has_its_line() {
+        let text = format!(
+            "name: m\n{}phases:\n  - name: a\n    controller: hold\n    colour: red\n",
+            robot_line()
+        );
+        let (m, d) = parse_yaml(&text, Path::new("m.yaml"));
+        assert!(m.is_none());
+        assert_eq!(d.len(), 1);
+        assert_eq!((d[0].line, d[0].column), (5, 5), "{}", d[0]);
+        assert!(d[0].message.contains("colour"), "{}", d[0]);
+    }
+
+    #[test]
+    fn unknown_controller_is_rejected() {
+        let text = format!(
+            "name: m\n{}phases:\n  - name: a\n    controller: hed_pose\n",
+            robot_line()
+        );
+        let (_, d) = parse_yaml(&text, Path::new("m.yaml"));
+        assert_eq!(d[0].line, 4, "{}", d[0]);
+        assert!(d[0].message.contains("hed_pose"), "{}", d[0]);
+    }
+
+    #[test]
+    fn two_point_needs_head_and_tail() {
+        let text = format!(
+            "name: m\n{}phases:\n  - name: a\n    controller: two_point\n    modes: s2\n    targets:\n      head: {{ hold: true }}\n",
+            robot_line()
+        );
+        let (m, d) = parse_yaml(&text, Path::new("m.yaml"));
+        assert!(m.is_none());
+        assert!(d.iter().any(|x| x.message.contains("`tail`") && x.line == 6), "{d:?}");
+    }
+}
