@@ -13,6 +13,7 @@ pub mod control;
 pub mod inspect;
 pub mod kinematics;
 pub mod math;
+pub mod mission;
 pub mod perf;
 pub mod robot;
 pub mod telemetry;
