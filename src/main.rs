@@ -28,6 +28,69 @@ enum Command {
     Model(ModelArgs),
     /// Time the control core on the paper robot (run with --release).
     Bench(BenchArgs),
+    /// Validate a mission without moving anything.
+    Check(CheckArgs),
+    /// Run a mission (on the simulator by default).
+    Run(RunArgs),
+    /// Run every mission under the paths on the simulator against its expectations.
+    Test(TestArgs),
+    /// Rebuild report.html from a telemetry file.
+    Report(ReportArgs),
+}
+
+#[derive(clap::Args)]
+struct CheckArgs {
+    /// Mission file (.yaml or .rhai).
+    mission: PathBuf,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum BackendChoice {
+    Sim,
+    Dynamixel,
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
+    /// Mission file (.yaml or .rhai).
+    mission: PathBuf,
+    /// Where the mission runs.
+    #[arg(long, value_enum, default_value = "sim")]
+    backend: BackendChoice,
+    /// Replace the mission's world file (simulation).
+    #[arg(long)]
+    world: Option<PathBuf>,
+    /// Output folder for telemetry.jsonl and report.html.
+    #[arg(long, default_value = "out")]
+    out: PathBuf,
+    /// Write the summary as JSON to this file.
+    #[arg(long)]
+    summary_json: Option<PathBuf>,
+    /// Pace the simulation in real time.
+    #[arg(long)]
+    realtime: bool,
+    /// Scripted operator input (YAML or CSV).
+    #[arg(long)]
+    operator: Option<PathBuf>,
+    /// Stop after this much mission time (s).
+    #[arg(long, default_value_t = 600.0)]
+    time_limit_s: f64,
+}
+
+#[derive(clap::Args)]
+struct TestArgs {
+    /// Mission files or folders (searched for .yaml and .rhai missions).
+    #[arg(default_value = "missions")]
+    paths: Vec<PathBuf>,
+}
+
+#[derive(clap::Args)]
+struct ReportArgs {
+    /// Telemetry file (telemetry.jsonl).
+    telemetry: PathBuf,
+    /// Output file; default: report.html next to the telemetry.
+    #[arg(long)]
+    out: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -187,6 +250,121 @@ fn bench(args: &BenchArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+fn check(args: &CheckArgs) -> Result<(), Failure> {
+    let diags = serpens::mission::check_mission(&args.mission);
+    for d in &diags {
+        eprintln!("{d}");
+    }
+    if serpens::mission::check::has_errors(&diags) {
+        return Err(Failure {
+            code: 2,
+            message: format!("{}: the mission has errors", args.mission.display()),
+        });
+    }
+    println!("{}: ok", args.mission.display());
+    Ok(())
+}
+
+fn print_summary(s: &serpens::telemetry::Summary) {
+    println!("outcome: {} ({})", s.outcome, s.reason);
+    println!("duration: {:.1} s", s.duration_s);
+    for p in &s.phases {
+        println!(
+            "  phase {:<16} {:>7.1} s … {:>7.1} s  {}",
+            p.name, p.start_s, p.end_s, p.exit
+        );
+    }
+    println!(
+        "mode switches: {}   input-limit trips: {}",
+        s.mode_switches, s.limit_trips
+    );
+    println!("min V2: {:.4e}   min V3: {:.4e}", s.min_v2, s.min_v3);
+    println!(
+        "largest joint angle: {:.1} % of its limit",
+        100.0 * s.max_joint_ratio
+    );
+    println!("collisions: {}", s.collisions);
+    if let Some(d) = s.door_max_angle_rad {
+        println!("largest door angle: {:.1}°", d.to_degrees());
+    }
+    if let Some(e) = s.max_estimate_error_m {
+        println!("largest head estimate error: {e:.3} m");
+    }
+}
+
+fn run(args: &RunArgs) -> Result<(), Failure> {
+    use serpens::mission::launch::{run_in_sim, LaunchError, SimRun};
+    if args.backend == BackendChoice::Dynamixel {
+        return Err(bad_input("--backend dynamixel: the bus backend is not wired to `serpens run` yet (see docs/dynamixel.md)"));
+    }
+    let opts = SimRun {
+        world: args.world.clone(),
+        out_dir: Some(args.out.clone()),
+        realtime: args.realtime,
+        operator: args.operator.clone(),
+        sim: None,
+        time_limit_s: Some(args.time_limit_s),
+    };
+    let mut progress = |p: &serpens::mission::runtime::Progress| match p {
+        serpens::mission::runtime::Progress::PhaseEntered { name, t_s } => {
+            println!("[{t_s:>7.1} s] phase {name}")
+        }
+        serpens::mission::runtime::Progress::Event { t_s, message } => {
+            println!("[{t_s:>7.1} s] {message}")
+        }
+    };
+    let (_, summary) = run_in_sim(&args.mission, &opts, &mut progress).map_err(|e| match e {
+        LaunchError::Runtime(r) => Failure {
+            code: 1,
+            message: r.to_string(),
+        },
+        other => bad_input(other),
+    })?;
+    print_summary(&summary);
+    println!("telemetry: {}", args.out.join("telemetry.jsonl").display());
+    println!("report: {}", args.out.join("report.html").display());
+    if let Some(path) = &args.summary_json {
+        let text = serde_json::to_string_pretty(&summary).map_err(|e| Failure {
+            code: 1,
+            message: e.to_string(),
+        })?;
+        std::fs::write(path, text).map_err(|e| bad_input(format!("{}: {e}", path.display())))?;
+    }
+    if summary.outcome == "passed" {
+        Ok(())
+    } else {
+        Err(Failure {
+            code: 1,
+            message: format!("mission {}: {}", summary.outcome, summary.reason),
+        })
+    }
+}
+
+fn test(args: &TestArgs) -> Result<(), Failure> {
+    let report = serpens::mission::testing::run_paths(&args.paths).map_err(bad_input)?;
+    for line in &report.lines {
+        println!("{line}");
+    }
+    println!("{} passed, {} failed", report.passed, report.failed);
+    if report.failed > 0 {
+        return Err(Failure {
+            code: 1,
+            message: format!("{} mission(s) failed", report.failed),
+        });
+    }
+    Ok(())
+}
+
+fn report(args: &ReportArgs) -> Result<(), Failure> {
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| args.telemetry.with_file_name("report.html"));
+    serpens::telemetry::report::write_report(&args.telemetry, &out).map_err(bad_input)?;
+    println!("report: {}", out.display());
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
@@ -203,6 +381,10 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Model(a) => model(a),
         Command::Bench(a) => bench(a),
+        Command::Check(a) => check(a),
+        Command::Run(a) => run(a),
+        Command::Test(a) => test(a),
+        Command::Report(a) => report(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

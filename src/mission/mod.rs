@@ -18,13 +18,16 @@
 
 pub mod check;
 mod diagnostic;
+pub mod launch;
 pub mod operator;
 pub mod raw;
 pub mod rhai_front;
+pub mod runtime;
 pub mod script;
 mod source_map;
 pub mod spec;
 pub mod state;
+pub mod testing;
 pub mod trajectory;
 mod validate;
 pub mod yaml;

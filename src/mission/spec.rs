@@ -50,13 +50,13 @@ impl Script {
     /// the mission file.
     pub fn file_position(&self, line: usize, column: usize) -> (usize, usize) {
         if line <= 1 {
-            (self.origin.line, self.origin.column + column.saturating_sub(1))
+            (
+                self.origin.line,
+                self.origin.column + column.saturating_sub(1),
+            )
         } else {
             let base = self.block_column.unwrap_or(1);
-            (
-                self.origin.line + line - 1,
-                base + column.saturating_sub(1),
-            )
+            (self.origin.line + line - 1, base + column.saturating_sub(1))
         }
     }
 }
@@ -203,7 +203,10 @@ pub struct TeleopAxis {
 #[derive(Debug, Clone, PartialEq)]
 pub enum TrajectoryKind {
     /// Interpolate waypoints; before the first, start from the pose at phase entry.
-    Waypoints { points: Vec<Waypoint>, law: TimeLaw },
+    Waypoints {
+        points: Vec<Waypoint>,
+        law: TimeLaw,
+    },
     Arc(ArcSpec),
     /// The pose at phase entry.
     Hold,

@@ -82,6 +82,10 @@ mod tests {
         );
         let (m, d) = parse_yaml(&text, Path::new("m.yaml"));
         assert!(m.is_none());
-        assert!(d.iter().any(|x| x.message.contains("`tail`") && x.line == 6), "{d:?}");
+        assert!(
+            d.iter()
+                .any(|x| x.message.contains("`tail`") && x.line == 6),
+            "{d:?}"
+        );
     }
 }

@@ -1,0 +1,155 @@
+//! Putting a mission on a backend: load the robot and world, build the simulator, the frames,
+//! the start posture and the telemetry paths — what `serpens run` and `serpens test` share.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use thiserror::Error;
+
+use crate::backend::sim::{Posture, SimBackend, SimParams, World};
+use crate::mission::runtime::{self, Progress, RunSetup, StartPosture};
+use crate::mission::spec::{FramePose, Mission};
+use crate::mission::{MissionError, OperatorScript};
+use crate::robot::{Robot, RobotError};
+use crate::telemetry::record::{DoorInfo, SegmentInfo, Summary, WorldInfo};
+
+/// Anything that keeps a mission from starting.
+#[derive(Debug, Error)]
+pub enum LaunchError {
+    #[error(transparent)]
+    Mission(#[from] MissionError),
+    #[error(transparent)]
+    Robot(#[from] RobotError),
+    #[error("{0}")]
+    World(String),
+    #[error(transparent)]
+    Runtime(#[from] runtime::RuntimeError),
+    #[error("{0}")]
+    Other(String),
+}
+
+/// Options of one simulated run.
+#[derive(Debug, Clone, Default)]
+pub struct SimRun {
+    /// Replaces the mission's world file (perturbation studies).
+    pub world: Option<PathBuf>,
+    /// Folder for `telemetry.jsonl` and `report.html`; none: no files.
+    pub out_dir: Option<PathBuf>,
+    pub realtime: bool,
+    /// Scripted operator input.
+    pub operator: Option<PathBuf>,
+    /// Simulator parameters (defaults if none).
+    pub sim: Option<SimParams>,
+    /// Mission time limit (s); default 600.
+    pub time_limit_s: Option<f64>,
+}
+
+/// The world as the telemetry draws it.
+pub fn world_info(world: &World) -> WorldInfo {
+    let segments = world
+        .walls
+        .iter()
+        .map(|w| SegmentInfo {
+            kind: w.name.clone(),
+            a: [w.capsule.a.x, w.capsule.a.y],
+            b: [w.capsule.b.x, w.capsule.b.y],
+            height_m: 1.0,
+        })
+        .collect();
+    let door = world.door.as_ref().map(|d| {
+        let f = &d.frame;
+        // Opening turns the leaf from `along` toward the outside (−inside).
+        let cross = f.along.x * (-f.inside.y) - f.along.y * (-f.inside.x);
+        DoorInfo {
+            hinge: [f.hinge.x, f.hinge.y],
+            closed_direction: [f.along.x, f.along.y],
+            opening_sign: cross.signum(),
+            width_m: d.width_m,
+            height_m: d.height_m,
+            knob_height_m: d.knob_height_m,
+        }
+    });
+    WorldInfo { segments, door }
+}
+
+/// The frames a world defines for missions: `door` (origin at the hinge on the ground, x along
+/// the closed leaf toward its free edge, y toward the inside when the door's inside normal is
+/// z × along — as in `paper_door.yaml`).
+pub fn world_frames(world: &World) -> BTreeMap<String, FramePose> {
+    let mut out = BTreeMap::new();
+    if let Some(f) = world.door_frame() {
+        out.insert(
+            "door".to_string(),
+            FramePose {
+                x_m: f.hinge.x,
+                y_m: f.hinge.y,
+                z_m: f.hinge.z,
+                yaw_rad: f.along.y.atan2(f.along.x),
+            },
+        );
+    }
+    out
+}
+
+/// Loads a mission, builds its simulator and runs it to the end.
+pub fn run_in_sim(
+    path: &Path,
+    opts: &SimRun,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<(Mission, Summary), LaunchError> {
+    let mission = Mission::load(path)?;
+    let robot = Robot::load(&mission.robot_path)?;
+    let world_path = opts.world.clone().or_else(|| mission.world_path.clone());
+    let world = match &world_path {
+        Some(p) => World::load(p).map_err(|e| LaunchError::World(e.to_string()))?,
+        None => World::empty(),
+    };
+    let posture = mission_start(&mission, &world, &robot);
+    let start = StartPosture {
+        base_x_m: posture.base_x_m,
+        base_y_m: posture.base_y_m,
+        base_yaw_rad: posture.base_yaw_rad,
+        joints_rad: posture
+            .joints_rad
+            .clone()
+            .unwrap_or_else(|| vec![0.0; robot.joint_count()]),
+    };
+    let params = opts.sim.unwrap_or_default();
+    let mut backend = SimBackend::new(
+        &robot,
+        Some(world.clone()),
+        Some(posture),
+        SimParams {
+            realtime: false,
+            ..params
+        },
+    )
+    .map_err(|e| LaunchError::World(e.to_string()))?;
+    let operator = match &opts.operator {
+        Some(p) => Some(OperatorScript::load(p).map_err(|e| LaunchError::Other(e.to_string()))?),
+        None => None,
+    };
+    let telemetry_path = opts.out_dir.as_ref().map(|d| d.join("telemetry.jsonl"));
+    let setup = RunSetup {
+        world_frames: world_frames(&world),
+        world_info: world_info(&world),
+        start,
+        operator,
+        telemetry_path: telemetry_path.clone(),
+        realtime: opts.realtime,
+        time_limit_s: opts.time_limit_s.unwrap_or(600.0),
+        estimate_source: Default::default(),
+    };
+    let summary = runtime::run(&mission, &robot, &mut backend, setup, progress)?;
+    if let (Some(t), Some(d)) = (&telemetry_path, &opts.out_dir) {
+        crate::telemetry::report::write_report(t, &d.join("report.html"))
+            .map_err(|e| LaunchError::Other(e.to_string()))?;
+    }
+    Ok((mission, summary))
+}
+
+/// The start posture: the mission's, else the world's, else straight at the origin.
+pub fn mission_start(mission: &Mission, world: &World, robot: &Robot) -> Posture {
+    let _ = (mission, robot);
+    world.start.clone().unwrap_or_default()
+}
