@@ -23,9 +23,7 @@ pub fn check_mission(path: &Path) -> Vec<Diagnostic> {
     if let Some(m) = &mission {
         diags.extend(check_scripts(m));
     }
-    diags.sort_by(|a, b| {
-        (&a.file, a.line, a.column).cmp(&(&b.file, b.line, b.column))
-    });
+    diags.sort_by(|a, b| (&a.file, a.line, a.column).cmp(&(&b.file, b.line, b.column)));
     diags.dedup();
     diags
 }
@@ -41,7 +39,10 @@ pub fn check_scripts(m: &Mission) -> Vec<Diagnostic> {
     if let Err(errors) = ScriptHost::new(m, ScriptLimits::default()) {
         out.extend(errors.iter().map(|e| e.to_diagnostic()));
     }
-    let mut scripts: Vec<Script> = mission_scripts(m).into_iter().map(|(_, _, s)| s.clone()).collect();
+    let mut scripts: Vec<Script> = mission_scripts(m)
+        .into_iter()
+        .map(|(_, _, s)| s.clone())
+        .collect();
     let mut files: Vec<PathBuf> = m.script_path.iter().cloned().collect();
     if let Some(dir) = stdlib_dir(&m.origin.file) {
         files.extend(m.stdlib.iter().map(|n| dir.join(format!("{n}.rhai"))));
@@ -186,22 +187,39 @@ fn tokens(src: &str) -> Vec<Token> {
             if i < chars.len() {
                 advance(&mut i, &mut line, &mut col, &chars);
             }
-            out.push(Token { kind: Kind::Str, text, line: l0, column: c0 });
+            out.push(Token {
+                kind: Kind::Str,
+                text,
+                line: l0,
+                column: c0,
+            });
         } else if c.is_alphabetic() || c == '_' {
             let mut text = String::new();
             while i < chars.len() && (chars[i].is_alphanumeric() || chars[i] == '_') {
                 text.push(chars[i]);
                 advance(&mut i, &mut line, &mut col, &chars);
             }
-            out.push(Token { kind: Kind::Ident, text, line: l0, column: c0 });
+            out.push(Token {
+                kind: Kind::Ident,
+                text,
+                line: l0,
+                column: c0,
+            });
         } else if c.is_ascii_digit() {
-            while i < chars.len() && (chars[i].is_alphanumeric() || chars[i] == '_' || chars[i] == '.') {
+            while i < chars.len()
+                && (chars[i].is_alphanumeric() || chars[i] == '_' || chars[i] == '.')
+            {
                 if chars[i] == '.' && !chars.get(i + 1).is_some_and(|d| d.is_ascii_digit()) {
                     break;
                 }
                 advance(&mut i, &mut line, &mut col, &chars);
             }
-            out.push(Token { kind: Kind::Other, text: "0".into(), line: l0, column: c0 });
+            out.push(Token {
+                kind: Kind::Other,
+                text: "0".into(),
+                line: l0,
+                column: c0,
+            });
         } else if c.is_whitespace() {
             advance(&mut i, &mut line, &mut col, &chars);
         } else {
@@ -212,7 +230,12 @@ fn tokens(src: &str) -> Vec<Token> {
                 c.to_string()
             };
             advance(&mut i, &mut line, &mut col, &chars);
-            out.push(Token { kind: Kind::Punct, text, line: l0, column: c0 });
+            out.push(Token {
+                kind: Kind::Punct,
+                text,
+                line: l0,
+                column: c0,
+            });
         }
     }
     out

@@ -254,7 +254,7 @@ pub struct OwnShapeRaw {
     pub extend: Option<Box<CurveRaw>>,
 }
 
-/// A transition: exactly one of `when`, `timeout_s`, `button`; then `goto` (a phase, `done` or
+/// A transition: exactly one of `when`, `timeout_s`, `button`; then `next` (a phase, `done` or
 /// `abort`) and, for `abort`, a `reason`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -265,7 +265,7 @@ pub struct TransitionRaw {
     pub timeout_s: Option<f64>,
     #[serde(default)]
     pub button: Option<String>,
-    pub goto: String,
+    pub next: String,
     #[serde(default)]
     pub reason: Option<String>,
 }

@@ -13,7 +13,7 @@
 //! m.frame("door", #{ world: "door" });       // or #{ x_m: .., y_m: .., z_m: .., yaw: .. }
 //! m.phase(#{ name: "circle", controller: "head_pose", modes: "s1",
 //!            targets: #{ head: #{ rhai: "circle(t)" } },
-//!            transitions: [#{ timeout_s: 10.0, goto: "done" }] });
+//!            transitions: [#{ timeout_s: 10.0, next: "done" }] });
 //! m.expect(#{ outcome: "passed", max_duration_s: 20.0 });
 //! ```
 //!
@@ -181,7 +181,9 @@ fn register(engine: &mut rhai::Engine, slot: Arc<Mutex<Vec<MissionBuilder>>>) {
                 .get("name")
                 .and_then(|n| n.clone().into_string().ok())
                 .unwrap_or_default();
-            if let Some(p) = b.take::<PhaseRaw>(&ctx, &format!("phase `{name}`"), &Dynamic::from_map(m)) {
+            if let Some(p) =
+                b.take::<PhaseRaw>(&ctx, &format!("phase `{name}`"), &Dynamic::from_map(m))
+            {
                 b.with(|s| {
                     let i = s.phases.len();
                     s.positions.insert(format!("phases[{i}]"), at);
@@ -291,7 +293,15 @@ pub fn parse_rhai(text: &str, path: &Path) -> (Option<Mission>, Vec<Diagnostic>)
         );
     };
     let Ok(state) = builder.0.lock() else {
-        return (None, vec![Diagnostic::error(path, 0, 0, "internal: builder lock".into())]);
+        return (
+            None,
+            vec![Diagnostic::error(
+                path,
+                0,
+                0,
+                "internal: builder lock".into(),
+            )],
+        );
     };
     let mut diags: Vec<Diagnostic> = state
         .errors

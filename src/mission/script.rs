@@ -196,7 +196,9 @@ impl SandboxResolver {
                 }
             }
         }
-        Err(format!("import `{path}`: no such module in stdlib/ or the mission folder"))
+        Err(format!(
+            "import `{path}`: no such module in stdlib/ or the mission folder"
+        ))
     }
 }
 
@@ -210,15 +212,15 @@ impl ModuleResolver for SandboxResolver {
     ) -> Result<rhai::Shared<rhai::Module>, Box<EvalAltResult>> {
         let file = self
             .file_for(path)
-            .map_err(|m| EvalAltResult::ErrorModuleNotFound(m, pos))?;
+            .map_err(|m| EvalAltResult::ErrorRuntime(Dynamic::from(m), pos))?;
         if let Some(m) = self.cache.lock().ok().and_then(|c| c.get(&file).cloned()) {
             return Ok(m);
         }
         let text = std::fs::read_to_string(&file)
             .map_err(|e| EvalAltResult::ErrorModuleNotFound(format!("{path}: {e}"), pos))?;
-        let mut ast = engine.compile(&text).map_err(|e| {
-            EvalAltResult::ErrorInModule(path.to_string(), Box::new(e.into()), pos)
-        })?;
+        let mut ast = engine
+            .compile(&text)
+            .map_err(|e| EvalAltResult::ErrorInModule(path.to_string(), Box::new(e.into()), pos))?;
         ast.set_source(file.display().to_string());
         let m: rhai::Shared<rhai::Module> =
             rhai::Module::eval_ast_as_new(Scope::new(), &ast, engine)?.into();
@@ -232,7 +234,11 @@ impl ModuleResolver for SandboxResolver {
 /// The functions of our API with their arity, for documentation and for `serpens check`.
 pub const API: &[(&str, usize, &str)] = &[
     ("deg", 1, "degrees → radians"),
-    ("min_jerk", 1, "minimum-jerk time law s(τ), τ clamped to [0, 1]"),
+    (
+        "min_jerk",
+        1,
+        "minimum-jerk time law s(τ), τ clamped to [0, 1]",
+    ),
     ("min_jerk_rate", 1, "ds/dτ of the minimum-jerk law"),
     ("lerp", 3, "lerp(a, b, s) = a + (b − a)·s"),
     ("clamp", 3, "clamp(x, lo, hi)"),
@@ -282,7 +288,9 @@ fn sandbox_engine(
     e.register_fn("deg", |x: f64| x.to_radians());
     e.register_fn("deg", |x: i64| (x as f64).to_radians());
     e.register_fn("min_jerk", |tau: f64| super::trajectory::min_jerk(tau).0);
-    e.register_fn("min_jerk_rate", |tau: f64| super::trajectory::min_jerk(tau).1);
+    e.register_fn("min_jerk_rate", |tau: f64| {
+        super::trajectory::min_jerk(tau).1
+    });
     e.register_fn("lerp", |a: f64, b: f64, s: f64| a + (b - a) * s);
     e.register_fn("clamp", |x: f64, lo: f64, hi: f64| x.max(lo).min(hi));
     e.register_fn("wrap_angle", crate::math::wrap_angle);
@@ -426,7 +434,10 @@ pub(crate) fn runtime_error(script: &Script, e: &EvalAltResult) -> ScriptError {
         inner = next;
     }
     let message = {
-        let m = strip_rhai_position(&inner.to_string());
+        let m = match inner {
+            EvalAltResult::ErrorRuntime(d, _) if d.is_string() => d.to_string(),
+            _ => strip_rhai_position(&inner.to_string()),
+        };
         if context.is_empty() {
             m
         } else {
@@ -455,7 +466,11 @@ pub(crate) fn runtime_error(script: &Script, e: &EvalAltResult) -> ScriptError {
             column,
             message: format!(
                 "{} {}",
-                if context.is_empty() { "script".to_string() } else { format!("function `{}`", context.join(" → ")) },
+                if context.is_empty() {
+                    "script".to_string()
+                } else {
+                    format!("function `{}`", context.join(" → "))
+                },
                 token.clone().into_string().unwrap_or_default()
             ),
         },
@@ -546,7 +561,11 @@ impl ScriptHost {
                 }),
             }
         }
-        let scope = base_scope(Dynamic::from_map(Map::new()), 0.0, Dynamic::from_map(Map::new()));
+        let scope = base_scope(
+            Dynamic::from_map(Map::new()),
+            0.0,
+            Dynamic::from_map(Map::new()),
+        );
         let mut scripts = HashMap::new();
         for (i, slot, s) in mission_scripts(mission) {
             match engine.compile_with_scope(&scope, &s.source) {
@@ -568,7 +587,11 @@ impl ScriptHost {
         Ok(ScriptHost {
             engine,
             scripts,
-            transitions: mission.phases.iter().map(|p| p.transitions.clone()).collect(),
+            transitions: mission
+                .phases
+                .iter()
+                .map(|p| p.transitions.clone())
+                .collect(),
             mem: Dynamic::from_map(Map::new()),
             log,
             budget,
@@ -582,7 +605,10 @@ impl ScriptHost {
 
     /// Log lines the scripts wrote with `log(..)` since the last call (drained).
     pub fn take_log(&mut self) -> Vec<String> {
-        self.log.lock().map(|mut l| std::mem::take(&mut *l)).unwrap_or_default()
+        self.log
+            .lock()
+            .map(|mut l| std::mem::take(&mut *l))
+            .unwrap_or_default()
     }
 
     /// The persistent `mem` map.
@@ -603,7 +629,9 @@ impl ScriptHost {
         };
         let mut scope = base_scope(state.to_rhai(), t_s, self.mem.clone());
         self.budget.used_call.store(0, Ordering::Relaxed);
-        let result = self.engine.eval_ast_with_scope::<Dynamic>(&mut scope, &c.ast);
+        let result = self
+            .engine
+            .eval_ast_with_scope::<Dynamic>(&mut scope, &c.ast);
         let used = self.budget.used_call.swap(0, Ordering::Relaxed);
         self.budget.used_tick.fetch_add(used, Ordering::Relaxed);
         if let Some(m) = scope.get_value::<Dynamic>("mem") {
@@ -683,14 +711,17 @@ impl ScriptHost {
             message,
         };
         let vector = |d: &Dynamic, what: &str| -> Result<Vec<f64>, ScriptError> {
-            let a = d
-                .clone()
-                .into_array()
-                .map_err(|ty| bad(format!("target {what} must be an array of {dim} numbers, got `{ty}`")))?;
+            let a = d.clone().into_array().map_err(|ty| {
+                bad(format!(
+                    "target {what} must be an array of {dim} numbers, got `{ty}`"
+                ))
+            })?;
             let out: Option<Vec<f64>> = a.iter().map(num).collect();
             match out {
                 Some(v) if v.len() == dim && v.iter().all(|x| x.is_finite()) => Ok(v),
-                _ => Err(bad(format!("target {what} must be an array of {dim} finite numbers"))),
+                _ => Err(bad(format!(
+                    "target {what} must be an array of {dim} finite numbers"
+                ))),
             }
         };
         if v.is_map() {
@@ -710,7 +741,11 @@ impl ScriptHost {
 /// Compiles one piece of Rhai in the sandbox (for `serpens check` and tests).
 pub fn check_syntax(script: &Script, mission: &Path) -> Result<(), ScriptError> {
     let engine = sandbox_engine(&ScriptLimits::default(), mission, Arc::default(), None);
-    let scope = base_scope(Dynamic::from_map(Map::new()), 0.0, Dynamic::from_map(Map::new()));
+    let scope = base_scope(
+        Dynamic::from_map(Map::new()),
+        0.0,
+        Dynamic::from_map(Map::new()),
+    );
     engine
         .compile_with_scope(&scope, &script.source)
         .map(|_| ())
@@ -728,4 +763,3 @@ pub(crate) fn engine_for_front(mission: &Path, log: Arc<Mutex<Vec<String>>>) -> 
     });
     sandbox_engine(&l, mission, log, Some(budget))
 }
-

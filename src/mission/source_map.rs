@@ -353,8 +353,8 @@ phases:
     x + 2
   transitions:
     - when: \"state.t > 1\"
-      goto: b
-    - { timeout_s: 3, goto: done }
+      next: b
+    - { timeout_s: 3, next: done }
 - name: b
   controller: hold
 ";
@@ -365,8 +365,8 @@ phases:
         assert_eq!(m.position("name"), (1, 1));
         assert_eq!(m.position("phases[0]"), (3, 1));
         assert_eq!(m.position("phases[0].controller"), (4, 3));
-        assert_eq!(m.position("phases[0].transitions[0].goto"), (10, 7));
-        assert_eq!(m.position("phases[0].transitions[1].goto"), (11, 24));
+        assert_eq!(m.position("phases[0].transitions[0].next"), (10, 7));
+        assert_eq!(m.position("phases[0].transitions[1].next"), (11, 23));
         assert_eq!(m.position("phases[1].name"), (12, 3));
         assert_eq!(m.position("phases[1].targets.head"), (12, 1));
     }

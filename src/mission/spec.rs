@@ -36,7 +36,8 @@ impl std::fmt::Display for Origin {
 
 /// A piece of Rhai written inline (a condition, a hook or a target function) and where its first
 /// character sits in the mission file, so that Rhai's position inside it maps onto the file.
-#[derive(Debug, Clone, PartialEq)]
+/// Two scripts are equal when their text is (positions are metadata, see [`Origin`]).
+#[derive(Debug, Clone)]
 pub struct Script {
     pub source: String,
     pub origin: Origin,
@@ -45,18 +46,24 @@ pub struct Script {
     pub block_column: Option<usize>,
 }
 
+impl PartialEq for Script {
+    fn eq(&self, other: &Self) -> bool {
+        self.source == other.source
+    }
+}
+
 impl Script {
     /// Maps a position inside the script (1-based line and column, as Rhai reports them) onto
     /// the mission file.
     pub fn file_position(&self, line: usize, column: usize) -> (usize, usize) {
         if line <= 1 {
-            (self.origin.line, self.origin.column + column.saturating_sub(1))
+            (
+                self.origin.line,
+                self.origin.column + column.saturating_sub(1),
+            )
         } else {
             let base = self.block_column.unwrap_or(1);
-            (
-                self.origin.line + line - 1,
-                base + column.saturating_sub(1),
-            )
+            (self.origin.line + line - 1, base + column.saturating_sub(1))
         }
     }
 }
@@ -203,7 +210,10 @@ pub struct TeleopAxis {
 #[derive(Debug, Clone, PartialEq)]
 pub enum TrajectoryKind {
     /// Interpolate waypoints; before the first, start from the pose at phase entry.
-    Waypoints { points: Vec<Waypoint>, law: TimeLaw },
+    Waypoints {
+        points: Vec<Waypoint>,
+        law: TimeLaw,
+    },
     Arc(ArcSpec),
     /// The pose at phase entry.
     Hold,

@@ -87,7 +87,11 @@ pub(crate) fn dynamic_to_json(v: &Dynamic) -> Result<serde_json::Value, String> 
     }
     if v.is_array() {
         let a = v.clone().into_array().unwrap_or_default();
-        return a.iter().map(dynamic_to_json).collect::<Result<_, _>>().map(Value::Array);
+        return a
+            .iter()
+            .map(dynamic_to_json)
+            .collect::<Result<_, _>>()
+            .map(Value::Array);
     }
     if v.is_map() {
         let mut out = serde_json::Map::new();

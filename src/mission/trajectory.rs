@@ -107,7 +107,14 @@ pub fn head_from_world(f: &FramePose, p: &[f64; 6]) -> [f64; 6] {
 /// Head pose rate from a frame into the world (Euler rates are unchanged by a yaw offset).
 pub fn head_rate_to_world(f: &FramePose, r: &[f64; 6]) -> [f64; 6] {
     let (s, c) = f.yaw_rad.sin_cos();
-    [c * r[0] - s * r[1], s * r[0] + c * r[1], r[2], r[3], r[4], r[5]]
+    [
+        c * r[0] - s * r[1],
+        s * r[0] + c * r[1],
+        r[2],
+        r[3],
+        r[4],
+        r[5],
+    ]
 }
 
 fn tail6(p: &[f64; 3]) -> [f64; 6] {
@@ -312,7 +319,11 @@ pub fn waypoints(entry: &[f64], points: &[Waypoint], law: TimeLaw, t: f64) -> (V
         return (entry.to_vec(), zero);
     };
     if t <= t_first || knots.len() == 1 {
-        let p = if t <= t_first { p_first } else { knots[knots.len() - 1].1 };
+        let p = if t <= t_first {
+            p_first
+        } else {
+            knots[knots.len() - 1].1
+        };
         return (p.to_vec(), zero);
     }
     for w in knots.windows(2) {
@@ -321,7 +332,11 @@ pub fn waypoints(entry: &[f64], points: &[Waypoint], law: TimeLaw, t: f64) -> (V
             let span = t1 - t0;
             let (s, ds) = time_law(law, (t - t0) / span);
             let pose = p0.iter().zip(p1).map(|(a, b)| a + (b - a) * s).collect();
-            let rate = p0.iter().zip(p1).map(|(a, b)| (b - a) * ds / span).collect();
+            let rate = p0
+                .iter()
+                .zip(p1)
+                .map(|(a, b)| (b - a) * ds / span)
+                .collect();
             return (pose, rate);
         }
     }
@@ -334,7 +349,11 @@ fn v3(a: [f64; 3]) -> DVec3 {
 
 /// The arc's in-plane basis: `e1` (angle 0) and `e2 = axis × e1`.
 fn arc_basis(axis: DVec3) -> (DVec3, DVec3) {
-    let reference = if axis.x.abs() > 0.9 { DVec3::Y } else { DVec3::X };
+    let reference = if axis.x.abs() > 0.9 {
+        DVec3::Y
+    } else {
+        DVec3::X
+    };
     let e1 = (reference - axis * reference.dot(axis)).normalize();
     (e1, axis.cross(e1))
 }
@@ -461,7 +480,11 @@ mod tests {
             let (b, _) = f(t + h);
             for k in 0..r.len() {
                 let fd = (b[k] - a[k]) / (2.0 * h);
-                assert!((fd - r[k]).abs() < 1e-5, "t={t} k={k}: rate {} vs fd {fd}", r[k]);
+                assert!(
+                    (fd - r[k]).abs() < 1e-5,
+                    "t={t} k={k}: rate {} vs fd {fd}",
+                    r[k]
+                );
             }
             t += 0.137;
         }
@@ -479,8 +502,14 @@ mod tests {
     fn waypoint_rates_match_finite_differences() {
         let entry = vec![0.0, 0.0, 0.1];
         let pts = vec![
-            Waypoint { t_s: 1.0, pose: vec![0.2, 0.0, 0.5] },
-            Waypoint { t_s: 3.0, pose: vec![0.2, 0.4, -0.5] },
+            Waypoint {
+                t_s: 1.0,
+                pose: vec![0.2, 0.0, 0.5],
+            },
+            Waypoint {
+                t_s: 3.0,
+                pose: vec![0.2, 0.4, -0.5],
+            },
         ];
         for law in [TimeLaw::Linear, TimeLaw::MinimumJerk] {
             fd_check(|t| waypoints(&entry, &pts, law, t), 3.5);
@@ -523,7 +552,12 @@ mod tests {
 
     #[test]
     fn frames_round_trip() {
-        let f = FramePose { x_m: 1.0, y_m: -2.0, z_m: 0.1, yaw_rad: 0.7 };
+        let f = FramePose {
+            x_m: 1.0,
+            y_m: -2.0,
+            z_m: 0.1,
+            yaw_rad: 0.7,
+        };
         let p = [0.3, 0.4, 0.2, 0.1, 0.2, 0.3];
         let back = head_from_world(&f, &head_to_world(&f, &p));
         for k in 0..6 {
@@ -537,13 +571,24 @@ mod tests {
     fn own_shape_reproduces_joint_angles() {
         let l = 0.1;
         let joints: Vec<f64> = (1..=9).map(|k| 0.05 * k as f64 - 0.2).collect();
-        let entry = EntryState { joints_rad: joints.clone(), link_length_m: l, ..Default::default() };
+        let entry = EntryState {
+            joints_rad: joints.clone(),
+            link_length_m: l,
+            ..Default::default()
+        };
         let curve = Curve::OwnShape { extend: None };
         for (k, q) in joints.iter().enumerate() {
             let i = (k + 1) as f64;
             // ψ_i = −∫ κ over [s_i − l, s_i + l] (Eq. 10), midpoint rule on each half.
-            let (a, b) = (curvature(&curve, -i * l - 0.5 * l, &entry), curvature(&curve, -i * l + 0.5 * l, &entry));
-            let (ka, kb) = if (k + 1) % 2 == 1 { (a.0, b.0) } else { (a.1, b.1) };
+            let (a, b) = (
+                curvature(&curve, -i * l - 0.5 * l, &entry),
+                curvature(&curve, -i * l + 0.5 * l, &entry),
+            );
+            let (ka, kb) = if (k + 1) % 2 == 1 {
+                (a.0, b.0)
+            } else {
+                (a.1, b.1)
+            };
             assert!((-(ka + kb) * l - q).abs() < 1e-12, "joint {}", k + 1);
         }
         assert_eq!(curvature(&curve, 0.5, &entry), (0.0, 0.0));

@@ -18,7 +18,7 @@ use crate::robot::Robot;
 pub(crate) trait Locator {
     /// The mission file.
     fn file(&self) -> &Path;
-    /// Line and column of a field path such as `phases[1].transitions[0].goto`; the nearest
+    /// Line and column of a field path such as `phases[1].transitions[0].next`; the nearest
     /// located ancestor when the path itself is not located; `(0, 0)` when nothing is.
     fn locate(&self, path: &str) -> (usize, usize);
     /// An inline script at a field path, with the origin of its first character.
@@ -254,14 +254,10 @@ fn law(l: Option<LawRaw>) -> TimeLaw {
     }
 }
 
-fn transition(
-    cx: &mut Ctx,
-    path: &str,
-    t: &TransitionRaw,
-    names: &[&str],
-) -> Option<Transition> {
-    let count =
-        usize::from(t.when.is_some()) + usize::from(t.timeout_s.is_some()) + usize::from(t.button.is_some());
+fn transition(cx: &mut Ctx, path: &str, t: &TransitionRaw, names: &[&str]) -> Option<Transition> {
+    let count = usize::from(t.when.is_some())
+        + usize::from(t.timeout_s.is_some())
+        + usize::from(t.button.is_some());
     if count != 1 {
         cx.error(
             path,
@@ -282,7 +278,7 @@ fn transition(
     } else {
         Trigger::Button(t.button.clone().unwrap_or_default())
     };
-    let next = match t.goto.as_str() {
+    let next = match t.next.as_str() {
         "done" => Next::Done,
         "abort" => Next::Abort {
             reason: t
@@ -297,8 +293,11 @@ fn transition(
             },
             None => {
                 cx.error(
-                    &format!("{path}.goto"),
-                    format!("transition to unknown phase `{name}` (phases: {}; or `done`, `abort`)", names.join(", ")),
+                    &format!("{path}.next"),
+                    format!(
+                        "transition to unknown phase `{name}` (phases: {}; or `done`, `abort`)",
+                        names.join(", ")
+                    ),
                 );
                 return None;
             }
@@ -307,7 +306,7 @@ fn transition(
     if t.reason.is_some() && !matches!(next, Next::Abort { .. }) {
         cx.error(
             &format!("{path}.reason"),
-            "`reason` belongs to `goto: abort` only".into(),
+            "`reason` belongs to `next: abort` only".into(),
         );
     }
     Some(Transition {
@@ -347,7 +346,10 @@ fn controller(
             }
         }
     };
-    let uses_modes = matches!(p.controller, ControllerName::HeadPose | ControllerName::TwoPoint);
+    let uses_modes = matches!(
+        p.controller,
+        ControllerName::HeadPose | ControllerName::TwoPoint
+    );
     if p.modes.is_some() && !uses_modes {
         cx.error(
             &format!("{path}.modes"),
@@ -372,7 +374,14 @@ fn controller(
             } else {
                 crate::kinematics::ModelPhase::HeadPose
             };
-            let modes = modes(cx, &format!("{path}.modes"), p.modes.as_ref(), robot, params, phase);
+            let modes = modes(
+                cx,
+                &format!("{path}.modes"),
+                p.modes.as_ref(),
+                robot,
+                params,
+                phase,
+            );
             let head = match &t.head {
                 Some(h) => trajectory(cx, &format!("{tp}.head"), h, 6, frames),
                 None => {
@@ -405,7 +414,10 @@ fn controller(
             let speed_m_s = match t.speed_m_s {
                 Some(v) if v.is_finite() => Some(v),
                 Some(v) => {
-                    cx.error(&format!("{tp}.speed_m_s"), format!("must be finite, got {v}"));
+                    cx.error(
+                        &format!("{tp}.speed_m_s"),
+                        format!("must be finite, got {v}"),
+                    );
                     None
                 }
                 None => {
@@ -519,7 +531,8 @@ fn modes(
             Some(_) => {}
         },
         ModeSetChoice::Generate(k) => {
-            let available = crate::kinematics::mode::enumerate(robot.n, robot.n_h, robot.n_c, phase).len();
+            let available =
+                crate::kinematics::mode::enumerate(robot.n, robot.n_h, robot.n_c, phase).len();
             if *k > available {
                 cx.error(
                     path,
@@ -566,7 +579,10 @@ fn trajectory(
         return None;
     }
     if t.law.is_some() && t.waypoints.is_none() {
-        cx.error(&format!("{path}.law"), "`law` belongs to `waypoints`".into());
+        cx.error(
+            &format!("{path}.law"),
+            "`law` belongs to `waypoints`".into(),
+        );
     }
     let kind = if let Some(w) = &t.waypoints {
         let mut points = Vec::new();
@@ -574,11 +590,20 @@ fn trajectory(
         for (i, p) in w.iter().enumerate() {
             let wp = format!("{path}.waypoints[{i}]");
             if !(p.t_s.is_finite() && p.t_s >= 0.0 && p.t_s > last) {
-                cx.error(&wp, format!("waypoint times must be ≥ 0 and increasing, got t_s = {}", p.t_s));
+                cx.error(
+                    &wp,
+                    format!(
+                        "waypoint times must be ≥ 0 and increasing, got t_s = {}",
+                        p.t_s
+                    ),
+                );
             }
             last = p.t_s;
             if p.pose.len() != dim {
-                cx.error(&wp, format!("pose needs {dim} numbers, got {}", p.pose.len()));
+                cx.error(
+                    &wp,
+                    format!("pose needs {dim} numbers, got {}", p.pose.len()),
+                );
             }
             points.push(Waypoint {
                 t_s: p.t_s,
@@ -586,7 +611,10 @@ fn trajectory(
             });
         }
         if points.is_empty() {
-            cx.error(&format!("{path}.waypoints"), "need at least one waypoint".into());
+            cx.error(
+                &format!("{path}.waypoints"),
+                "need at least one waypoint".into(),
+            );
         }
         TrajectoryKind::Waypoints {
             points,
@@ -597,23 +625,39 @@ fn trajectory(
         let axis = a.axis.unwrap_or([0.0, 0.0, 1.0]);
         let norm = axis.iter().map(|v| v * v).sum::<f64>().sqrt();
         if !(norm.is_finite() && norm > 1e-9) {
-            cx.error(&format!("{ap}.axis"), "the axis must be a non-zero vector".into());
+            cx.error(
+                &format!("{ap}.axis"),
+                "the axis must be a non-zero vector".into(),
+            );
             return None;
         }
         if dim == 3 && (axis[0].abs() > 1e-9 || axis[1].abs() > 1e-9) {
-            cx.error(&format!("{ap}.axis"), "a tail arc turns about the vertical axis".into());
+            cx.error(
+                &format!("{ap}.axis"),
+                "a tail arc turns about the vertical axis".into(),
+            );
         }
         if !(a.radius_m.is_finite() && a.radius_m > 0.0) {
-            cx.error(&format!("{ap}.radius_m"), format!("must be > 0 m, got {}", a.radius_m));
+            cx.error(
+                &format!("{ap}.radius_m"),
+                format!("must be > 0 m, got {}", a.radius_m),
+            );
         }
         if !(a.duration_s.is_finite() && a.duration_s > 0.0) {
-            cx.error(&format!("{ap}.duration_s"), format!("must be > 0 s, got {}", a.duration_s));
+            cx.error(
+                &format!("{ap}.duration_s"),
+                format!("must be > 0 s, got {}", a.duration_s),
+            );
         }
         let want = if dim == 6 { 3 } else { 1 };
         if a.orientation.len() != want {
             cx.error(
                 &format!("{ap}.orientation"),
-                format!("need {want} angle(s) ({}), got {}", if dim == 6 { "R, P, Y" } else { "Y" }, a.orientation.len()),
+                format!(
+                    "need {want} angle(s) ({}), got {}",
+                    if dim == 6 { "R, P, Y" } else { "Y" },
+                    a.orientation.len()
+                ),
             );
         }
         TrajectoryKind::Arc(ArcSpec {
@@ -630,19 +674,29 @@ fn trajectory(
         })
     } else if let Some(h) = t.hold {
         if !h {
-            cx.error(&format!("{path}.hold"), "write `hold: true` (or leave it out)".into());
+            cx.error(
+                &format!("{path}.hold"),
+                "write `hold: true` (or leave it out)".into(),
+            );
         }
         TrajectoryKind::Hold
     } else if let Some(r) = &t.rhai {
         TrajectoryKind::Rhai(cx.loc.script(&format!("{path}.rhai"), r))
     } else {
-        let names: &[&str] = if dim == 6 { &HEAD_COMPONENTS } else { &TAIL_COMPONENTS };
+        let names: &[&str] = if dim == 6 {
+            &HEAD_COMPONENTS
+        } else {
+            &TAIL_COMPONENTS
+        };
         let mut axes = Vec::new();
         for (key, a) in t.teleop.iter().flatten() {
             match names.iter().position(|n| n == key) {
                 Some(component) => {
                     if !a.rate.is_finite() {
-                        cx.error(&format!("{path}.teleop.{key}.rate"), "must be finite".into());
+                        cx.error(
+                            &format!("{path}.teleop.{key}.rate"),
+                            "must be finite".into(),
+                        );
                     }
                     axes.push(TeleopAxis {
                         component,
@@ -673,12 +727,22 @@ fn curve(cx: &mut Ctx, path: &str, c: &CurveRaw, allow_own: bool) -> Option<Curv
         return None;
     }
     if c.start_s_m.is_some() && c.segments.is_none() {
-        cx.error(&format!("{path}.start_s_m"), "`start_s_m` belongs to `segments`".into());
+        cx.error(
+            &format!("{path}.start_s_m"),
+            "`start_s_m` belongs to `segments`".into(),
+        );
     }
     if let Some(s) = &c.serpenoid {
-        let all = [s.amplitude_per_m, s.spatial_frequency_rad_m, s.bias_per_m.unwrap_or(0.0)];
+        let all = [
+            s.amplitude_per_m,
+            s.spatial_frequency_rad_m,
+            s.bias_per_m.unwrap_or(0.0),
+        ];
         if all.iter().any(|v| !v.is_finite()) {
-            cx.error(&format!("{path}.serpenoid"), "parameters must be finite".into());
+            cx.error(
+                &format!("{path}.serpenoid"),
+                "parameters must be finite".into(),
+            );
         }
         Some(Curve::Serpenoid {
             amplitude_per_m: s.amplitude_per_m,
@@ -689,7 +753,10 @@ fn curve(cx: &mut Ctx, path: &str, c: &CurveRaw, allow_own: bool) -> Option<Curv
         })
     } else if let Some(segs) = &c.segments {
         if segs.is_empty() {
-            cx.error(&format!("{path}.segments"), "need at least one segment".into());
+            cx.error(
+                &format!("{path}.segments"),
+                "need at least one segment".into(),
+            );
         }
         let mut segments = Vec::new();
         for (i, s) in segs.iter().enumerate() {
@@ -711,12 +778,20 @@ fn curve(cx: &mut Ctx, path: &str, c: &CurveRaw, allow_own: bool) -> Option<Curv
         })
     } else {
         if !allow_own {
-            cx.error(&format!("{path}.own_shape"), "`own_shape` cannot extend itself".into());
+            cx.error(
+                &format!("{path}.own_shape"),
+                "`own_shape` cannot extend itself".into(),
+            );
             return None;
         }
         let own = c.own_shape.clone().unwrap_or_default();
         let extend = match &own.extend {
-            Some(e) => Some(Box::new(curve(cx, &format!("{path}.own_shape.extend"), e, false)?)),
+            Some(e) => Some(Box::new(curve(
+                cx,
+                &format!("{path}.own_shape.extend"),
+                e,
+                false,
+            )?)),
             None => None,
         };
         Some(Curve::OwnShape { extend })

@@ -59,7 +59,7 @@ mod tests {
         let (m, d) = parse_yaml(&text, Path::new("m.yaml"));
         assert!(m.is_none());
         assert_eq!(d.len(), 1);
-        assert_eq!((d[0].line, d[0].column), (5, 5), "{}", d[0]);
+        assert_eq!((d[0].line, d[0].column), (6, 5), "{}", d[0]);
         assert!(d[0].message.contains("colour"), "{}", d[0]);
     }
 
@@ -70,7 +70,7 @@ mod tests {
             robot_line()
         );
         let (_, d) = parse_yaml(&text, Path::new("m.yaml"));
-        assert_eq!(d[0].line, 4, "{}", d[0]);
+        assert_eq!((d[0].line, d[0].column), (5, 17), "{}", d[0]);
         assert!(d[0].message.contains("hed_pose"), "{}", d[0]);
     }
 
@@ -82,6 +82,10 @@ mod tests {
         );
         let (m, d) = parse_yaml(&text, Path::new("m.yaml"));
         assert!(m.is_none());
-        assert!(d.iter().any(|x| x.message.contains("`tail`") && x.line == 6), "{d:?}");
+        assert!(
+            d.iter()
+                .any(|x| x.message.contains("`tail`") && x.line == 7),
+            "{d:?}"
+        );
     }
 }

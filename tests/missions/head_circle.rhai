@@ -1,0 +1,45 @@
+// The head_circle mission (head_circle.yaml) built with the Rhai mission API.
+let m = mission("head_circle");
+m.robot("../../missions/robots/paper_snake15.yaml");
+m.params(#{ k_p: [1.0], u_lim: 2.5 });
+m.stdlib(["units", "trajectories"]);
+m.script("head_circle_lib.rhai");
+m.frame("pad", #{ x_m: 0.5, y_m: 0.0, z_m: 0.0, yaw: #{ deg: 90 } });
+
+m.phase(#{
+    name: "raise",
+    controller: "head_pose",
+    modes: "s1",
+    targets: #{ head: #{
+        frame: "pad",
+        law: "min_jerk",
+        waypoints: [
+            #{ t_s: 2.0, pose: [0.0, -0.3, 0.15, 0.0, 0.0, 0.0] },
+            #{ t_s: 4.0, pose: [0.0, -0.3, 0.2, 0.0, #{ deg: 10 }, 0.0] },
+        ],
+    } },
+    on_enter: `log("raising")`,
+    transitions: [
+        #{ when: "state.phase_t >= 4.0", next: "circle" },
+        #{ button: "stop", next: "abort", reason: "operator stop" },
+    ],
+});
+
+m.phase(#{
+    name: "circle",
+    controller: "head_pose",
+    modes: #{ generate: 3 },
+    targets: #{ head: #{ rhai: "circle(t, [0.3, 0.0, 0.2], cm(5), 10.0)" } },
+    on_tick: `mem.ticks = if "ticks" in mem { mem.ticks + 1 } else { 1 };
+if mem.ticks > 1000 { log("long circle") }
+`,
+    transitions: [#{ timeout_s: 10.0, next: "rest" }],
+});
+
+m.phase(#{
+    name: "rest",
+    controller: "hold",
+    transitions: [#{ when: "done_resting(state)", next: "done" }],
+});
+
+m.expect(#{ outcome: "passed", max_duration_s: 30.0 });
