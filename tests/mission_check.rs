@@ -79,7 +79,9 @@ fn mode_sets_counts_targets_and_arity() {
         .filter(|x| x.message.contains("`tail` target"))
         .count();
     assert_eq!(tails, 2, "{d:#?}");
-    // Arity is a script check and runs only once the mission loads; test it on its own.
+    let arity = find(&d, "`deg` takes 1 argument, got 2");
+    assert_eq!((arity.line, arity.column), (11, 31), "{arity}");
+    // And on its own.
     let dir = std::env::temp_dir().join(format!("serpens-arity-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let p = dir.join("m.yaml");

@@ -165,3 +165,20 @@ fn state_is_visible_to_scripts() {
     let e = h.evaluate_transitions(0, &s).unwrap_err().to_string();
     assert!(e.contains("m.yaml:10:61:") && e.contains("passed"), "{e}");
 }
+
+#[test]
+fn a_runaway_rhai_mission_is_stopped_at_load() {
+    let dir = std::env::temp_dir().join(format!("serpens-runaway-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join("m.rhai");
+    std::fs::write(
+        &p,
+        "let m = mission(\"x\");\nlet n = 0;\nwhile true { n += 1; }\n",
+    )
+    .unwrap();
+    let (m, d) = serpens::mission::compile(&p).unwrap();
+    assert!(m.is_none());
+    assert_eq!(d.len(), 1);
+    assert_eq!(d[0].line, 3, "{}", d[0]);
+    assert!(d[0].message.contains("script stopped"), "{}", d[0]);
+}

@@ -16,7 +16,7 @@ use super::spec::{Mission, Origin, Script};
 /// Every diagnostic of the mission at `path`, sorted by file and position. `serpens check`
 /// prints them one a line and exits with 2 if any is an error.
 pub fn check_mission(path: &Path) -> Vec<Diagnostic> {
-    let (mission, mut diags) = match super::compile(path) {
+    let (mission, mut diags) = match super::compile_partial(path) {
         Ok(r) => r,
         Err(e) => return vec![Diagnostic::error(path, 0, 0, e.to_string())],
     };

@@ -75,6 +75,16 @@ impl Mission {
 /// Reads a mission file and runs its front end: the mission if it has no errors, and every
 /// diagnostic found (warnings too).
 pub fn compile(path: &Path) -> Result<(Option<Mission>, Vec<Diagnostic>), MissionError> {
+    let (m, d) = compile_partial(path)?;
+    let ok = !d.iter().any(Diagnostic::is_error);
+    Ok((m.filter(|_| ok), d))
+}
+
+/// As [`compile`], but the mission is returned even when validation found errors (for
+/// `serpens check`, which goes on to check its scripts).
+pub(crate) fn compile_partial(
+    path: &Path,
+) -> Result<(Option<Mission>, Vec<Diagnostic>), MissionError> {
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
     if !matches!(ext, "yaml" | "yml" | "rhai") {
         return Err(MissionError::UnknownKind {
@@ -86,8 +96,8 @@ pub fn compile(path: &Path) -> Result<(Option<Mission>, Vec<Diagnostic>), Missio
         source,
     })?;
     Ok(if ext == "rhai" {
-        rhai_front::parse_rhai(&text, path)
+        rhai_front::parse_rhai_partial(&text, path)
     } else {
-        yaml::parse_yaml(&text, path)
+        yaml::parse_yaml_partial(&text, path)
     })
 }

@@ -256,6 +256,13 @@ impl Locator for RhaiLocator<'_> {
 /// Runs and validates a `.rhai` mission held in `text`; `path` is the file it came from.
 /// Returns the mission if there are no errors, and every diagnostic.
 pub fn parse_rhai(text: &str, path: &Path) -> (Option<Mission>, Vec<Diagnostic>) {
+    let (m, d) = parse_rhai_partial(text, path);
+    let ok = !d.iter().any(Diagnostic::is_error);
+    (m.filter(|_| ok), d)
+}
+
+/// As [`parse_rhai`], but also returns the (partial) mission when validation found errors.
+pub(crate) fn parse_rhai_partial(text: &str, path: &Path) -> (Option<Mission>, Vec<Diagnostic>) {
     let slot = Arc::new(Mutex::new(Vec::new()));
     let mut engine = engine_for_front(path, Arc::default());
     register(&mut engine, slot.clone());
@@ -338,5 +345,6 @@ pub fn parse_rhai(text: &str, path: &Path) -> (Option<Mission>, Vec<Diagnostic>)
         at: state.at,
         positions: state.positions.clone(),
     };
-    validate(&file, &loc)
+    let (m, d) = validate(&file, &loc);
+    (Some(m), d)
 }

@@ -64,9 +64,9 @@ pub(crate) fn stays_inside(rel: &str) -> bool {
         .all(|c| matches!(c, Component::Normal(_) | Component::CurDir))
 }
 
-/// Validates a parsed mission. Returns the mission when there are no errors, and every
-/// diagnostic (errors and warnings) found.
-pub(crate) fn validate(f: &MissionFile, loc: &dyn Locator) -> (Option<Mission>, Vec<Diagnostic>) {
+/// Validates a parsed mission. Returns the mission — complete only when there are no errors
+/// (an invalid controller reads as `hold`) — and every diagnostic (errors and warnings) found.
+pub(crate) fn validate(f: &MissionFile, loc: &dyn Locator) -> (Mission, Vec<Diagnostic>) {
     let mut cx = Ctx {
         loc,
         diags: Vec::new(),
@@ -243,8 +243,7 @@ pub(crate) fn validate(f: &MissionFile, loc: &dyn Locator) -> (Option<Mission>, 
         phases,
         expect,
     };
-    let ok = !cx.diags.iter().any(Diagnostic::is_error);
-    (ok.then_some(mission), cx.diags)
+    (mission, cx.diags)
 }
 
 fn law(l: Option<LawRaw>) -> TimeLaw {

@@ -17,6 +17,14 @@ use crate::robot::strip_location;
 /// in the mission are relative to its folder). Returns the mission if there are no errors,
 /// and every diagnostic.
 pub fn parse_yaml(text: &str, path: &Path) -> (Option<Mission>, Vec<Diagnostic>) {
+    let (m, d) = parse_yaml_partial(text, path);
+    let ok = !d.iter().any(Diagnostic::is_error);
+    (m.filter(|_| ok), d)
+}
+
+/// As [`parse_yaml`], but also returns the (partial) mission when validation found errors, so
+/// that `serpens check` can still check its scripts. `None` only when the YAML does not parse.
+pub(crate) fn parse_yaml_partial(text: &str, path: &Path) -> (Option<Mission>, Vec<Diagnostic>) {
     let file: MissionFile = match serde_yaml::from_str(text) {
         Ok(f) => f,
         Err(e) => {
@@ -36,7 +44,8 @@ pub fn parse_yaml(text: &str, path: &Path) -> (Option<Mission>, Vec<Diagnostic>)
         }
     };
     let map = SourceMap::new(path, text);
-    validate(&file, &map)
+    let (m, d) = validate(&file, &map);
+    (Some(m), d)
 }
 
 #[cfg(test)]

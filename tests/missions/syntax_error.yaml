@@ -1,4 +1,4 @@
-# Failure mission: a Rhai syntax error inside an inline block-scalar hook (line 10, col 17).
+# Failure mission: a Rhai syntax error inside an inline block-scalar hook (line 9, col 18).
 name: syntax_error
 robot: ../../missions/robots/paper_snake15.yaml
 phases:
