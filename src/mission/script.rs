@@ -212,7 +212,7 @@ impl ModuleResolver for SandboxResolver {
     ) -> Result<rhai::Shared<rhai::Module>, Box<EvalAltResult>> {
         let file = self
             .file_for(path)
-            .map_err(|m| EvalAltResult::ErrorModuleNotFound(m, pos))?;
+            .map_err(|m| EvalAltResult::ErrorRuntime(Dynamic::from(m), pos))?;
         if let Some(m) = self.cache.lock().ok().and_then(|c| c.get(&file).cloned()) {
             return Ok(m);
         }
@@ -434,7 +434,10 @@ pub(crate) fn runtime_error(script: &Script, e: &EvalAltResult) -> ScriptError {
         inner = next;
     }
     let message = {
-        let m = strip_rhai_position(&inner.to_string());
+        let m = match inner {
+            EvalAltResult::ErrorRuntime(d, _) if d.is_string() => d.to_string(),
+            _ => strip_rhai_position(&inner.to_string()),
+        };
         if context.is_empty() {
             m
         } else {

@@ -36,13 +36,20 @@ impl std::fmt::Display for Origin {
 
 /// A piece of Rhai written inline (a condition, a hook or a target function) and where its first
 /// character sits in the mission file, so that Rhai's position inside it maps onto the file.
-#[derive(Debug, Clone, PartialEq)]
+/// Two scripts are equal when their text is (positions are metadata, see [`Origin`]).
+#[derive(Debug, Clone)]
 pub struct Script {
     pub source: String,
     pub origin: Origin,
     /// For a YAML block scalar (`|`), the column (1-based) at which every continuation line
     /// starts; `None` when continuation lines start at column 1 (a `.rhai` file's own text).
     pub block_column: Option<usize>,
+}
+
+impl PartialEq for Script {
+    fn eq(&self, other: &Self) -> bool {
+        self.source == other.source
+    }
 }
 
 impl Script {

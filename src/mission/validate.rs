@@ -18,7 +18,7 @@ use crate::robot::Robot;
 pub(crate) trait Locator {
     /// The mission file.
     fn file(&self) -> &Path;
-    /// Line and column of a field path such as `phases[1].transitions[0].goto`; the nearest
+    /// Line and column of a field path such as `phases[1].transitions[0].next`; the nearest
     /// located ancestor when the path itself is not located; `(0, 0)` when nothing is.
     fn locate(&self, path: &str) -> (usize, usize);
     /// An inline script at a field path, with the origin of its first character.
@@ -64,9 +64,9 @@ pub(crate) fn stays_inside(rel: &str) -> bool {
         .all(|c| matches!(c, Component::Normal(_) | Component::CurDir))
 }
 
-/// Validates a parsed mission. Returns the mission when there are no errors, and every
-/// diagnostic (errors and warnings) found.
-pub(crate) fn validate(f: &MissionFile, loc: &dyn Locator) -> (Option<Mission>, Vec<Diagnostic>) {
+/// Validates a parsed mission. Returns the mission — complete only when there are no errors
+/// (an invalid controller reads as `hold`) — and every diagnostic (errors and warnings) found.
+pub(crate) fn validate(f: &MissionFile, loc: &dyn Locator) -> (Mission, Vec<Diagnostic>) {
     let mut cx = Ctx {
         loc,
         diags: Vec::new(),
@@ -243,8 +243,7 @@ pub(crate) fn validate(f: &MissionFile, loc: &dyn Locator) -> (Option<Mission>, 
         phases,
         expect,
     };
-    let ok = !cx.diags.iter().any(Diagnostic::is_error);
-    (ok.then_some(mission), cx.diags)
+    (mission, cx.diags)
 }
 
 fn law(l: Option<LawRaw>) -> TimeLaw {
@@ -278,7 +277,7 @@ fn transition(cx: &mut Ctx, path: &str, t: &TransitionRaw, names: &[&str]) -> Op
     } else {
         Trigger::Button(t.button.clone().unwrap_or_default())
     };
-    let next = match t.goto.as_str() {
+    let next = match t.next.as_str() {
         "done" => Next::Done,
         "abort" => Next::Abort {
             reason: t
@@ -293,7 +292,7 @@ fn transition(cx: &mut Ctx, path: &str, t: &TransitionRaw, names: &[&str]) -> Op
             },
             None => {
                 cx.error(
-                    &format!("{path}.goto"),
+                    &format!("{path}.next"),
                     format!(
                         "transition to unknown phase `{name}` (phases: {}; or `done`, `abort`)",
                         names.join(", ")
@@ -306,7 +305,7 @@ fn transition(cx: &mut Ctx, path: &str, t: &TransitionRaw, names: &[&str]) -> Op
     if t.reason.is_some() && !matches!(next, Next::Abort { .. }) {
         cx.error(
             &format!("{path}.reason"),
-            "`reason` belongs to `goto: abort` only".into(),
+            "`reason` belongs to `next: abort` only".into(),
         );
     }
     Some(Transition {
