@@ -302,6 +302,16 @@ mod tests {
         assert!(d.angle_rad() < 60f64.to_radians() && d.angle_rad() > 0.0);
         run(&mut d, 5.0, FAR, &[]);
         assert!(d.closed(), "angle {}", d.angle_rad());
+        // Closing time of the shipped door from 60° (documented in docs/simulator.md).
+        let mut d = door();
+        d.set_angle(60f64.to_radians());
+        let mut t = 0.0;
+        while !d.closed() && t < 10.0 {
+            d.step(0.01, FAR, &[]);
+            t += 0.01;
+        }
+        eprintln!("door closes from 60° in {t:.2} s");
+        assert!((1.0..2.0).contains(&t), "closes in {t} s");
     }
 
     #[test]

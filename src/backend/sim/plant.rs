@@ -257,7 +257,7 @@ impl Plant {
             None => {
                 report.no_support_plane = true;
                 let dz = lowest_point_shift(&self.points, r);
-                (dz.abs() >= super::ground::CORRECTION_EPS).then(|| Correction {
+                (dz.abs() >= super::ground::CORRECTION_EPS).then_some(Correction {
                     pivot: DVec3::ZERO,
                     rot: crate::math::DMat3::IDENTITY,
                     dz_m: dz,
