@@ -9,7 +9,7 @@ phases:
   - name: settle
     controller: hold
     transitions:
-      - { timeout_s: 0.5, goto: circle }
+      - { timeout_s: 0.5, next: circle }
   - name: circle
     controller: head_pose
     modes: s1
@@ -28,6 +28,6 @@ phases:
           duration_s: 20.0
           law: min_jerk
     transitions:
-      - { when: "state.limited && state.phase_t > 5.0", goto: abort, reason: "input limit tripped" }
-      - { timeout_s: 21.0, goto: done }
+      - { when: "state.limited && state.phase_t > 5.0", next: abort, reason: "input limit tripped" }
+      - { timeout_s: 21.0, next: done }
 expect: { outcome: passed, max_duration_s: 30 }

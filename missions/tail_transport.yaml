@@ -9,7 +9,7 @@ phases:
   - name: settle
     controller: hold
     transitions:
-      - { timeout_s: 0.5, goto: move_tail }
+      - { timeout_s: 0.5, next: move_tail }
   - name: move_tail
     controller: two_point
     modes: s2
@@ -21,6 +21,6 @@ phases:
         waypoints:
           - { t_s: 12.0, pose: [-1.50, -1.20, 1.46] }
     transitions:
-      - { when: "state.limited && state.phase_t > 5.0", goto: abort, reason: "input limit tripped" }
-      - { timeout_s: 14.0, goto: done }
+      - { when: "state.limited && state.phase_t > 5.0", next: abort, reason: "input limit tripped" }
+      - { timeout_s: 14.0, next: done }
 expect: { outcome: passed, max_duration_s: 20 }

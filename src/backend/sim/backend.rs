@@ -379,12 +379,11 @@ impl Backend for SimBackend {
             ))
             .into());
         }
+        let mut goals = command.goals_rad.to_vec();
+        lift::apply(&self.robot, command.mode, &mut goals);
         let servos = self.plant.servos_mut();
-        for (j, g) in command.goals_rad.iter().enumerate() {
+        for (j, g) in goals.iter().enumerate() {
             servos.set_goal(j, *g);
-        }
-        for (joint, angle) in lift::base_pitch_goals(&self.robot, command.mode) {
-            servos.set_goal(joint - 1, angle);
         }
         Ok(())
     }
