@@ -104,7 +104,8 @@ pub fn run_in_sim(
         Some(p) => World::load(p).map_err(|e| LaunchError::World(e.to_string()))?,
         None => World::empty(),
     };
-    let posture = mission_start(&mission, &world, &robot);
+    let frames = world_frames(&world);
+    let posture = mission_start(&mission, &world, &frames)?;
     let start = StartPosture {
         base_x_m: posture.base_x_m,
         base_y_m: posture.base_y_m,
@@ -131,7 +132,7 @@ pub fn run_in_sim(
     };
     let telemetry_path = opts.out_dir.as_ref().map(|d| d.join("telemetry.jsonl"));
     let setup = RunSetup {
-        world_frames: world_frames(&world),
+        world_frames: frames,
         world_info: world_info(&world),
         start,
         operator,
@@ -148,8 +149,19 @@ pub fn run_in_sim(
     Ok((mission, summary))
 }
 
-/// The start posture: the mission's, else the world's, else straight at the origin.
-pub fn mission_start(mission: &Mission, world: &World, robot: &Robot) -> Posture {
-    let _ = (mission, robot);
-    world.start.clone().unwrap_or_default()
+/// The start posture: the mission's (its base pose taken from its frame into the world), else
+/// the world's, else straight at the origin.
+pub fn mission_start(mission: &Mission, world: &World, frames: &BTreeMap<String, FramePose>) -> Result<Posture, LaunchError> {
+    let Some(st) = &mission.start else {
+        return Ok(world.start.clone().unwrap_or_default());
+    };
+    let resolved = mission.resolve_frames(frames).map_err(|f| LaunchError::World(format!("the world has no frame `{f}`")))?;
+    let f = resolved.get(&st.frame).ok_or_else(|| LaunchError::World(format!("unknown frame `{}`", st.frame)))?;
+    let (s, c) = f.yaw_rad.sin_cos();
+    Ok(Posture {
+        base_x_m: f.x_m + c * st.base_x_m - s * st.base_y_m,
+        base_y_m: f.y_m + s * st.base_x_m + c * st.base_y_m,
+        base_yaw_rad: st.base_yaw_rad + f.yaw_rad,
+        joints_rad: Some(st.joints_rad.clone()),
+    })
 }

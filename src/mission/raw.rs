@@ -30,6 +30,20 @@ pub struct MissionFile {
     pub phases: Vec<PhaseRaw>,
     #[serde(default)]
     pub expect: Option<ExpectRaw>,
+    #[serde(default)]
+    pub start: Option<StartRaw>,
+}
+
+/// The initial posture: base pose (wheel `n_h+1` on the ground, first base link level) in a
+/// frame, and every joint angle.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StartRaw {
+    #[serde(default)]
+    pub frame: Option<String>,
+    pub base_xy_m: [f64; 2],
+    pub base_yaw: Angle,
+    pub joints: Vec<Angle>,
 }
 
 /// `{ world: door }` or `{ x_m, y_m, z_m, yaw }`.

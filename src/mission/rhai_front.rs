@@ -54,6 +54,7 @@ struct State {
     frames: BTreeMap<String, FrameRaw>,
     phases: Vec<PhaseRaw>,
     expect: Option<ExpectRaw>,
+    start: Option<super::raw::StartRaw>,
     positions: BTreeMap<String, (usize, usize)>,
     errors: Vec<(usize, usize, String)>,
 }
@@ -201,6 +202,15 @@ fn register(engine: &mut rhai::Engine, slot: Arc<Mutex<Vec<MissionBuilder>>>) {
             }
         },
     );
+    engine.register_fn(
+        "start",
+        |ctx: NativeCallContext, b: &mut MissionBuilder, m: Map| {
+            b.set_position("start", pos(&ctx));
+            if let Some(st) = b.take::<super::raw::StartRaw>(&ctx, "start", &Dynamic::from_map(m)) {
+                b.with(|s| s.start = Some(st));
+            }
+        },
+    );
 }
 
 struct RhaiLocator<'a> {
@@ -338,6 +348,7 @@ pub(crate) fn parse_rhai_partial(text: &str, path: &Path) -> (Option<Mission>, V
         frames: state.frames.clone(),
         phases: state.phases.clone(),
         expect: state.expect.clone(),
+        start: state.start.clone(),
     };
     let loc = RhaiLocator {
         file: path.to_path_buf(),

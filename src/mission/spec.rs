@@ -356,6 +356,23 @@ pub struct Mission {
     pub frames: BTreeMap<String, FrameSpec>,
     pub phases: Vec<Phase>,
     pub expect: Option<Expect>,
+    /// The initial posture (else the world's, else straight at the origin).
+    pub start: Option<Start>,
+}
+
+/// The initial posture of a mission: where the first base link stands, in a named frame, and
+/// every joint angle. The paper chose it from simulation (Sec. 6).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Start {
+    /// Frame of the base pose (`world` or a key of [`Mission::frames`]).
+    pub frame: String,
+    /// Centre of wheel `n_h+1` on the ground (m), in `frame`.
+    pub base_x_m: f64,
+    pub base_y_m: f64,
+    /// Yaw of the first base link (rad), in `frame`.
+    pub base_yaw_rad: f64,
+    /// All `2n−1` joint angles (rad).
+    pub joints_rad: Vec<f64>,
 }
 
 impl Mission {
