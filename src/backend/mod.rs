@@ -15,6 +15,7 @@
 //!   overriding the base pitch-joint goals with [`lift::base_pitch_goals`] (one shared mapping for
 //!   every backend), so the runtime never writes base pitch joints directly.
 
+pub mod dynamixel;
 pub mod lift;
 
 use thiserror::Error;

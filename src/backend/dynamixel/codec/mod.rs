@@ -1,0 +1,34 @@
+//! A pure Protocol 2.0 codec: no I/O, no clock (e-Manual Protocol 2.0).
+//!
+//! - [`crc`]: CRC-16 (polynomial 0x8005).
+//! - [`packet`]: framing, byte stuffing, the stream parser [`FrameReader`].
+//! - [`instruction`]: [`Instruction`] parameters and [`Status`] packets.
+
+pub mod crc;
+pub mod instruction;
+pub mod packet;
+
+pub use instruction::{
+    decode_fast_sync_status, encode_fast_sync_status, BulkReadItem, BulkWriteItem,
+    FactoryResetOption, FastSyncPart, Instruction, InstructionCode, Status, StatusByte,
+    StatusErrorCode,
+};
+pub use packet::{decode, encode_frame, Decoded, Frame, FrameReader, BROADCAST_ID, HEADER};
+
+/// Bytes as spaced upper-case hex (`FF FF FD 00 …`), the notation of the e-Manual and of
+/// `serpens servo --dump-packets`.
+pub fn hex(bytes: &[u8]) -> String {
+    let mut s = String::with_capacity(bytes.len() * 3);
+    for (i, b) in bytes.iter().enumerate() {
+        if i > 0 {
+            s.push(' ');
+        }
+        s.push_str(&format!("{b:02X}"));
+    }
+    s
+}
+
+#[cfg(test)]
+mod emanual_tests;
+#[cfg(test)]
+mod property_tests;

@@ -1,0 +1,12 @@
+//! The Dynamixel Protocol 2.0 backend for chains of XM540-W270-R servos (project issue 7).
+//!
+//! Layers, bottom up (see `docs/dynamixel.md`):
+//! - [`codec`]: the pure packet codec (no I/O).
+//! - [`error`]: codec, transport and servo-reported errors, kept apart.
+//! - [`transport`]: a serial port with read deadlines from the baud rate.
+//! - [`control_table`]: the XM540-W270 control table as data, raw↔physical conversions.
+
+pub mod codec;
+pub mod control_table;
+pub mod error;
+pub mod transport;
