@@ -209,6 +209,8 @@ impl Register {
     }
 }
 
+// One argument per e-Manual column: the table below reads like the e-Manual's.
+#[allow(clippy::too_many_arguments)]
 const fn reg(
     name: &'static str,
     address: u16,

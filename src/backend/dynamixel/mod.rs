@@ -6,7 +6,9 @@
 //! - [`transport`]: a serial port with read deadlines from the baud rate.
 //! - [`control_table`]: the XM540-W270 control table as data, raw↔physical conversions.
 
+pub mod bus;
 pub mod codec;
 pub mod control_table;
+pub mod emulator;
 pub mod error;
 pub mod transport;

@@ -1,0 +1,405 @@
+//! One exchange at a time with the servos of a chain: ping, read, write, sync read/write, reboot,
+//! with status checking and retries where they are safe.
+//!
+//! Retry policy: reads and pings are retried up to [`Bus::read_retries`] times (reading twice has
+//! no effect on the servo); writes are never retried — a lost status does not mean the write was
+//! lost, and writing a goal twice late is worse than reporting the failure.
+
+use super::codec::packet::OVERHEAD;
+use super::codec::{FactoryResetOption, Frame, Instruction, InstructionCode, Status, BROADCAST_ID};
+use super::control_table::addr;
+use super::error::{BusError, ServoError};
+use super::transport::{Port, ReceiveError, Transport};
+
+/// Status packet size for `params` parameter bytes (framing + error byte).
+pub fn status_len(params: usize) -> usize {
+    OVERHEAD + 1 + params
+}
+
+/// What a Ping answers (e-Manual "Ping": model number, firmware version).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PingInfo {
+    pub id: u8,
+    pub model: u16,
+    pub firmware: u8,
+}
+
+/// A chain of servos behind one transport.
+pub struct Bus<P: Port> {
+    transport: Transport<P>,
+    /// How often a read or ping is repeated after a timeout or CRC error; default 1.
+    pub read_retries: u32,
+    alerts: Vec<u8>,
+    tx: Vec<u8>,
+}
+
+fn context(id: u8, instruction: InstructionCode, e: ReceiveError) -> BusError {
+    match e {
+        ReceiveError::Codec(source) => BusError::Codec {
+            id,
+            instruction,
+            source,
+        },
+        ReceiveError::Transport(source) => BusError::Transport {
+            id,
+            instruction,
+            source,
+        },
+    }
+}
+
+impl<P: Port> Bus<P> {
+    pub fn new(transport: Transport<P>) -> Self {
+        Bus {
+            transport,
+            read_retries: 1,
+            alerts: Vec::new(),
+            tx: Vec::with_capacity(256),
+        }
+    }
+
+    pub fn transport(&self) -> &Transport<P> {
+        &self.transport
+    }
+
+    pub fn transport_mut(&mut self) -> &mut Transport<P> {
+        &mut self.transport
+    }
+
+    /// Ids whose status packets had the alert bit set since the last call (a hardware error is
+    /// latched in Hardware Error Status(70)).
+    pub fn take_alerts(&mut self) -> Vec<u8> {
+        let mut a = std::mem::take(&mut self.alerts);
+        a.sort_unstable();
+        a.dedup();
+        a
+    }
+
+    fn send(&mut self, id: u8, instruction: &Instruction) -> Result<usize, BusError> {
+        let code = instruction.code();
+        self.tx.clear();
+        instruction
+            .encode(id, &mut self.tx)
+            .map_err(|source| BusError::Codec {
+                id,
+                instruction: code,
+                source,
+            })?;
+        let tx = std::mem::take(&mut self.tx);
+        let r = self.transport.send(&tx);
+        let n = tx.len();
+        self.tx = tx;
+        r.map_err(|source| BusError::Transport {
+            id,
+            instruction: code,
+            source,
+        })?;
+        Ok(n)
+    }
+
+    /// Checks a status: the error number becomes an error, the alert bit is remembered.
+    fn check(&mut self, instruction: InstructionCode, status: &Status) -> Result<(), BusError> {
+        if status.error.alert() {
+            self.alerts.push(status.id);
+        }
+        match status.error.number() {
+            0 => Ok(()),
+            n => Err(BusError::Servo {
+                id: status.id,
+                instruction,
+                source: match status.error.code() {
+                    Some(code) => ServoError::Status(code),
+                    None => ServoError::UnknownStatus(n),
+                },
+            }),
+        }
+    }
+
+    /// One unicast exchange: send, wait for the status of `id`, check it.
+    fn exchange(
+        &mut self,
+        id: u8,
+        instruction: &Instruction,
+        expected_params: usize,
+    ) -> Result<Status, BusError> {
+        let code = instruction.code();
+        let sent = self.send(id, instruction)?;
+        let expected = status_len(expected_params);
+        let deadline = self.transport.deadline(sent, expected, 1);
+        loop {
+            let frame = self
+                .transport
+                .receive_until(deadline, expected)
+                .map_err(|e| context(id, code, e))?;
+            // Skip our own echo (RS-485 adapters with echo) and stale packets of other servos.
+            if frame.instruction != InstructionCode::Status as u8 || frame.id != id {
+                continue;
+            }
+            let status = Status::decode(&frame).map_err(|source| BusError::Codec {
+                id,
+                instruction: code,
+                source,
+            })?;
+            self.check(code, &status)?;
+            return Ok(status);
+        }
+    }
+
+    fn with_retries<T>(
+        &mut self,
+        mut f: impl FnMut(&mut Self) -> Result<T, BusError>,
+    ) -> Result<T, BusError> {
+        let mut tries = 0;
+        loop {
+            match f(self) {
+                Err(e) if (e.is_timeout() || e.is_crc()) && tries < self.read_retries => tries += 1,
+                r => return r,
+            }
+        }
+    }
+
+    /// Pings one servo (retried).
+    pub fn ping(&mut self, id: u8) -> Result<PingInfo, BusError> {
+        self.with_retries(|bus| {
+            let s = bus.exchange(id, &Instruction::Ping, 3)?;
+            ping_info(&s).ok_or_else(|| BusError::Unexpected {
+                id,
+                instruction: InstructionCode::Ping,
+                detail: format!("{} parameter bytes, expected 3", s.params.len()),
+            })
+        })
+    }
+
+    /// Broadcast ping: every servo answers in turn; collects answers until the deadline for a
+    /// full chain of 253 servos. Sorted by id.
+    pub fn scan(&mut self) -> Result<Vec<PingInfo>, BusError> {
+        let sent = self.send(BROADCAST_ID, &Instruction::Ping)?;
+        let per = status_len(3);
+        let deadline = self.transport.deadline(sent, 253 * per, 253);
+        let mut found = Vec::new();
+        loop {
+            match self.transport.receive_until(deadline, per) {
+                Ok(frame) => {
+                    if let Some(info) = Status::decode(&frame).ok().as_ref().and_then(ping_info) {
+                        found.push(info);
+                    }
+                }
+                Err(ReceiveError::Codec(_)) => {}
+                Err(ReceiveError::Transport(e)) => {
+                    if matches!(e, super::error::TransportError::Timeout { .. }) {
+                        break;
+                    }
+                    return Err(context(
+                        BROADCAST_ID,
+                        InstructionCode::Ping,
+                        ReceiveError::Transport(e),
+                    ));
+                }
+            }
+        }
+        found.sort_by_key(|i| i.id);
+        found.dedup_by_key(|i| i.id);
+        Ok(found)
+    }
+
+    /// Reads `length` bytes from `address` (retried).
+    pub fn read(&mut self, id: u8, address: u16, length: u16) -> Result<Vec<u8>, BusError> {
+        let instruction = Instruction::Read { address, length };
+        self.with_retries(|bus| {
+            let s = bus.exchange(id, &instruction, usize::from(length))?;
+            if s.params.len() != usize::from(length) {
+                return Err(BusError::Unexpected {
+                    id,
+                    instruction: InstructionCode::Read,
+                    detail: format!("{} bytes, expected {length}", s.params.len()),
+                });
+            }
+            Ok(s.params)
+        })
+    }
+
+    /// Writes `data` at `address` and checks the status (never retried).
+    pub fn write(&mut self, id: u8, address: u16, data: &[u8]) -> Result<(), BusError> {
+        let instruction = Instruction::Write {
+            address,
+            data: data.to_vec(),
+        };
+        self.exchange(id, &instruction, 0).map(|_| ())
+    }
+
+    /// Torque Enable(64).
+    pub fn set_torque(&mut self, id: u8, on: bool) -> Result<(), BusError> {
+        self.write(id, addr::TORQUE_ENABLE, &[u8::from(on)])
+    }
+
+    /// Reboot: the only way out of a hardware-error shutdown (e-Manual "Shutdown(63)").
+    pub fn reboot(&mut self, id: u8) -> Result<(), BusError> {
+        self.exchange(id, &Instruction::Reboot, 0).map(|_| ())
+    }
+
+    pub fn factory_reset(&mut self, id: u8, option: FactoryResetOption) -> Result<(), BusError> {
+        self.exchange(id, &Instruction::FactoryReset { option }, 0)
+            .map(|_| ())
+    }
+
+    /// One Sync Read; the result of every id, in the order of `ids`. Not retried here.
+    pub fn sync_read(
+        &mut self,
+        address: u16,
+        length: u16,
+        ids: &[u8],
+    ) -> Vec<Result<Vec<u8>, BusError>> {
+        const CODE: InstructionCode = InstructionCode::SyncRead;
+        let instruction = Instruction::SyncRead {
+            address,
+            length,
+            ids: ids.to_vec(),
+        };
+        let mut results: Vec<Option<Result<Vec<u8>, BusError>>> =
+            ids.iter().map(|_| None).collect();
+        let sent = match self.send(BROADCAST_ID, &instruction) {
+            Ok(n) => n,
+            Err(e) => {
+                let msg = e.to_string();
+                return ids
+                    .iter()
+                    .map(|&id| {
+                        Err(BusError::Unexpected {
+                            id,
+                            instruction: CODE,
+                            detail: format!("not sent: {msg}"),
+                        })
+                    })
+                    .collect();
+            }
+        };
+        let per = status_len(usize::from(length));
+        let deadline = self.transport.deadline(sent, per * ids.len(), ids.len());
+        let slot = |id: u8, results: &[Option<_>]| {
+            ids.iter()
+                .zip(results)
+                .position(|(&i, r)| i == id && r.is_none())
+        };
+        while results.iter().any(Option::is_none) {
+            match self.transport.receive_until(deadline, per) {
+                Ok(frame) => {
+                    if frame.instruction != InstructionCode::Status as u8 {
+                        continue;
+                    }
+                    let Some(k) = slot(frame.id, &results) else {
+                        continue;
+                    };
+                    results[k] = Some(self.sync_read_item(&frame, length));
+                }
+                Err(ReceiveError::Codec(source)) => {
+                    let id = match source {
+                        super::error::CodecError::BadCrc { id, .. } => id,
+                        _ => continue,
+                    };
+                    if let Some(k) = slot(id, &results) {
+                        results[k] = Some(Err(BusError::Codec {
+                            id,
+                            instruction: CODE,
+                            source,
+                        }));
+                    }
+                }
+                Err(ReceiveError::Transport(source)) => {
+                    let gone = matches!(source, super::error::TransportError::PortGone(_));
+                    let text = source.to_string();
+                    let mut source = Some(source);
+                    for (k, &id) in ids.iter().enumerate() {
+                        if results[k].is_none() {
+                            let e = match source.take() {
+                                Some(s) => s,
+                                None if gone => {
+                                    super::error::TransportError::PortGone(text.clone())
+                                }
+                                None => super::error::TransportError::Timeout {
+                                    waited_ms: 0.0,
+                                    expected_bytes: per,
+                                    received_bytes: 0,
+                                    baud: self.transport.options().baud,
+                                },
+                            };
+                            results[k] = Some(Err(BusError::Transport {
+                                id,
+                                instruction: CODE,
+                                source: e,
+                            }));
+                        }
+                    }
+                }
+            }
+        }
+        results.into_iter().flatten().collect()
+    }
+
+    fn sync_read_item(&mut self, frame: &Frame, length: u16) -> Result<Vec<u8>, BusError> {
+        const CODE: InstructionCode = InstructionCode::SyncRead;
+        let status = Status::decode(frame).map_err(|source| BusError::Codec {
+            id: frame.id,
+            instruction: CODE,
+            source,
+        })?;
+        self.check(CODE, &status)?;
+        if status.params.len() != usize::from(length) {
+            return Err(BusError::Unexpected {
+                id: frame.id,
+                instruction: CODE,
+                detail: format!("{} bytes, expected {length}", status.params.len()),
+            });
+        }
+        Ok(status.params)
+    }
+
+    /// Sync Read with the failed ids read again, up to [`Bus::read_retries`] times.
+    pub fn sync_read_retrying(
+        &mut self,
+        address: u16,
+        length: u16,
+        ids: &[u8],
+    ) -> Vec<Result<Vec<u8>, BusError>> {
+        let mut results = self.sync_read(address, length, ids);
+        for _ in 0..self.read_retries {
+            let failed: Vec<usize> = results
+                .iter()
+                .enumerate()
+                .filter(|(_, r)| matches!(r, Err(e) if e.is_timeout() || e.is_crc()))
+                .map(|(k, _)| k)
+                .collect();
+            if failed.is_empty() {
+                break;
+            }
+            let retry_ids: Vec<u8> = failed.iter().map(|&k| ids[k]).collect();
+            for (k, r) in failed
+                .into_iter()
+                .zip(self.sync_read(address, length, &retry_ids))
+            {
+                results[k] = r;
+            }
+        }
+        results
+    }
+
+    /// One Sync Write of packed `id, data…` items (no status; never retried).
+    pub fn sync_write(&mut self, address: u16, length: u16, data: Vec<u8>) -> Result<(), BusError> {
+        let instruction = Instruction::SyncWrite {
+            address,
+            length,
+            data,
+        };
+        self.send(BROADCAST_ID, &instruction).map(|_| ())
+    }
+}
+
+fn ping_info(s: &Status) -> Option<PingInfo> {
+    match s.params.as_slice() {
+        [lo, hi, fw] => Some(PingInfo {
+            id: s.id,
+            model: u16::from_le_bytes([*lo, *hi]),
+            firmware: *fw,
+        }),
+        _ => None,
+    }
+}
