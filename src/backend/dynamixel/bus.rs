@@ -260,14 +260,22 @@ impl<P: Port> Bus<P> {
         let sent = match self.send(BROADCAST_ID, &instruction) {
             Ok(n) => n,
             Err(e) => {
-                let msg = e.to_string();
+                let (gone, msg) = (e.is_port_gone(), e.to_string());
                 return ids
                     .iter()
                     .map(|&id| {
-                        Err(BusError::Unexpected {
-                            id,
-                            instruction: CODE,
-                            detail: format!("not sent: {msg}"),
+                        Err(if gone {
+                            BusError::Transport {
+                                id,
+                                instruction: CODE,
+                                source: super::error::TransportError::PortGone(msg.clone()),
+                            }
+                        } else {
+                            BusError::Unexpected {
+                                id,
+                                instruction: CODE,
+                                detail: format!("not sent: {msg}"),
+                            }
                         })
                     })
                     .collect();

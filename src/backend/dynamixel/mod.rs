@@ -6,9 +6,12 @@
 //! - [`transport`]: a serial port with read deadlines from the baud rate.
 //! - [`control_table`]: the XM540-W270 control table as data, raw↔physical conversions.
 
+pub mod backend;
 pub mod bus;
 pub mod codec;
 pub mod control_table;
 pub mod emulator;
 pub mod error;
 pub mod transport;
+
+pub use backend::{DynamixelBackend, DynamixelOptions};
