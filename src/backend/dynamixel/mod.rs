@@ -8,6 +8,8 @@
 
 pub mod backend;
 pub mod bus;
+#[cfg(unix)]
+pub mod cli;
 pub mod codec;
 pub mod control_table;
 pub mod emulator;
