@@ -21,8 +21,13 @@ fn skip(reason: &str) {
     if std::env::var_os("SERPENS_REQUIRE_PEER").is_some() {
         panic!("peer check required but {reason}; install with: {INSTALL}");
     }
-    eprintln!("SKIPPED dynamixel peer check: {reason}; install with: {INSTALL}");
-    println!("SKIPPED dynamixel peer check: {reason}");
+    // Written to the process's stderr directly, past the test harness's capture, so that the
+    // skip shows in a plain `cargo test` run.
+    use std::io::Write;
+    let _ = writeln!(
+        std::io::stderr(),
+        "SKIPPED dynamixel peer check: {reason}; install with: {INSTALL}"
+    );
 }
 
 fn our_packet(label: &str, k: usize) -> Vec<u8> {
