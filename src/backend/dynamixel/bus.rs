@@ -411,3 +411,37 @@ fn ping_info(s: &Status) -> Option<PingInfo> {
         _ => None,
     }
 }
+
+/// Bytes on the wire in one control cycle of `n` servos: a Sync Read of `read_len` bytes (its
+/// instruction packet and `n` status packets) and a Sync Write of 4-byte goal positions. Goal
+/// ticks (0 ~ 4095) and ids (≤ 252) never form `FF FF FD`, so no stuffing is added.
+pub fn cycle_wire_bytes(n: usize, read_len: usize) -> usize {
+    let sync_read = OVERHEAD + 4 + n;
+    let sync_write = OVERHEAD + 4 + 5 * n;
+    sync_read + n * status_len(read_len) + sync_write
+}
+
+/// Theoretical bus time of that cycle (s): 10 bits per byte (8N1) at `baud`, plus one Return
+/// Delay Time per status packet. Excludes the servos' own processing and USB latency.
+pub fn cycle_bus_time_s(n: usize, read_len: usize, baud: u32, return_delay_s: f64) -> f64 {
+    cycle_wire_bytes(n, read_len) as f64 * 10.0 / f64::from(baud) + n as f64 * return_delay_s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The figures of `docs/performance.md`, "Dynamixel bus".
+    #[test]
+    fn bus_time_of_the_paper_robot_cycle() {
+        assert_eq!(cycle_wire_bytes(29, 4), 43 + 29 * 15 + 159);
+        assert_eq!(cycle_wire_bytes(29, 4), 637);
+        assert_eq!(cycle_wire_bytes(29, 8), 753);
+        let t = |len, baud, rd| cycle_bus_time_s(29, len, baud, rd) * 1e3;
+        assert!((t(4, 1_000_000, 0.0) - 6.37).abs() < 1e-9);
+        assert!((t(4, 4_000_000, 0.0) - 1.5925).abs() < 1e-9);
+        assert!((t(8, 1_000_000, 0.0) - 7.53).abs() < 1e-9);
+        assert!((t(8, 4_000_000, 0.0) - 1.8825).abs() < 1e-9);
+        assert!((t(8, 1_000_000, 500e-6) - 22.03).abs() < 1e-9);
+    }
+}
