@@ -477,3 +477,41 @@ impl<P: Port> Backend for DynamixelBackend<P> {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::backend::dynamixel::emulator::{self, EmulatedChain};
+    use crate::robot::tests::second_robot;
+
+    fn backend(robot: Robot) -> Result<DynamixelBackend<emulator::EmulatorPort>, BackendError> {
+        let (_, port) = emulator::in_process(EmulatedChain::for_robot(&robot));
+        DynamixelBackend::new(robot, port, DynamixelOptions::default())
+    }
+
+    #[test]
+    fn calibration_round_trips_and_maps_the_limits() {
+        let mut r = second_robot();
+        r.directions[2] = -1;
+        r.zero_offsets_rad[2] = 0.25;
+        let b = backend(r.clone()).unwrap();
+        for angle in [-1.2, 0.0, 0.7] {
+            let t = b.joint_to_ticks(3, angle);
+            assert!((b.ticks_to_joint(3, t) - angle).abs() < 2.0 * std::f64::consts::PI / 4096.0);
+        }
+        // Joint 3 (yaw, limit 1.6 rad) reversed with offset 0.25 rad: servo angles −1.35 ~ 1.85.
+        let (lo, hi) = b.limits_ticks()[2];
+        assert_eq!((lo, hi), (ct::rad_to_ticks(-1.35), ct::rad_to_ticks(1.85)));
+    }
+
+    #[test]
+    fn a_calibration_outside_one_turn_is_refused() {
+        let mut r = second_robot();
+        r.zero_offsets_rad[1] = 2.0; // pitch limit 2.0 rad: 0 ~ 4.0 rad leaves the turn
+        let err = backend(r).err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(err.contains("joint 2 (servo id 2)"), "{err}");
+        let mut r = second_robot();
+        r.servo_model = "XM430-W350-R".into();
+        assert!(backend(r).is_err());
+    }
+}

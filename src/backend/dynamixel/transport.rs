@@ -203,6 +203,7 @@ impl<P: Port> Transport<P> {
     ) -> Result<Frame, ReceiveError> {
         let started = Instant::now();
         let mut received = 0usize;
+        let mut drained_at_deadline = false;
         loop {
             match self.reader.next_frame() {
                 Some(Ok(frame)) => {
@@ -220,6 +221,13 @@ impl<P: Port> Transport<P> {
             }
             let now = Instant::now();
             if now >= deadline {
+                // Bytes that arrived while this thread was not running still count: one last
+                // read that does not wait.
+                if !drained_at_deadline {
+                    drained_at_deadline = true;
+                    received += self.read_available(Duration::ZERO)?;
+                    continue;
+                }
                 // A partial packet may have a corrupted LENGTH: look for a later header.
                 if self.reader.abandon_partial() {
                     continue;
@@ -232,24 +240,31 @@ impl<P: Port> Transport<P> {
                     baud: self.options.baud,
                 }));
             }
-            self.port
-                .set_read_timeout(deadline - now)
-                .map_err(|e| ReceiveError::Transport(map_io(e)))?;
-            match self.port.read(&mut self.read_buf) {
-                Ok(0) => {}
-                Ok(n) => {
-                    received += n;
-                    self.reader.push(&self.read_buf[..n]);
-                }
-                Err(e)
-                    if matches!(
-                        e.kind(),
-                        io::ErrorKind::TimedOut
-                            | io::ErrorKind::WouldBlock
-                            | io::ErrorKind::Interrupted
-                    ) => {}
-                Err(e) => return Err(ReceiveError::Transport(map_io(e))),
+            received += self.read_available(deadline - now)?;
+        }
+    }
+
+    /// One read that waits at most `timeout`; returns the number of bytes pushed to the reader.
+    fn read_available(&mut self, timeout: Duration) -> Result<usize, ReceiveError> {
+        self.port
+            .set_read_timeout(timeout)
+            .map_err(|e| ReceiveError::Transport(map_io(e)))?;
+        match self.port.read(&mut self.read_buf) {
+            Ok(n) => {
+                self.reader.push(&self.read_buf[..n]);
+                Ok(n)
             }
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    io::ErrorKind::TimedOut
+                        | io::ErrorKind::WouldBlock
+                        | io::ErrorKind::Interrupted
+                ) =>
+            {
+                Ok(0)
+            }
+            Err(e) => Err(ReceiveError::Transport(map_io(e))),
         }
     }
 }
