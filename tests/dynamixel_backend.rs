@@ -360,3 +360,28 @@ fn stop_holds_the_present_posture() {
     assert_eq!(s.register("goal_position"), s.register("present_position"));
     assert!(b.read_joints().is_err());
 }
+
+#[test]
+fn a_status_later_than_the_deadline_is_a_fault_and_does_not_confuse_the_next_exchange() {
+    let r = robot("snake10_h3.yaml");
+    let (chain, mut b) = setup(&r, EmulatedChain::for_robot(&r));
+    b.enable().unwrap();
+    // The last servo of the Sync Read (a late servo also delays the ones after it, as on a bus).
+    let last = *r.servo_ids.last().unwrap();
+    lock(&chain).inject(Fault::Status {
+        id: last,
+        fault: StatusFault::Delay { by_s: 0.05 },
+        count: Some(1),
+    });
+    b.read_joints().unwrap_err();
+    match b.take_faults().as_slice() {
+        [BackendFault::Servo { id, what, .. }] if *id == last => {
+            assert!(what.contains("no status packet"), "{what}")
+        }
+        other => panic!("{other:?}"),
+    }
+    // The late answer (8 bytes of Sync Read data) arrives now; the next exchange drops it.
+    std::thread::sleep(std::time::Duration::from_millis(60));
+    let info = b.bus_mut().ping(last).unwrap();
+    assert_eq!(info.model, ct::XM540_W270_MODEL);
+}

@@ -139,8 +139,11 @@ struct Session {
 impl Session {
     fn open(p: &PortArgs) -> Result<Self, CliError> {
         let port = open_tty(&p.port, p.baud)?;
+        // Interactive use: a generous margin (50 ms) costs nothing a person notices and keeps a
+        // busy machine or a slow adapter from turning a late answer into an error.
         let options = TransportOptions {
             baud: p.baud,
+            margin_s: 0.050,
             ..TransportOptions::default()
         };
         let mut transport = Transport::new(port, options);
