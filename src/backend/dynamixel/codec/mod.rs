@@ -2,18 +2,22 @@
 //!
 //! - [`crc`]: CRC-16 (polynomial 0x8005).
 //! - [`packet`]: framing, byte stuffing, the stream parser [`FrameReader`].
-//! - [`instruction`]: [`Instruction`] parameters and [`Status`] packets.
+//! - [`instruction`]: [`Instruction`] parameters.
+//! - [`status`]: [`Status`] packets, the error byte, the Fast Sync Read status packet.
 
 pub mod crc;
 pub mod instruction;
 pub mod packet;
+pub mod status;
 
 pub use instruction::{
-    decode_fast_sync_status, encode_fast_sync_status, BulkReadItem, BulkWriteItem,
-    FactoryResetOption, FastSyncPart, Instruction, InstructionCode, Status, StatusByte,
-    StatusErrorCode,
+    BulkReadItem, BulkWriteItem, FactoryResetOption, Instruction, InstructionCode,
 };
 pub use packet::{decode, encode_frame, Decoded, Frame, FrameReader, BROADCAST_ID, HEADER};
+pub use status::{
+    decode_fast_sync_status, encode_fast_sync_status, FastSyncPart, Status, StatusByte,
+    StatusErrorCode,
+};
 
 /// Bytes as spaced upper-case hex (`FF FF FD 00 …`), the notation of the e-Manual and of
 /// `serpens servo --dump-packets`.
