@@ -5,7 +5,7 @@ use std::path::Path;
 use serpens::backend::dynamixel::control_table::{self as ct, addr};
 use serpens::backend::dynamixel::emulator::EmulatorPort;
 use serpens::backend::dynamixel::emulator::{
-    self, lock, EmulatedChain, Fault, SharedChain, StatusFault,
+    self, lock, EmulatedChain, InjectedFault, SharedChain, StatusFault,
 };
 use serpens::backend::dynamixel::transport::TransportOptions;
 use serpens::backend::dynamixel::{DynamixelBackend, DynamixelOptions};
@@ -193,7 +193,7 @@ fn a_vanished_servo_is_a_typed_fault_and_the_backend_holds() {
         mode: &mode,
     })
     .unwrap();
-    lock(&chain).inject(Fault::Vanish { id: 5, at_s: 0.0 });
+    lock(&chain).inject(InjectedFault::Vanish { id: 5, at_s: 0.0 });
     let err = b.read_joints().unwrap_err();
     let faults = b.take_faults();
     assert_eq!(faults.len(), 1);
@@ -228,24 +228,24 @@ fn one_corrupted_or_dropped_status_is_retried_but_repeated_crc_errors_are_a_faul
     let r = robot("snake10_h3.yaml");
     let (chain, mut b) = setup(&r, EmulatedChain::for_robot(&r));
     b.enable().unwrap();
-    lock(&chain).inject(Fault::Status {
+    lock(&chain).inject(InjectedFault::Status {
         id: 2,
         fault: StatusFault::Corrupt,
         count: Some(1),
     });
-    lock(&chain).inject(Fault::Status {
+    lock(&chain).inject(InjectedFault::Status {
         id: 3,
         fault: StatusFault::Drop,
         count: Some(1),
     });
-    lock(&chain).inject(Fault::Status {
+    lock(&chain).inject(InjectedFault::Status {
         id: 4,
         fault: StatusFault::Truncate,
         count: Some(1),
     });
     b.read_joints().unwrap();
     assert!(b.take_faults().is_empty());
-    lock(&chain).inject(Fault::Status {
+    lock(&chain).inject(InjectedFault::Status {
         id: 6,
         fault: StatusFault::Corrupt,
         count: None,
@@ -266,7 +266,7 @@ fn a_late_status_within_the_deadline_is_accepted() {
     let r = robot("snake10_h3.yaml");
     let (chain, mut b) = setup(&r, EmulatedChain::for_robot(&r));
     b.enable().unwrap();
-    lock(&chain).inject(Fault::Status {
+    lock(&chain).inject(InjectedFault::Status {
         id: 2,
         fault: StatusFault::Delay { by_s: 0.0005 },
         count: Some(1),
@@ -280,7 +280,7 @@ fn hardware_error_turns_that_servo_off_and_is_reported_with_its_bits() {
     let (chain, mut b) = setup(&r, EmulatedChain::for_robot(&r));
     b.enable().unwrap();
     b.read_joints().unwrap();
-    lock(&chain).inject(Fault::HardwareError {
+    lock(&chain).inject(InjectedFault::HardwareError {
         id: 9,
         at_s: 0.5,
         bits: 0x20,
@@ -368,7 +368,7 @@ fn a_status_later_than_the_deadline_is_a_fault_and_does_not_confuse_the_next_exc
     b.enable().unwrap();
     // The last servo of the Sync Read (a late servo also delays the ones after it, as on a bus).
     let last = *r.servo_ids.last().unwrap();
-    lock(&chain).inject(Fault::Status {
+    lock(&chain).inject(InjectedFault::Status {
         id: last,
         fault: StatusFault::Delay { by_s: 0.05 },
         count: Some(1),

@@ -5,6 +5,10 @@
 //! - [`error`]: codec, transport and servo-reported errors, kept apart.
 //! - [`transport`]: a serial port with read deadlines from the baud rate.
 //! - [`control_table`]: the XM540-W270 control table as data, raw↔physical conversions.
+//! - [`bus`]: one exchange at a time (ping, read, write, sync read/write), safe retries.
+//! - [`backend`]: [`DynamixelBackend`], the [`crate::backend::Backend`] trait on the bus.
+//! - [`emulator`]: an emulated chain with fault injection, in-process or on a pty.
+//! - `cli` (unix): `serpens servo …` and `serpens emulate`.
 
 pub mod backend;
 pub mod bus;

@@ -31,7 +31,7 @@ pub enum StatusFault {
 
 /// A fault to inject.
 #[derive(Debug, Clone, PartialEq)]
-pub enum Fault {
+pub enum InjectedFault {
     /// Applies to the next `count` status packets of `id` (`None`: all of them).
     Status {
         id: u8,
@@ -65,7 +65,7 @@ pub struct EmulatedChain {
     servos: Vec<EmulatedServo>,
     time_s: f64,
     reader: FrameReader,
-    faults: Vec<Fault>,
+    faults: Vec<InjectedFault>,
     unplugged: bool,
     pub stats: ChainStats,
 }
@@ -111,7 +111,7 @@ impl EmulatedChain {
         self.servos.retain(|s| s.id() != id);
     }
 
-    pub fn inject(&mut self, fault: Fault) {
+    pub fn inject(&mut self, fault: InjectedFault) {
         self.faults.push(fault);
         self.apply_timed_faults();
     }
@@ -145,13 +145,13 @@ impl EmulatedChain {
         let mut i = 0;
         while i < self.faults.len() {
             let fired = match self.faults[i] {
-                Fault::Vanish { id, at_s } if at_s <= now => {
+                InjectedFault::Vanish { id, at_s } if at_s <= now => {
                     if let Some(s) = self.servo_mut(id) {
                         s.present = false;
                     }
                     true
                 }
-                Fault::HardwareError { id, at_s, bits } if at_s <= now => {
+                InjectedFault::HardwareError { id, at_s, bits } if at_s <= now => {
                     if let Some(s) = self.servo_mut(id) {
                         s.raise_hardware_error(bits);
                     }
@@ -429,8 +429,8 @@ impl EmulatedChain {
         let i = self
             .faults
             .iter()
-            .position(|f| matches!(f, Fault::Status { id: fid, .. } if *fid == id))?;
-        let Fault::Status { fault, count, .. } = &mut self.faults[i] else {
+            .position(|f| matches!(f, InjectedFault::Status { id: fid, .. } if *fid == id))?;
+        let InjectedFault::Status { fault, count, .. } = &mut self.faults[i] else {
             return None;
         };
         let fault = *fault;

@@ -120,7 +120,7 @@ fn status_return_level_zero_answers_ping_only() {
 #[test]
 fn injected_faults_apply_to_the_next_status_packets() {
     let mut chain = EmulatedChain::new(&[1], 1_000_000);
-    chain.inject(Fault::Status {
+    chain.inject(InjectedFault::Status {
         id: 1,
         fault: StatusFault::Corrupt,
         count: Some(1),
@@ -129,7 +129,7 @@ fn injected_faults_apply_to_the_next_status_packets() {
     let e = chain.receive(&ping);
     assert!(matches!(decode(&e[0].bytes), Decoded::Invalid { .. }));
     assert_eq!(answers(&mut chain, &ping).len(), 1);
-    chain.inject(Fault::Vanish { id: 1, at_s: 0.5 });
+    chain.inject(InjectedFault::Vanish { id: 1, at_s: 0.5 });
     chain.step(0.6);
     assert!(chain.receive(&ping).is_empty());
 }
