@@ -8,6 +8,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+use serpens::backend::dynamixel::cli::{run_emulate, run_servo, EmulateArgs, ServoCommand};
 use serpens::inspect::{self, Placement, Request};
 use serpens::robot::Robot;
 
@@ -36,6 +37,11 @@ enum Command {
     Test(TestArgs),
     /// Rebuild report.html from a telemetry file.
     Report(ReportArgs),
+    /// Talk to Dynamixel servos (bring-up, diagnosis).
+    #[command(subcommand)]
+    Servo(ServoCommand),
+    /// Serve an emulated servo chain on a pseudo-terminal.
+    Emulate(EmulateArgs),
 }
 
 #[derive(clap::Args)]
@@ -365,6 +371,15 @@ fn report(args: &ReportArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+/// Maps the servo tools' result: their own exit code, or 1 on a bus or servo error.
+fn servo_exit<E: std::fmt::Display>(r: Result<i32, E>) -> Result<(), Failure> {
+    match r {
+        Ok(0) => Ok(()),
+        Ok(code) => Err(Failure { code: u8::try_from(code).unwrap_or(1), message: "servo command failed".into() }),
+        Err(e) => Err(Failure { code: 1, message: e.to_string() }),
+    }
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
@@ -385,6 +400,8 @@ fn main() -> ExitCode {
         Command::Run(a) => run(a),
         Command::Test(a) => test(a),
         Command::Report(a) => report(a),
+        Command::Servo(cmd) => servo_exit(run_servo(cmd, &mut std::io::stdout().lock())),
+        Command::Emulate(args) => servo_exit(run_emulate(args).map(|()| 0)),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

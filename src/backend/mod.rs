@@ -12,9 +12,10 @@
 //!   the controller's velocity input into position goals by integration,
 //!   `goal(t + t_s) = goal(t) + u·t_s`, clamped to the joint limits.
 //! - The wheel mode is commanded with the goals. The backend lifts the lifted base wheels by
-//!   overriding the base pitch-joint goals with [`lift::base_pitch_goals`] (one shared mapping for
+//!   applying [`lift::apply`] to the goals (one shared mapping for
 //!   every backend), so the runtime never writes base pitch joints directly.
 
+pub mod dynamixel;
 pub mod lift;
 pub mod sim;
 
