@@ -763,3 +763,62 @@ pub(crate) fn engine_for_front(mission: &Path, log: Arc<Mutex<Vec<String>>>) -> 
     });
     sandbox_engine(&l, mission, log, Some(budget))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mission(body: &str) -> Mission {
+        let dir = std::env::temp_dir().join(format!("serpens-script-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).ok();
+        let path = dir.join("m.yaml");
+        let text = format!(
+            "name: m\nrobot: {}/missions/robots/paper_snake15.yaml\n{body}",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        let (m, d) = super::super::yaml::parse_yaml(&text, &path);
+        m.unwrap_or_else(|| panic!("{d:?}"))
+    }
+
+    fn hook(src: &str) -> Mission {
+        mission(&format!(
+            "stdlib: [trajectories]\nphases:\n  - name: a\n    controller: hold\n    on_tick: {src}\n"
+        ))
+    }
+
+    #[test]
+    fn the_sandbox_has_no_eval_sleep_or_unknown_variables() {
+        let e = ScriptHost::new(&hook("eval(\"1\")"), ScriptLimits::default()).unwrap_err();
+        assert!(matches!(e[0], ScriptError::Syntax { line: 7, .. }), "{e:?}");
+        let e = ScriptHost::new(&hook("x + 1"), ScriptLimits::default()).unwrap_err();
+        assert!(e[0].to_string().contains("m.yaml:7:14:"), "{}", e[0]);
+        let mut h = ScriptHost::new(&hook("sleep(1)"), ScriptLimits::default()).unwrap();
+        let err = h
+            .run_hook(0, Slot::OnTick, &StateView::default())
+            .unwrap_err();
+        assert!(err.to_string().contains("sleep"), "{err}");
+    }
+
+    #[test]
+    fn errors_inside_stdlib_functions_point_into_the_module() {
+        let mut h =
+            ScriptHost::new(&hook("lerp_pose([1.0], [], 0.5)"), ScriptLimits::default()).unwrap();
+        let err = h
+            .run_hook(0, Slot::OnTick, &StateView::default())
+            .unwrap_err();
+        let (file, line, _) = err.position();
+        assert!(file.ends_with("stdlib/trajectories.rhai"), "{err}");
+        assert_eq!(line, 7, "{err}");
+        assert!(err.to_string().contains("lerp_pose"), "{err}");
+    }
+
+    #[test]
+    fn conditions_must_be_booleans() {
+        let m = mission("phases:\n  - name: a\n    controller: hold\n    transitions:\n      - { when: \"1 + 1\", next: done }\n");
+        let mut h = ScriptHost::new(&m, ScriptLimits::default()).unwrap();
+        let e = h
+            .evaluate_transitions(0, &StateView::default())
+            .unwrap_err();
+        assert!(e.to_string().contains("true or false"), "{e}");
+    }
+}
