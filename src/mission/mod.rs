@@ -21,12 +21,14 @@ mod diagnostic;
 pub mod operator;
 pub mod raw;
 pub mod rhai_front;
+mod sandbox;
 pub mod script;
 mod source_map;
 pub mod spec;
 pub mod state;
 pub mod trajectory;
 mod validate;
+mod validate_targets;
 pub mod yaml;
 
 use std::path::{Path, PathBuf};

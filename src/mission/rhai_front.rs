@@ -35,7 +35,7 @@ use rhai::{Array, Dynamic, EvalAltResult, Map, NativeCallContext, Position};
 
 use super::diagnostic::Diagnostic;
 use super::raw::{ExpectRaw, FrameRaw, MissionFile, PhaseRaw};
-use super::script::{engine_for_front, runtime_error, syntax_error};
+use super::sandbox::{engine_for_front, runtime_error, syntax_error};
 use super::spec::{Mission, Origin, Script};
 use super::state::dynamic_to_json;
 use super::validate::{validate, Locator};

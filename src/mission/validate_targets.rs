@@ -1,0 +1,498 @@
+//! Validation of a phase's controller, mode set, trajectories and curves (part of
+//! [`super::validate`]).
+
+use std::collections::BTreeMap;
+
+use super::raw::*;
+use super::spec::*;
+use super::validate::Ctx;
+use crate::robot::Robot;
+
+fn law(l: Option<LawRaw>) -> TimeLaw {
+    match l {
+        Some(LawRaw::Linear) => TimeLaw::Linear,
+        Some(LawRaw::MinJerk) | None => TimeLaw::MinimumJerk,
+    }
+}
+
+pub(super) fn controller(
+    cx: &mut Ctx,
+    path: &str,
+    p: &PhaseRaw,
+    robot: Option<&Robot>,
+    params: &crate::control::ControlParams,
+    frames: &BTreeMap<String, FrameSpec>,
+) -> Option<ControllerSpec> {
+    let t = &p.targets;
+    let tp = format!("{path}.targets");
+    let allow = |cx: &mut Ctx, head: bool, tail: bool, joints: bool, curve: bool| {
+        let given = [
+            ("head", t.head.is_some(), head),
+            ("tail", t.tail.is_some(), tail),
+            ("joints", t.joints.is_some(), joints),
+            ("curve", t.curve.is_some(), curve),
+            ("speed_m_s", t.speed_m_s.is_some(), curve),
+        ];
+        for (name, present, allowed) in given {
+            if present && !allowed {
+                cx.error(
+                    &format!("{tp}.{name}"),
+                    format!(
+                        "controller `{}` takes no `{name}` target",
+                        p.controller.as_str()
+                    ),
+                );
+            }
+        }
+    };
+    let uses_modes = matches!(
+        p.controller,
+        ControllerName::HeadPose | ControllerName::TwoPoint
+    );
+    if p.modes.is_some() && !uses_modes {
+        cx.error(
+            &format!("{path}.modes"),
+            "only `head_pose` and `two_point` phases select wheel modes".into(),
+        );
+    }
+    let need = |cx: &mut Ctx, what: &str| {
+        cx.error(
+            &tp,
+            format!(
+                "controller `{}` needs a `{what}` target",
+                p.controller.as_str()
+            ),
+        );
+    };
+    match p.controller {
+        ControllerName::HeadPose | ControllerName::TwoPoint => {
+            let two = p.controller == ControllerName::TwoPoint;
+            allow(cx, true, two, false, false);
+            let phase = if two {
+                crate::kinematics::ModelPhase::TwoPoint
+            } else {
+                crate::kinematics::ModelPhase::HeadPose
+            };
+            let modes = modes(
+                cx,
+                &format!("{path}.modes"),
+                p.modes.as_ref(),
+                robot,
+                params,
+                phase,
+            );
+            let head = match &t.head {
+                Some(h) => trajectory(cx, &format!("{tp}.head"), h, 6, frames),
+                None => {
+                    need(cx, "head");
+                    None
+                }
+            };
+            if two {
+                let tail = match &t.tail {
+                    Some(h) => trajectory(cx, &format!("{tp}.tail"), h, 3, frames),
+                    None => {
+                        need(cx, "tail");
+                        None
+                    }
+                };
+                Some(ControllerSpec::TwoPoint {
+                    modes: modes?,
+                    head: head?,
+                    tail: tail?,
+                })
+            } else {
+                Some(ControllerSpec::HeadPose {
+                    modes: modes?,
+                    head: head?,
+                })
+            }
+        }
+        ControllerName::ShapeFit => {
+            allow(cx, false, false, false, true);
+            let speed_m_s = match t.speed_m_s {
+                Some(v) if v.is_finite() => Some(v),
+                Some(v) => {
+                    cx.error(
+                        &format!("{tp}.speed_m_s"),
+                        format!("must be finite, got {v}"),
+                    );
+                    None
+                }
+                None => {
+                    need(cx, "speed_m_s");
+                    None
+                }
+            };
+            let curve = match &t.curve {
+                Some(c) => curve(cx, &format!("{tp}.curve"), c, true),
+                None => {
+                    need(cx, "curve");
+                    None
+                }
+            };
+            Some(ControllerSpec::ShapeFit {
+                curve: curve?,
+                speed_m_s: speed_m_s?,
+            })
+        }
+        ControllerName::JointPose => {
+            allow(cx, false, false, true, false);
+            let Some(j) = &t.joints else {
+                need(cx, "joints");
+                return None;
+            };
+            let jp = format!("{tp}.joints");
+            let joints_rad: Vec<f64> = j.to.iter().map(|a| a.radians()).collect();
+            if let Some(r) = robot {
+                if joints_rad.len() != r.joint_count() {
+                    cx.error(
+                        &format!("{jp}.to"),
+                        format!(
+                            "need {} joint angles for robot `{}`, got {}",
+                            r.joint_count(),
+                            r.name,
+                            joints_rad.len()
+                        ),
+                    );
+                }
+                for (k, q) in joints_rad.iter().enumerate() {
+                    if q.abs() > r.joint_limit_rad(k + 1) {
+                        cx.error(
+                            &format!("{jp}.to"),
+                            format!("joint {} angle {q:.3} rad exceeds its limit", k + 1),
+                        );
+                    }
+                }
+            }
+            if !(j.duration_s.is_finite() && j.duration_s > 0.0) {
+                cx.error(&format!("{jp}.duration_s"), "must be > 0 s".into());
+            }
+            Some(ControllerSpec::JointPose(JointTarget {
+                joints_rad,
+                duration_s: j.duration_s,
+                law: law(j.law),
+            }))
+        }
+        ControllerName::Hold => {
+            allow(cx, false, false, false, false);
+            Some(ControllerSpec::Hold)
+        }
+    }
+}
+
+fn modes(
+    cx: &mut Ctx,
+    path: &str,
+    m: Option<&ModesRaw>,
+    robot: Option<&Robot>,
+    params: &crate::control::ControlParams,
+    phase: crate::kinematics::ModelPhase,
+) -> Option<ModeSetChoice> {
+    let choice = match m {
+        None => ModeSetChoice::Generate(params.candidates),
+        Some(ModesRaw::Name(n)) if n == "all" => ModeSetChoice::All,
+        Some(ModesRaw::Name(n)) => ModeSetChoice::Named(n.clone()),
+        Some(ModesRaw::Generate(g)) => {
+            if g.generate < 1 {
+                cx.error(path, format!("`generate` needs k ≥ 1, got {}", g.generate));
+                return None;
+            }
+            ModeSetChoice::Generate(g.generate as usize)
+        }
+    };
+    let robot = robot?;
+    match &choice {
+        ModeSetChoice::Named(n) => match robot.mode_set(n) {
+            None => {
+                let known: Vec<&str> = robot.mode_sets.iter().map(|(n, _, _)| n.as_str()).collect();
+                cx.error(
+                    path,
+                    format!(
+                        "robot `{}` has no mode set `{n}` (it has: {}; or use `all`, `{{ generate: k }}`)",
+                        robot.name,
+                        if known.is_empty() { "none".to_string() } else { known.join(", ") }
+                    ),
+                );
+                return None;
+            }
+            Some((p, _)) if p != phase => {
+                cx.error(
+                    path,
+                    format!(
+                        "mode set `{n}` is for phase {}, this controller uses phase {} modes",
+                        p.number(),
+                        phase.number()
+                    ),
+                );
+                return None;
+            }
+            Some(_) => {}
+        },
+        ModeSetChoice::Generate(k) => {
+            let available =
+                crate::kinematics::mode::enumerate(robot.n, robot.n_h, robot.n_c, phase).len();
+            if *k > available {
+                cx.error(
+                    path,
+                    format!(
+                        "`generate: {k}` asks for more modes than the {available} admissible in phase {}",
+                        phase.number()
+                    ),
+                );
+                return None;
+            }
+        }
+        ModeSetChoice::All => {}
+    }
+    Some(choice)
+}
+
+const HEAD_COMPONENTS: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
+const TAIL_COMPONENTS: [&str; 3] = ["x", "y", "yaw"];
+
+fn trajectory(
+    cx: &mut Ctx,
+    path: &str,
+    t: &TrajectoryRaw,
+    dim: usize,
+    frames: &BTreeMap<String, FrameSpec>,
+) -> Option<Trajectory> {
+    let frame = t.frame.clone().unwrap_or_else(|| "world".into());
+    if frame != "world" && !frames.contains_key(&frame) {
+        cx.error(
+            &format!("{path}.frame"),
+            format!("unknown frame `{frame}` (declare it under `frames:`)"),
+        );
+    }
+    let count = usize::from(t.waypoints.is_some())
+        + usize::from(t.arc.is_some())
+        + usize::from(t.hold.is_some())
+        + usize::from(t.rhai.is_some())
+        + usize::from(t.teleop.is_some());
+    if count != 1 {
+        cx.error(
+            path,
+            "a target needs exactly one of `waypoints`, `arc`, `hold`, `rhai`, `teleop`".into(),
+        );
+        return None;
+    }
+    if t.law.is_some() && t.waypoints.is_none() {
+        cx.error(
+            &format!("{path}.law"),
+            "`law` belongs to `waypoints`".into(),
+        );
+    }
+    let kind = if let Some(w) = &t.waypoints {
+        let mut points = Vec::new();
+        let mut last = -f64::INFINITY;
+        for (i, p) in w.iter().enumerate() {
+            let wp = format!("{path}.waypoints[{i}]");
+            if !(p.t_s.is_finite() && p.t_s >= 0.0 && p.t_s > last) {
+                cx.error(
+                    &wp,
+                    format!(
+                        "waypoint times must be ≥ 0 and increasing, got t_s = {}",
+                        p.t_s
+                    ),
+                );
+            }
+            last = p.t_s;
+            if p.pose.len() != dim {
+                cx.error(
+                    &wp,
+                    format!("pose needs {dim} numbers, got {}", p.pose.len()),
+                );
+            }
+            points.push(Waypoint {
+                t_s: p.t_s,
+                pose: p.pose.iter().map(|a| a.radians()).collect(),
+            });
+        }
+        if points.is_empty() {
+            cx.error(
+                &format!("{path}.waypoints"),
+                "need at least one waypoint".into(),
+            );
+        }
+        TrajectoryKind::Waypoints {
+            points,
+            law: law(t.law),
+        }
+    } else if let Some(a) = &t.arc {
+        let ap = format!("{path}.arc");
+        let axis = a.axis.unwrap_or([0.0, 0.0, 1.0]);
+        let norm = axis.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if !(norm.is_finite() && norm > 1e-9) {
+            cx.error(
+                &format!("{ap}.axis"),
+                "the axis must be a non-zero vector".into(),
+            );
+            return None;
+        }
+        if dim == 3 && (axis[0].abs() > 1e-9 || axis[1].abs() > 1e-9) {
+            cx.error(
+                &format!("{ap}.axis"),
+                "a tail arc turns about the vertical axis".into(),
+            );
+        }
+        if !(a.radius_m.is_finite() && a.radius_m > 0.0) {
+            cx.error(
+                &format!("{ap}.radius_m"),
+                format!("must be > 0 m, got {}", a.radius_m),
+            );
+        }
+        if !(a.duration_s.is_finite() && a.duration_s > 0.0) {
+            cx.error(
+                &format!("{ap}.duration_s"),
+                format!("must be > 0 s, got {}", a.duration_s),
+            );
+        }
+        let want = if dim == 6 { 3 } else { 1 };
+        if a.orientation.len() != want {
+            cx.error(
+                &format!("{ap}.orientation"),
+                format!(
+                    "need {want} angle(s) ({}), got {}",
+                    if dim == 6 { "R, P, Y" } else { "Y" },
+                    a.orientation.len()
+                ),
+            );
+        }
+        TrajectoryKind::Arc(ArcSpec {
+            center_m: a.center_m,
+            axis: [axis[0] / norm, axis[1] / norm, axis[2] / norm],
+            radius_m: a.radius_m,
+            from_rad: a.from.radians(),
+            to_rad: a.to.radians(),
+            along_axis_m: a.along_axis_m.unwrap_or(0.0),
+            orientation_rad: a.orientation.iter().map(|x| x.radians()).collect(),
+            turn: a.turn.unwrap_or(true),
+            duration_s: a.duration_s,
+            law: law(a.law),
+        })
+    } else if let Some(h) = t.hold {
+        if !h {
+            cx.error(
+                &format!("{path}.hold"),
+                "write `hold: true` (or leave it out)".into(),
+            );
+        }
+        TrajectoryKind::Hold
+    } else if let Some(r) = &t.rhai {
+        TrajectoryKind::Rhai(cx.loc.script(&format!("{path}.rhai"), r))
+    } else {
+        let names: &[&str] = if dim == 6 {
+            &HEAD_COMPONENTS
+        } else {
+            &TAIL_COMPONENTS
+        };
+        let mut axes = Vec::new();
+        for (key, a) in t.teleop.iter().flatten() {
+            match names.iter().position(|n| n == key) {
+                Some(component) => {
+                    if !a.rate.is_finite() {
+                        cx.error(
+                            &format!("{path}.teleop.{key}.rate"),
+                            "must be finite".into(),
+                        );
+                    }
+                    axes.push(TeleopAxis {
+                        component,
+                        axis: a.axis.clone(),
+                        rate: a.rate,
+                    });
+                }
+                None => cx.error(
+                    &format!("{path}.teleop.{key}"),
+                    format!("unknown pose component `{key}` (use {})", names.join(", ")),
+                ),
+            }
+        }
+        TrajectoryKind::Teleop(axes)
+    };
+    Some(Trajectory { frame, kind })
+}
+
+fn curve(cx: &mut Ctx, path: &str, c: &CurveRaw, allow_own: bool) -> Option<Curve> {
+    let count = usize::from(c.serpenoid.is_some())
+        + usize::from(c.segments.is_some())
+        + usize::from(c.own_shape.is_some());
+    if count != 1 {
+        cx.error(
+            path,
+            "a curve needs exactly one of `serpenoid`, `segments`, `own_shape`".into(),
+        );
+        return None;
+    }
+    if c.start_s_m.is_some() && c.segments.is_none() {
+        cx.error(
+            &format!("{path}.start_s_m"),
+            "`start_s_m` belongs to `segments`".into(),
+        );
+    }
+    if let Some(s) = &c.serpenoid {
+        let all = [
+            s.amplitude_per_m,
+            s.spatial_frequency_rad_m,
+            s.bias_per_m.unwrap_or(0.0),
+        ];
+        if all.iter().any(|v| !v.is_finite()) {
+            cx.error(
+                &format!("{path}.serpenoid"),
+                "parameters must be finite".into(),
+            );
+        }
+        Some(Curve::Serpenoid {
+            amplitude_per_m: s.amplitude_per_m,
+            spatial_frequency_rad_m: s.spatial_frequency_rad_m,
+            phase_rad: s.phase.map(|a| a.radians()).unwrap_or(0.0),
+            bias_per_m: s.bias_per_m.unwrap_or(0.0),
+            pitch: s.plane == Some(PlaneRaw::Pitch),
+        })
+    } else if let Some(segs) = &c.segments {
+        if segs.is_empty() {
+            cx.error(
+                &format!("{path}.segments"),
+                "need at least one segment".into(),
+            );
+        }
+        let mut segments = Vec::new();
+        for (i, s) in segs.iter().enumerate() {
+            if !(s.length_m.is_finite() && s.length_m > 0.0) {
+                cx.error(
+                    &format!("{path}.segments[{i}].length_m"),
+                    format!("must be > 0 m, got {}", s.length_m),
+                );
+            }
+            segments.push(CurveSegment {
+                length_m: s.length_m,
+                kappa_yaw_per_m: s.kappa_yaw_per_m.unwrap_or(0.0),
+                kappa_pitch_per_m: s.kappa_pitch_per_m.unwrap_or(0.0),
+            });
+        }
+        Some(Curve::Segments {
+            start_s_m: c.start_s_m.unwrap_or(0.0),
+            segments,
+        })
+    } else {
+        if !allow_own {
+            cx.error(
+                &format!("{path}.own_shape"),
+                "`own_shape` cannot extend itself".into(),
+            );
+            return None;
+        }
+        let own = c.own_shape.clone().unwrap_or_default();
+        let extend = match &own.extend {
+            Some(e) => Some(Box::new(curve(
+                cx,
+                &format!("{path}.own_shape.extend"),
+                e,
+                false,
+            )?)),
+            None => None,
+        };
+        Some(Curve::OwnShape { extend })
+    }
+}
