@@ -115,3 +115,32 @@ fn unknown_field_and_missing_file() {
     assert_eq!(d[0].line, 3, "{}", d[0]);
     assert!(d[0].message.contains("phasez"), "{}", d[0]);
 }
+
+#[test]
+fn world_frames_on_hardware_and_inline_errors_in_rhai_missions() {
+    let dir = std::env::temp_dir().join(format!("serpens-hw-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let robot = format!(
+        "{}/missions/robots/paper_snake15.yaml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let p = dir.join("hw.yaml");
+    std::fs::write(
+        &p,
+        format!("name: h\nhardware: true\nrobot: {robot}\nframes:\n  door: {{ world: door }}\nphases:\n  - {{ name: a, controller: hold }}\n"),
+    )
+    .unwrap();
+    let d = check_mission(&p);
+    assert_eq!(find(&d, "measured pose").line, 5, "{d:#?}");
+    let p = dir.join("m.rhai");
+    std::fs::write(
+        &p,
+        format!("let m = mission(\"r\");\nm.robot(\"{robot}\");\nm.phase(#{{ name: \"a\", controller: \"hold\",\n  transitions: [#{{ when: \"state.t > (1\", next: \"done\" }}] }});\n"),
+    )
+    .unwrap();
+    let d = check_mission(&p);
+    assert_eq!(d.len(), 1, "{d:#?}");
+    assert_eq!(d[0].line, 4, "{}", d[0]);
+    assert!(d[0].column > 26, "{}", d[0]);
+    assert!(d[0].message.contains("syntax"), "{}", d[0]);
+}

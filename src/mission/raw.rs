@@ -95,8 +95,7 @@ pub struct PhaseRaw {
 }
 
 /// `s1` / `all` or `{ generate: k }`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(untagged)]
+#[derive(Debug, Clone)]
 pub enum ModesRaw {
     Name(String),
     Generate(GenerateRaw),
@@ -107,6 +106,26 @@ pub enum ModesRaw {
 #[serde(deny_unknown_fields)]
 pub struct GenerateRaw {
     pub generate: i64,
+}
+
+impl<'de> Deserialize<'de> for ModesRaw {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = ModesRaw;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a mode-set name of the robot, `all`, or `{ generate: k }`")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<ModesRaw, E> {
+                Ok(ModesRaw::Name(v.to_string()))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, m: A) -> Result<ModesRaw, A::Error> {
+                GenerateRaw::deserialize(serde::de::value::MapAccessDeserializer::new(m))
+                    .map(ModesRaw::Generate)
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 /// The targets of a phase; which ones a controller needs is checked in validation.

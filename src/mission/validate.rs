@@ -122,6 +122,17 @@ pub(crate) fn validate(f: &MissionFile, loc: &dyn Locator) -> (Mission, Vec<Diag
         let fixed = fr.x_m.is_some() || fr.y_m.is_some() || fr.z_m.is_some() || fr.yaw.is_some();
         match (&fr.world, fixed) {
             (Some(w), false) => {
+                if f.hardware {
+                    cx.error(
+                        &path,
+                        format!("a hardware mission has no world to take frame `{name}` from; give its measured pose {{ x_m, y_m, z_m, yaw }}"),
+                    );
+                } else if f.world.is_none() {
+                    cx.warning(
+                        &path,
+                        format!("frame `{name}` comes from the world, but the mission names no `world` file"),
+                    );
+                }
                 frames.insert(name.clone(), FrameSpec::World { name: w.clone() });
             }
             (None, true) => {

@@ -97,4 +97,18 @@ mod tests {
             "{d:?}"
         );
     }
+
+    #[test]
+    fn bad_mode_choice_says_what_is_expected() {
+        let text = format!(
+            "name: m\n{}phases:\n  - name: a\n    controller: head_pose\n    modes: 3\n",
+            robot_line()
+        );
+        let (_, d) = parse_yaml(&text, Path::new("m.yaml"));
+        assert_eq!(d[0].line, 6, "{}", d[0]);
+        assert!(d[0].message.contains("generate: k"), "{}", d[0]);
+        let text = text.replace("modes: 3", "modes: { generate: 2, extra: 1 }");
+        let (_, d) = parse_yaml(&text, Path::new("m.yaml"));
+        assert!(d[0].message.contains("extra"), "{}", d[0]);
+    }
 }
