@@ -148,7 +148,9 @@ fn door_mission_phases_sample() {
         serpens::mission::check::check_scripts(&m)
     );
     // The door frame comes from the world; without it the runtime gets a clear error.
-    assert_eq!(m.resolve_frames(&BTreeMap::new()).unwrap_err(), "door");
+    let missing = m.resolve_frames(&BTreeMap::new()).unwrap_err();
+    assert_eq!(missing.world_name, "door");
+    assert!(missing.to_string().contains("frame `door`"), "{missing}");
     let door = FramePose {
         x_m: 2.0,
         y_m: 1.0,

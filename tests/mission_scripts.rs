@@ -111,6 +111,19 @@ fn the_tick_budget_spans_calls() {
     h.begin_tick();
     h.run_hook(1, Slot::OnTick, &s)
         .expect("a new cycle has a fresh budget");
+    for _ in 0..20 {
+        let _ = h.run_hook(1, Slot::OnTick, &s);
+    }
+    assert!(
+        h.run_hook(1, Slot::OnTick, &s).is_err(),
+        "same cycle: still over"
+    );
+    let later = StateView {
+        t_s: 0.1,
+        ..Default::default()
+    };
+    h.run_hook(1, Slot::OnTick, &later)
+        .expect("a new mission time starts a new cycle");
 }
 
 #[test]

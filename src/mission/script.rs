@@ -63,6 +63,8 @@ pub struct ScriptHost {
     mem: Dynamic,
     log: Arc<Mutex<Vec<String>>>,
     budget: Arc<Budget>,
+    /// Mission time of the cycle the tick budget counts (a new `state.t` starts a new cycle).
+    tick_t_s: f64,
 }
 
 impl std::fmt::Debug for ScriptHost {
@@ -203,10 +205,13 @@ impl ScriptHost {
             mem: Dynamic::from_map(Map::new()),
             log,
             budget,
+            tick_t_s: f64::NAN,
         })
     }
 
-    /// Starts a control cycle: resets the per-cycle operation budget.
+    /// Starts a control cycle: resets the per-cycle operation budget. A call with a new
+    /// `state.t` also starts a cycle, so a runtime that never calls this still gets a fresh
+    /// budget every cycle.
     pub fn begin_tick(&mut self) {
         self.budget.used_tick.store(0, Ordering::Relaxed);
     }
@@ -232,6 +237,10 @@ impl ScriptHost {
         t_s: f64,
         state: &StateView,
     ) -> Result<Option<Dynamic>, ScriptError> {
+        if state.t_s.to_bits() != self.tick_t_s.to_bits() {
+            self.tick_t_s = state.t_s;
+            self.begin_tick();
+        }
         let Some(c) = self.scripts.get(&(phase, slot)) else {
             return Ok(None);
         };

@@ -335,6 +335,14 @@ pub struct Expect {
     pub max_duration_s: Option<f64>,
 }
 
+/// A mission frame that should come from the world, which does not define it.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("frame `{frame}` comes from the world, but the world defines no frame `{world_name}`")]
+pub struct MissingFrame {
+    pub frame: String,
+    pub world_name: String,
+}
+
 /// A validated mission.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mission {
@@ -364,19 +372,29 @@ impl Mission {
         self.phases.iter().position(|p| p.name == name)
     }
 
+    /// Loads the mission's robot file.
+    pub fn load_robot(&self) -> Result<Robot, crate::robot::RobotError> {
+        Robot::load(&self.robot_path)
+    }
+
     /// The world poses of every frame a target may name: `world` (identity), the fixed frames,
     /// and the world-file frames taken from `world_frames` (which the runtime fills from the
-    /// world file). Returns the name of a world frame the runtime did not supply as the error.
+    /// world file).
     pub fn resolve_frames(
         &self,
         world_frames: &BTreeMap<String, FramePose>,
-    ) -> Result<BTreeMap<String, FramePose>, String> {
+    ) -> Result<BTreeMap<String, FramePose>, MissingFrame> {
         let mut out = BTreeMap::new();
         out.insert("world".to_string(), FramePose::default());
         for (name, spec) in &self.frames {
             let pose = match spec {
                 FrameSpec::Fixed(p) => *p,
-                FrameSpec::World { name: w } => *world_frames.get(w).ok_or_else(|| w.clone())?,
+                FrameSpec::World { name: w } => {
+                    *world_frames.get(w).ok_or_else(|| MissingFrame {
+                        frame: name.clone(),
+                        world_name: w.clone(),
+                    })?
+                }
             };
             out.insert(name.clone(), pose);
         }
