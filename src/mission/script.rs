@@ -319,7 +319,12 @@ impl ScriptHost {
         state: &StateView,
         dim: usize,
     ) -> Result<(Vec<f64>, Option<Vec<f64>>), ScriptError> {
-        let v = self.run(phase, slot, t_s, state)?.unwrap_or(Dynamic::UNIT);
+        let Some(v) = self.run(phase, slot, t_s, state)? else {
+            return Err(ScriptError::File {
+                file: PathBuf::new(),
+                message: format!("phase {phase} has no {slot:?} target function"),
+            });
+        };
         let s = &self.scripts[&(phase, slot)].script;
         let bad = |message: String| ScriptError::Runtime {
             file: s.origin.file.clone(),
