@@ -23,6 +23,7 @@ pub mod operator;
 pub mod raw;
 pub mod rhai_front;
 pub mod runtime;
+mod sandbox;
 pub mod script;
 mod source_map;
 pub mod spec;
@@ -30,6 +31,7 @@ pub mod state;
 pub mod testing;
 pub mod trajectory;
 mod validate;
+mod validate_targets;
 pub mod yaml;
 
 use std::path::{Path, PathBuf};
