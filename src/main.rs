@@ -375,8 +375,14 @@ fn report(args: &ReportArgs) -> Result<(), Failure> {
 fn servo_exit<E: std::fmt::Display>(r: Result<i32, E>) -> Result<(), Failure> {
     match r {
         Ok(0) => Ok(()),
-        Ok(code) => Err(Failure { code: u8::try_from(code).unwrap_or(1), message: "servo command failed".into() }),
-        Err(e) => Err(Failure { code: 1, message: e.to_string() }),
+        Ok(code) => Err(Failure {
+            code: u8::try_from(code).unwrap_or(1),
+            message: "servo command failed".into(),
+        }),
+        Err(e) => Err(Failure {
+            code: 1,
+            message: e.to_string(),
+        }),
     }
 }
 

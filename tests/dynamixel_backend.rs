@@ -127,7 +127,14 @@ fn lifted_wheels_override_the_base_pitch_goals() {
     .unwrap();
     let mut expected = goals.clone();
     lift::apply(&r, &mode, &mut expected);
-    assert!(expected.iter().zip(&goals).filter(|(a, b)| (*a - *b).abs() > 1e-3).count() >= 4);
+    assert!(
+        expected
+            .iter()
+            .zip(&goals)
+            .filter(|(a, b)| (*a - *b).abs() > 1e-3)
+            .count()
+            >= 4
+    );
     let c = lock(&chain);
     for (k0, angle) in expected.iter().enumerate() {
         let joint = k0 + 1;

@@ -151,12 +151,20 @@ pub fn run_in_sim(
 
 /// The start posture: the mission's (its base pose taken from its frame into the world), else
 /// the world's, else straight at the origin.
-pub fn mission_start(mission: &Mission, world: &World, frames: &BTreeMap<String, FramePose>) -> Result<Posture, LaunchError> {
+pub fn mission_start(
+    mission: &Mission,
+    world: &World,
+    frames: &BTreeMap<String, FramePose>,
+) -> Result<Posture, LaunchError> {
     let Some(st) = &mission.start else {
         return Ok(world.start.clone().unwrap_or_default());
     };
-    let resolved = mission.resolve_frames(frames).map_err(|f| LaunchError::World(format!("the world has no frame `{f}`")))?;
-    let f = resolved.get(&st.frame).ok_or_else(|| LaunchError::World(format!("unknown frame `{}`", st.frame)))?;
+    let resolved = mission
+        .resolve_frames(frames)
+        .map_err(|f| LaunchError::World(format!("the world has no frame `{f}`")))?;
+    let f = resolved
+        .get(&st.frame)
+        .ok_or_else(|| LaunchError::World(format!("unknown frame `{}`", st.frame)))?;
     let (s, c) = f.yaw_rad.sin_cos();
     Ok(Posture {
         base_x_m: f.x_m + c * st.base_x_m - s * st.base_y_m,

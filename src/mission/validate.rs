@@ -247,11 +247,21 @@ pub(crate) fn validate(f: &MissionFile, loc: &dyn Locator) -> (Mission, Vec<Diag
         let joints_rad: Vec<f64> = st.joints.iter().map(|a| a.radians()).collect();
         if let Some(r) = &robot {
             if joints_rad.len() != r.joint_count() {
-                cx.error("start.joints", format!("needs {} joint angles (2n − 1), got {}", r.joint_count(), joints_rad.len()));
+                cx.error(
+                    "start.joints",
+                    format!(
+                        "needs {} joint angles (2n − 1), got {}",
+                        r.joint_count(),
+                        joints_rad.len()
+                    ),
+                );
             }
             for (k0, a) in joints_rad.iter().enumerate() {
                 if !(a.is_finite() && a.abs() <= r.joint_limit_rad(k0 + 1)) {
-                    cx.error(&format!("start.joints[{k0}]"), format!("{a} rad is beyond the joint limit"));
+                    cx.error(
+                        &format!("start.joints[{k0}]"),
+                        format!("{a} rad is beyond the joint limit"),
+                    );
                 }
             }
         }
@@ -259,7 +269,13 @@ pub(crate) fn validate(f: &MissionFile, loc: &dyn Locator) -> (Mission, Vec<Diag
         if !(st.base_xy_m.iter().all(|v| v.is_finite()) && yaw.is_finite()) {
             cx.error("start", "base pose must be finite numbers".into());
         }
-        Start { frame, base_x_m: st.base_xy_m[0], base_y_m: st.base_xy_m[1], base_yaw_rad: yaw, joints_rad }
+        Start {
+            frame,
+            base_x_m: st.base_xy_m[0],
+            base_y_m: st.base_xy_m[1],
+            base_yaw_rad: yaw,
+            joints_rad,
+        }
     });
     let mission = Mission {
         name: f.name.clone(),
