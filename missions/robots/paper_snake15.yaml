@@ -11,7 +11,7 @@ joint_limits:
 max_adjacent_lifted: 2     # n_c of condition (i)
 hook_offset_m: [0.03, 0.0, -0.02]   # hook tip in the head frame
 body_radius_m: 0.045       # capsule radius of each link, for collision checks
-lift_height_m: 0.01        # a lifted base wheel is raised this much
+lift_height_m: 0.005       # a lifted base wheel is raised this much ("slightly", Sec. 4)
 servos:
   model: XM540-W270-R
   baud: 1000000

@@ -123,7 +123,9 @@ mod tests {
         let robot = crate::robot::tests::paper_robot();
         let lifted: Mode = "LLGLLGGLGLGLGLL".parse().unwrap();
         let grounded: Mode = "LLGGGLGGLLGGLLG".parse().unwrap();
-        assert!(first_link_tilt(&robot, &lifted) > 0.04);
+        // asin(lift / 2l): 5 mm over 0.197 m.
+        let want = (robot.lift_height_m / (2.0 * robot.link_length_m)).asin();
+        assert!((first_link_tilt(&robot, &lifted) - want).abs() < 1e-12 && want > 0.02);
         assert_eq!(first_link_tilt(&robot, &grounded), 0.0);
     }
 }

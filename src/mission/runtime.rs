@@ -171,7 +171,15 @@ pub fn shape_curve(curve: &Curve, entry_joints: &[f64], link_length_m: f64) -> S
                 .as_deref()
                 .map(|c| shape_curve(c, entry_joints, link_length_m))
                 .unwrap_or_else(|| ShapeCurve::planar(Profile::Zero));
-            ShapeCurve::own_shape(entry_joints, link_length_m, 0.0, beyond)
+            // The body's own *planar* shape (its yaw joints): the pitch joints are those of a
+            // body lying on the floor, so entering shape fitting lowers a raised head (and lets
+            // go of what its hook held) instead of carrying the raised head's bend backwards.
+            let planar: Vec<f64> = entry_joints
+                .iter()
+                .enumerate()
+                .map(|(k0, p)| if k0 % 2 == 0 { *p } else { 0.0 })
+                .collect();
+            ShapeCurve::own_shape(&planar, link_length_m, 0.0, beyond)
         }
     }
 }
@@ -303,7 +311,13 @@ pub fn run(
             outcome = Some(("aborted".into(), format!("fault: {f}")));
             events.extend(faults.iter().map(|f| format!("fault: {f}")));
         }
-        let psi = reading.positions_rad.clone();
+        // The backend realises the mode by the lift mapping, which adds the first-link tilt to
+        // joint 2n_h+2 (backend::lift); the controller's joint is the angle without it, so the
+        // model sees the head part where it is while the tilted base lifts wheel n_h+2.
+        let mut psi = reading.positions_rad.clone();
+        if let Some(p) = psi.get_mut(2 * g.n_h + 1) {
+            *p -= crate::backend::lift::first_link_tilt(robot, &last_mode);
+        }
         if psi.len() != g.joint_count() {
             outcome = Some((
                 "aborted".into(),

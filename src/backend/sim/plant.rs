@@ -39,8 +39,14 @@ pub struct PlantParams {
 }
 
 /// Relative eigenvalue threshold of the normal equations in [`solve_min_norm`]: eigenvalues
-/// below `1e-10·λ_max` (singular values below `1e-5·σ_max`) count as zero.
-pub const NORMAL_EQ_REL_TOL: f64 = 1e-10;
+/// below `1e-3·λ_max` (singular values below about `0.03·σ_max`) count as zero, so the body
+/// does not move along directions that its grounded wheels barely constrain. Such directions
+/// appear when the grounded axles are nearly parallel (e.g. a U-shaped body with the wheels of
+/// its bend lifted, or transiently while a mode switches): the exact least-squares solution
+/// then turns millimetres of pitch-joint motion into decimetres of rolling in one step, which
+/// no real robot does (rolling resistance). With the earlier `1e-10` a mode switch on a U-shaped
+/// body moved the head 16 cm in 10 ms.
+pub const NORMAL_EQ_REL_TOL: f64 = 1e-3;
 
 /// Minimum-norm least-squares solution of the stacked rows `rows[i]·x = rhs[i]`: through the
 /// normal equations `N = Σ rᵢrᵢᵀ` (6×6, on the stack) and their symmetric eigen-decomposition,
