@@ -17,6 +17,7 @@
 //! positive pitch angle raises the part behind the joint (`Ry(ψ)·(−x)` has z component `+sin ψ`).
 
 use crate::kinematics::mode::Mode;
+use crate::kinematics::{head_pose_for_base, Chain, Geometry};
 use crate::robot::Robot;
 
 /// Height (m) of base wheel `i` in a mode: `lift_height_m` if lifted, 0 if grounded; wheels up
@@ -56,18 +57,63 @@ pub fn first_link_tilt(robot: &Robot, mode: &Mode) -> f64 {
     LIFT_SIGN * slope(robot, mode, robot.n_h + 1)
 }
 
-/// Applies the mode to a full goal vector (joint k at index k−1): base pitch goals replaced,
-/// the first-link tilt added to joint `2n_h+2`.
-pub fn apply(robot: &Robot, mode: &Mode, goals_rad: &mut [f64]) {
-    for (joint, angle) in base_pitch_goals(robot, mode) {
-        if let Some(g) = goals_rad.get_mut(joint - 1) {
-            *g = angle;
+/// Applies the mode to a full goal vector (joint k at index k−1) and returns the first-link tilt
+/// added to joint `2n_h+2` (rad).
+///
+/// The pitch angles are solved through the forward kinematics of the commanded posture, so they
+/// are exact for a base bent by its yaw joints too (the closed form of [`base_pitch_goals`] is
+/// exact only for a straight base). With the head part held where it is when the base lies flat
+/// (frame `2n_h+3` level, wheel `n_h+1` on the floor), the joints are found one after the other
+/// from the head: joint `2(n_h+m)` is the last joint before wheel `n_h+m+1`, so it sets that
+/// wheel's height without moving the wheels before it. Each is a one-dimensional Newton solve
+/// on the wheel's axle height (`lift_height_m` above the floor if lifted, on it if grounded),
+/// started from the closed form.
+pub fn apply(robot: &Robot, mode: &Mode, goals_rad: &mut [f64]) -> f64 {
+    let g = Geometry::of(robot);
+    if goals_rad.len() != g.joint_count() || mode.len() != g.n {
+        return 0.0;
+    }
+    let tilt_joint = 2 * robot.n_h + 2;
+    let commanded_tilt_joint = goals_rad[tilt_joint - 1];
+    // The reference: base pitch joints at 0, the head part placed by the level first base link.
+    for (joint, _) in base_pitch_goals(robot, mode) {
+        goals_rad[joint - 1] = 0.0;
+    }
+    let head = head_pose_for_base(&g, 0.0, 0.0, 0.0, goals_rad);
+    let closed_form = base_pitch_goals(robot, mode);
+    goals_rad[tilt_joint - 1] += first_link_tilt(robot, mode);
+    for (joint, angle) in &closed_form {
+        goals_rad[joint - 1] = *angle;
+    }
+    let mut chain = Chain::new(&g, &head, goals_rad);
+    for m in 1..g.n - g.n_h {
+        let wheel = g.n_h + 1 + m;
+        let joint = 2 * (g.n_h + m);
+        let want = robot.wheel_radius_m + height(robot, mode, wheel);
+        for _ in 0..MAX_NEWTON_STEPS {
+            chain.update(&head, goals_rad);
+            let err = chain.wheel_center(wheel).z - want;
+            if err.abs() < LIFT_TOLERANCE_M {
+                break;
+            }
+            let q = goals_rad[joint - 1];
+            goals_rad[joint - 1] = q + FD_STEP_RAD;
+            chain.update(&head, goals_rad);
+            let slope = (chain.wheel_center(wheel).z - want - err) / FD_STEP_RAD;
+            goals_rad[joint - 1] = q;
+            if slope.abs() < 1e-9 {
+                break; // the joint cannot change this wheel's height here; keep the guess
+            }
+            goals_rad[joint - 1] = q - err / slope;
         }
     }
-    if let Some(g) = goals_rad.get_mut(2 * robot.n_h + 1) {
-        *g += first_link_tilt(robot, mode);
-    }
+    goals_rad[tilt_joint - 1] - commanded_tilt_joint
 }
+
+/// Height accuracy of the solved lift (m).
+pub const LIFT_TOLERANCE_M: f64 = 1e-9;
+const MAX_NEWTON_STEPS: usize = 8;
+const FD_STEP_RAD: f64 = 1e-6;
 
 /// Sign of a pitch angle that raises the part of the body behind the joint (see module docs).
 pub const LIFT_SIGN: f64 = 1.0;
@@ -111,6 +157,49 @@ mod tests {
                     let z = chain.wheel_center(i).z;
                     assert!(
                         (z - want).abs() < 1e-12,
+                        "{mode}: wheel {i} at {z}, want {want}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn lifts_exactly_on_a_bent_base_too() {
+        let robot = crate::robot::tests::paper_robot();
+        let g = Geometry::of(&robot);
+        for (_, _, modes) in &robot.mode_sets {
+            for mode in modes {
+                // A U-shaped base (three 60° yaw bends) with a raised head.
+                let mut psi = vec![0.0; robot.joint_count()];
+                psi[1] = -0.3;
+                psi[3] = -0.3;
+                psi[5] = 0.75;
+                for k in [15, 17, 19] {
+                    psi[k - 1] = 60f64.to_radians();
+                }
+                let head_before = {
+                    let h = head_pose_for_base(&g, 0.0, 0.0, 0.0, &psi);
+                    Chain::new(&g, &h, &psi).rotation(2 * g.n_h + 2)
+                };
+                let reference = head_pose_for_base(&g, 0.0, 0.0, 0.0, &psi);
+                apply(&robot, mode, &mut psi);
+                let chain = Chain::new(&g, &reference, &psi);
+                // The head part kept its pose…
+                assert!(
+                    (chain.rotation(2 * g.n_h + 2) - head_before).abs_diff_eq(DMat3::ZERO, 1e-12)
+                );
+                // …and every base wheel is where the mode wants it.
+                for i in g.n_h + 1..=g.n {
+                    let want = robot.wheel_radius_m
+                        + if mode.is_grounded(i) {
+                            0.0
+                        } else {
+                            robot.lift_height_m
+                        };
+                    let z = chain.wheel_center(i).z;
+                    assert!(
+                        (z - want).abs() < 1e-8,
                         "{mode}: wheel {i} at {z}, want {want}"
                     );
                 }

@@ -287,6 +287,7 @@ pub fn run(
     let mut phases_done: Vec<PhaseSummary> = Vec::new();
     let mut last: Option<StepOutput> = None;
     let mut last_mode = all_grounded.clone();
+    let mut last_tilt = 0.0_f64;
     let mut prev_psi_model: Option<Vec<f64>> = None;
     let mut t = 0.0_f64;
     let clock = Instant::now();
@@ -316,7 +317,7 @@ pub fn run(
         // model sees the head part where it is while the tilted base lifts wheel n_h+2.
         let mut psi = reading.positions_rad.clone();
         if let Some(p) = psi.get_mut(2 * g.n_h + 1) {
-            *p -= crate::backend::lift::first_link_tilt(robot, &last_mode);
+            *p -= last_tilt;
         }
         if psi.len() != g.joint_count() {
             outcome = Some((
@@ -671,6 +672,10 @@ pub fn run(
         }
         stats.last_mode = Some(mode_str);
         last_mode = mode.clone();
+
+        // The tilt the backend's lift mapping adds to joint 2n_h+2 for this command.
+        let mut lifted = goals.clone();
+        last_tilt = crate::backend::lift::apply(robot, &mode, &mut lifted);
 
         // 6. Command and let time pass.
         if let Err(e) = backend
