@@ -64,19 +64,12 @@ fn commanding_a_mode_lifts_exactly_its_lifted_base_wheels() {
             }
         })
         .collect();
-    // With yaw bends the pitch axes are not parallel and the mapping (derived for a straight
-    // base) lifts by only approximately lift_height_m.
-    for (name, joints, tol) in [("straight", straight, 1e-9), ("curved", curved, 3e-3)] {
+    // The lift mapping solves axle-centre heights through the forward kinematics; the plant
+    // rests each pair on its wheels' contact points (the axle ends), and on a bent base the
+    // axles roll a little, so a grounded pair's centre may sit a fraction of a millimetre high.
+    for (name, joints, tol) in [("straight", straight, 1e-9), ("curved", curved, 1e-3)] {
         for m in MODES {
             let mode: Mode = m.parse().unwrap();
-            // The mapping is exact for a straight base only. With yaw bends, the first-link tilt
-            // of a lifted wheel n_h+2 turns about an axis that is not parallel to the base's
-            // pitch axes, and with the head on the ground wheel n_h+1 ends ≈2.4 mm up (more
-            // than the 2 mm ground tolerance): checked on the straight robot only (see
-            // docs/simulator.md, "Known issues").
-            if name == "curved" && !mode.is_grounded(r.n_h + 2) {
-                continue;
-            }
             let (grounded, heights) = lifted_after_settling(joints.clone(), m);
             for i in r.n_h + 1..=r.n {
                 assert_eq!(
