@@ -9,6 +9,7 @@ robot: robots/paper_snake15.yaml
 world: worlds/paper_door.yaml
 params:
   k_p: [0.8]
+stdlib: [frames]
 frames:
   door: { world: door }
 start:
@@ -88,5 +89,9 @@ phases:
       curve: { own_shape: {} }
       speed_m_s: -0.08
     transitions:
-      - { timeout_s: 50.0, next: done }
+      # Through when the head — the last part, tail first — is past the doorway by the estimate
+      # (the robot cannot see the door close; the simulator's truth checks that in the tests).
+      - when: 'in_frame(state.frames.door, state.head)[1] > 0.15'
+        next: done
+      - { timeout_s: 70.0, next: abort, reason: "did not get through the doorway" }
 expect: { outcome: passed, max_duration_s: 120 }

@@ -236,6 +236,10 @@ pub fn run(
             g.joint_count()
         )));
     }
+    let frame_poses: BTreeMap<String, [f64; 4]> = frames
+        .iter()
+        .map(|(k, f)| (k.clone(), [f.x_m, f.y_m, f.z_m, f.yaw_rad]))
+        .collect();
     let mut host = ScriptHost::new(mission, ScriptLimits::default()).map_err(|errs| {
         setup_err(
             errs.iter()
@@ -372,6 +376,7 @@ pub fn run(
             operator,
             params: params.clone(),
             sim_truth: truth.clone(),
+            frames: frame_poses.clone(),
         };
         host.begin_tick();
         let script_fail = |e: ScriptError, outcome: &mut Option<(String, String)>| {

@@ -36,6 +36,10 @@ pub struct StateView {
     pub params: ControlParams,
     /// `sim_truth`: ground truth, in simulation only (`()` on hardware).
     pub sim_truth: Option<SimTruth>,
+    /// `frames`: the world pose `[x, y, z, yaw]` of every named frame (m, rad), e.g.
+    /// `state.frames.door`; with `in_frame` (stdlib `frames`) conditions can be written in a
+    /// frame as targets are.
+    pub frames: std::collections::BTreeMap<String, [f64; 4]>,
 }
 
 fn floats(v: &[f64]) -> Dynamic {
@@ -152,6 +156,11 @@ impl StateView {
                 .map(|v| json_to_dynamic(&v))
                 .unwrap_or(Dynamic::UNIT),
         );
+        let mut frames = Map::new();
+        for (k, f) in &self.frames {
+            frames.insert(k.as_str().into(), floats(f));
+        }
+        put("frames", Dynamic::from_map(frames));
         put(
             "sim_truth",
             match &self.sim_truth {
