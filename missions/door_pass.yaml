@@ -69,10 +69,15 @@ phases:
         law: min_jerk
         waypoints:
           - { t_s: 8.0, pose: [0.55, -0.25, { deg: -90 }] }
-          - { t_s: 14.0, pose: [0.35, -0.05, { deg: -90 }] }
-          - { t_s: 22.0, pose: [0.28, 0.25, { deg: -90 }] }
+          - { t_s: 14.0, pose: [0.25, -0.06, { deg: -90 }] }
+          - { t_s: 22.0, pose: [0.20, 0.25, { deg: -90 }] }
     transitions:
-      - { when: 'state.hook != "engaged"', next: abort, reason: "lost the knob while entering" }
+      # Losing the knob before the tail is at the doorway lets the door shut in its way: abort.
+      # Once the tail is at the doorway the door comes to rest on the body: go on.
+      - when: 'state.hook != "engaged" && tail_in_frame(state.frames.door, state.tail)[1] < -0.15'
+        next: abort
+        reason: "lost the knob before the tail reached the doorway"
+      - { when: 'state.hook != "engaged"', next: release }
       - { timeout_s: 23.0, next: release }
   # Phase 3: lower the head (the hook lets go, the door swings onto the body)…
   - name: release
@@ -86,12 +91,16 @@ phases:
   - name: push
     controller: shape_fit
     targets:
-      curve: { own_shape: {} }
+      # Beyond the tail the path undulates (Sec. 4.1: passive wheels need an undulating curve),
+      # so the body keeps going once all of it has left its own shape's bends.
+      curve:
+        own_shape:
+          extend: { serpenoid: { amplitude_per_m: 3.0, spatial_frequency_rad_m: 6.283 } }
       speed_m_s: -0.08
     transitions:
-      # Through when the head — the last part, tail first — is past the doorway by the estimate
-      # (the robot cannot see the door close; the simulator's truth checks that in the tests).
-      - when: 'in_frame(state.frames.door, state.head)[1] > 0.15'
-        next: done
-      - { timeout_s: 70.0, next: abort, reason: "did not get through the doorway" }
+      # The head pose estimate drifts during shape fitting (no model of the mode there), so the
+      # mission pushes for a planned distance along the body's path: 0.08 m/s × 48 s = 3.8 m,
+      # the body's length (2.96 m) plus the way from the head to the doorway. Whether the robot
+      # is through and the door closed is the simulator's truth, checked by the tests.
+      - { timeout_s: 48.0, next: done }
 expect: { outcome: passed, max_duration_s: 120 }

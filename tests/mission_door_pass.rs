@@ -1,50 +1,103 @@
-//! The door-passing mission on the simulator. What is asserted here is what works today:
-//! phase 1 (hook the knob, pull the door open along the hinge arc) with no collision and every
-//! joint inside its limit. Phase 2 does not yet keep the knob (see docs/door_pass.md); the full
-//! `passed` outcome is the mission's own `expect`, which `serpens test missions` reports.
+//! The door-passing mission on the simulator (issue: the paper's experiment end to end).
+//!
+//! What a successful run must show, checked on the simulator's truth: every link inside and the
+//! door closed again (`passed`), no collision with walls or door frame, every joint within its
+//! limit, V2 and V3 positive, and the hook holding the knob for the whole pull. The hook lets go
+//! during phase 2 when the tail is 10–15 cm before the doorway (the door then rests on the
+//! body); that is weaker than the issue's "until the tail is through" and is asserted as it is.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serpens::mission::launch::{run_in_sim, SimRun};
-use serpens::telemetry::Telemetry;
+use serpens::telemetry::{Summary, Telemetry};
 
-#[test]
-fn phase_1_hooks_the_knob_and_pulls_the_door_open() {
-    let out = std::env::temp_dir().join(format!("serpens-door-pass-{}", std::process::id()));
+fn run(mission: &str, operator: Option<&str>, world: Option<PathBuf>) -> (Summary, Telemetry) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = std::env::temp_dir().join(format!(
+        "serpens-{mission}-{}-{}",
+        std::process::id(),
+        world.is_some()
+    ));
     let opts = SimRun {
         out_dir: Some(out.clone()),
+        operator: operator.map(|o| root.join(o)),
+        world,
         ..Default::default()
     };
-    let mission = Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/door_pass.yaml");
-    let (_, summary) = run_in_sim(&mission, &opts, &mut |_| {}).expect("mission runs");
+    let (_, summary) = run_in_sim(&root.join(mission), &opts, &mut |_| {}).expect("mission runs");
     let t = Telemetry::read(&out.join("telemetry.jsonl")).expect("telemetry reads");
-    let names: Vec<&str> = summary.phases.iter().map(|p| p.name.as_str()).collect();
-    assert!(names.starts_with(&["reach", "pull", "enter"]), "{names:?}");
-    assert_eq!(
-        summary.phases[0].exit, "to pull",
-        "the hook caught the knob"
-    );
-    assert_eq!(summary.phases[1].exit, "to enter", "the pull kept the knob");
-    let door_at_end_of_pull = t
-        .ticks
-        .iter()
-        .filter(|k| k.phase == "pull")
-        .filter_map(|k| k.truth.as_ref().and_then(|tr| tr.door_angle_rad))
-        .last()
-        .expect("door angle");
-    assert!(
-        door_at_end_of_pull.to_degrees() > 35.0,
-        "door opened only {:.1}°",
-        door_at_end_of_pull.to_degrees()
-    );
-    // The hook held the knob for the whole pull, as the simulator's truth has it.
-    assert!(t
-        .ticks
-        .iter()
-        .filter(|k| k.phase == "pull")
-        .all(|k| k.hook == "engaged"));
-    assert_eq!(summary.collisions, 0);
-    assert!(summary.max_joint_ratio < 1.0);
-    assert!(summary.min_v2 > 0.0 && summary.min_v3 > 0.0);
     let _ = std::fs::remove_dir_all(&out);
+    (summary, t)
+}
+
+/// Asserts the outcome the issue asks for, on the simulator's truth.
+pub fn assert_passed_cleanly(summary: &Summary, t: &Telemetry) {
+    assert_eq!(summary.outcome, "passed", "{}", summary.reason);
+    let last = t
+        .ticks
+        .last()
+        .and_then(|k| k.truth.as_ref())
+        .expect("truth");
+    assert!(last.passed, "not every link is inside with the door closed");
+    assert!(
+        last.door_angle_rad.unwrap_or(1.0).abs() < 0.02,
+        "the door is not closed"
+    );
+    assert_eq!(summary.collisions, 0, "collisions");
+    assert!(summary.max_joint_ratio < 1.0, "a joint reached its limit");
+    assert!(
+        summary.min_v2 > 0.0 && summary.min_v3 > 0.0,
+        "V2 {} V3 {}",
+        summary.min_v2,
+        summary.min_v3
+    );
+    // The hook keeps the knob for the whole pull.
+    let pull: Vec<_> = t.ticks.iter().filter(|k| k.phase == "pull").collect();
+    assert!(!pull.is_empty() && pull.iter().all(|k| k.hook == "engaged"));
+    let opened = pull
+        .last()
+        .and_then(|k| k.truth.as_ref())
+        .and_then(|tr| tr.door_angle_rad)
+        .expect("door");
+    assert!(
+        opened.to_degrees() > 35.0,
+        "door opened only {:.1}°",
+        opened.to_degrees()
+    );
+    // The knob is held into phase 2, until the tail is close to the doorway (door frame y of
+    // the true tail within 0.15 m of the wall plane, outside).
+    let released = t
+        .ticks
+        .iter()
+        .find(|k| k.phase != "reach" && k.phase != "pull" && k.hook != "engaged")
+        .expect("release");
+    let tail = released.truth.as_ref().expect("truth").poses.tail;
+    assert!(
+        released.phase == "enter" || released.phase == "release",
+        "{}",
+        released.phase
+    );
+    assert!(
+        tail[0] < 0.15,
+        "the hook let go with the tail {:.2} m from the wall",
+        tail[0]
+    );
+}
+
+#[test]
+fn the_robot_opens_the_door_and_passes() {
+    let (summary, t) = run("missions/door_pass.yaml", None, None);
+    let names: Vec<&str> = summary.phases.iter().map(|p| p.name.as_str()).collect();
+    assert_eq!(names, ["reach", "pull", "enter", "release", "push"]);
+    assert_passed_cleanly(&summary, &t);
+}
+
+#[test]
+fn the_teleoperated_variant_passes_under_a_scripted_operator() {
+    let (summary, t) = run(
+        "missions/door_pass_teleop.yaml",
+        Some("missions/operator/door_pass_teleop.yaml"),
+        None,
+    );
+    assert_passed_cleanly(&summary, &t);
 }

@@ -292,6 +292,7 @@ pub fn run(
     let mut last: Option<StepOutput> = None;
     let mut last_mode = all_grounded.clone();
     let mut last_tilt = 0.0_f64;
+    let mut held_before: std::collections::BTreeSet<String> = Default::default();
     let mut prev_psi_model: Option<Vec<f64>> = None;
     let mut t = 0.0_f64;
     let clock = Instant::now();
@@ -358,7 +359,12 @@ pub fn run(
         let truth = backend.sim_truth();
 
         // 3. Phase entry, on_tick, transitions.
-        let operator = setup.operator.as_ref().map(|o| o.at(t)).unwrap_or_default();
+        // Buttons act on their press: the state lists a button in the cycle it goes down, so a
+        // held button switches one phase, not every phase whose transition names it.
+        let held = setup.operator.as_ref().map(|o| o.at(t)).unwrap_or_default();
+        let mut operator = held.clone();
+        operator.buttons.retain(|b| !held_before.contains(b));
+        held_before = held.buttons;
         let mut state = StateView {
             t_s: t,
             phase_t_s: 0.0,
@@ -500,6 +506,8 @@ pub fn run(
                     }
                 }
                 hops += 1;
+                // A button press switches one phase per cycle.
+                state.operator.buttons.clear();
                 if hops > mission.phases.len() {
                     outcome = Some((
                         "aborted".into(),
