@@ -8,6 +8,7 @@ use thiserror::Error;
 
 use crate::backend::sim::{Posture, SimBackend, SimParams, World};
 use crate::mission::runtime::{self, Progress, RunSetup, StartPosture};
+use crate::mission::script::NativeFunctions;
 use crate::mission::spec::{FramePose, Mission};
 use crate::mission::{MissionError, OperatorScript};
 use crate::robot::{Robot, RobotError};
@@ -97,6 +98,16 @@ pub fn run_in_sim(
     opts: &SimRun,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<(Mission, Summary), LaunchError> {
+    run_in_sim_with(path, opts, &NativeFunctions::default(), progress)
+}
+
+/// As [`run_in_sim`], with native Rust functions the mission's scripts may call.
+pub fn run_in_sim_with(
+    path: &Path,
+    opts: &SimRun,
+    functions: &NativeFunctions,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<(Mission, Summary), LaunchError> {
     let mission = Mission::load(path)?;
     let robot = Robot::load(&mission.robot_path)?;
     let world_path = opts.world.clone().or_else(|| mission.world_path.clone());
@@ -140,6 +151,7 @@ pub fn run_in_sim(
         realtime: opts.realtime,
         time_limit_s: opts.time_limit_s.unwrap_or(600.0),
         estimate_source: Default::default(),
+        functions: functions.clone(),
     };
     let summary = runtime::run(&mission, &robot, &mut backend, setup, progress)?;
     if let (Some(t), Some(d)) = (&telemetry_path, &opts.out_dir) {

@@ -29,6 +29,7 @@ use crate::control::joint_input::{ModelState, StepOutput, Target};
 use crate::control::shape::{Curve as ShapeCurve, Profile};
 use crate::control::{Controller, EstimateSource};
 use crate::kinematics::{head_pose_for_base, Chain, Geometry, Mode, ModelPhase};
+use crate::mission::script::NativeFunctions;
 use crate::mission::spec::{ControllerSpec, Curve, FramePose, Mission, Next, TrajectoryKind};
 use crate::mission::{
     EntryState, OperatorScript, ScriptError, ScriptHost, ScriptLimits, Slot, StateView,
@@ -70,6 +71,8 @@ pub struct RunSetup {
     pub time_limit_s: f64,
     /// Which joint motion drives the head estimate.
     pub estimate_source: EstimateSource,
+    /// Native Rust functions the mission's scripts may call (empty: none).
+    pub functions: NativeFunctions,
 }
 
 /// A run that could not go on.
@@ -228,7 +231,8 @@ pub fn run(
             g.joint_count()
         )));
     }
-    let mut host = ScriptHost::new(mission, ScriptLimits::default()).map_err(|errs| {
+    let mut host = ScriptHost::with_functions(mission, ScriptLimits::default(), &setup.functions)
+        .map_err(|errs| {
         setup_err(
             errs.iter()
                 .map(|e| e.message())
@@ -359,8 +363,9 @@ pub fn run(
             sim_truth: truth.clone(),
         };
         host.begin_tick();
+        // The reason names where the script failed: `file:line:col: script error: …`.
         let script_fail = |e: ScriptError, outcome: &mut Option<(String, String)>| {
-            *outcome = Some(("aborted".into(), format!("script error: {}", e.message())));
+            *outcome = Some(("aborted".into(), e.to_string()));
         };
         if outcome.is_none() {
             let mut hops = 0;

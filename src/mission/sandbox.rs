@@ -226,6 +226,70 @@ pub const API: &[(&str, usize, &str)] = &[
     ("log", 1, "adds a line to the mission log"),
 ];
 
+/// Native Rust functions a library user adds to the sandbox (see `docs/missions.md`).
+///
+/// Each registrar gets the sandboxed [`Engine`] after our API is registered and before any
+/// script of the mission is compiled, so every hook, condition and target function can call
+/// what it registers. The functions are trusted host code: the sandbox's guarantees (no file,
+/// network or time access) and the operation budget do not reach inside them (a call counts as
+/// one operation), so keep them pure and fast.
+///
+/// ```
+/// use serpens::mission::script::NativeFunctions;
+///
+/// let natives = NativeFunctions::new().with(|engine: &mut rhai::Engine| {
+///     engine.register_fn("double", |x: f64| 2.0 * x);
+/// });
+/// assert_eq!(natives.len(), 1);
+/// ```
+#[derive(Clone, Default)]
+pub struct NativeFunctions {
+    registrars: Vec<Arc<dyn Fn(&mut Engine) + Send + Sync>>,
+}
+
+impl NativeFunctions {
+    /// No functions.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds a registrar (builder style).
+    pub fn with(mut self, register: impl Fn(&mut Engine) + Send + Sync + 'static) -> Self {
+        self.add(register);
+        self
+    }
+
+    /// Adds a registrar.
+    pub fn add(&mut self, register: impl Fn(&mut Engine) + Send + Sync + 'static) {
+        self.registrars.push(Arc::new(register));
+    }
+
+    /// Number of registrars.
+    pub fn len(&self) -> usize {
+        self.registrars.len()
+    }
+
+    /// No registrars?
+    pub fn is_empty(&self) -> bool {
+        self.registrars.is_empty()
+    }
+
+    /// Runs every registrar on `engine`, in the order they were added.
+    pub(crate) fn register_into(&self, engine: &mut Engine) {
+        for r in &self.registrars {
+            r(engine);
+        }
+    }
+}
+
+impl std::fmt::Debug for NativeFunctions {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("NativeFunctions")
+            .field("registrars", &self.registrars.len())
+            .finish()
+    }
+}
+
 /// Operation counters behind `on_progress`.
 pub(crate) struct Budget {
     pub(crate) per_call: u64,

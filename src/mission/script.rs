@@ -30,7 +30,7 @@ use rhai::{Dynamic, Engine, Map, AST};
 
 use super::sandbox::{base_scope, runtime_error, sandbox_engine, syntax_error, Budget};
 pub use super::sandbox::{
-    check_syntax, stdlib_dir, SandboxResolver, ScriptError, ScriptLimits, API,
+    check_syntax, stdlib_dir, NativeFunctions, SandboxResolver, ScriptError, ScriptLimits, API,
 };
 use super::spec::{ControllerSpec, Mission, Next, Script, TrajectoryKind, Trigger};
 use super::state::StateView;
@@ -125,6 +125,16 @@ impl ScriptHost {
     /// Compiles every script of `mission` (and its stdlib modules and mission script) once.
     /// Returns every syntax error found.
     pub fn new(mission: &Mission, limits: ScriptLimits) -> Result<ScriptHost, Vec<ScriptError>> {
+        Self::with_functions(mission, limits, &NativeFunctions::default())
+    }
+
+    /// As [`ScriptHost::new`], with native Rust functions registered into the sandbox before
+    /// the scripts are compiled (see [`NativeFunctions`]).
+    pub fn with_functions(
+        mission: &Mission,
+        limits: ScriptLimits,
+        functions: &NativeFunctions,
+    ) -> Result<ScriptHost, Vec<ScriptError>> {
         let log = Arc::new(Mutex::new(Vec::new()));
         let budget = Arc::new(Budget {
             per_call: limits.max_operations_per_call,
@@ -132,12 +142,13 @@ impl ScriptHost {
             used_tick: AtomicU64::new(0),
             used_call: AtomicU64::new(0),
         });
-        let engine = sandbox_engine(
+        let mut engine = sandbox_engine(
             &limits,
             &mission.origin.file,
             log.clone(),
             Some(budget.clone()),
         );
+        functions.register_into(&mut engine);
         let mut errors = Vec::new();
         let mut lib = AST::empty();
         let mut files: Vec<PathBuf> = Vec::new();
@@ -406,6 +417,25 @@ mod tests {
         assert!(file.ends_with("stdlib/trajectories.rhai"), "{err}");
         assert_eq!(line, 7, "{err}");
         assert!(err.to_string().contains("lerp_pose"), "{err}");
+    }
+
+    #[test]
+    fn native_functions_are_visible_to_scripts() {
+        let natives = NativeFunctions::new().with(|e: &mut Engine| {
+            e.register_fn("twice", |x: i64| 2 * x);
+        });
+        let m = hook("mem.x = twice(21)");
+        let mut h = ScriptHost::with_functions(&m, ScriptLimits::default(), &natives).unwrap();
+        h.run_hook(0, Slot::OnTick, &StateView::default()).unwrap();
+        let mem = h.mem().clone().cast::<Map>();
+        assert_eq!(mem["x"].as_int().unwrap(), 42);
+        // Without the registration the call is an error at the hook's position.
+        let mut h = ScriptHost::new(&m, ScriptLimits::default()).unwrap();
+        let err = h
+            .run_hook(0, Slot::OnTick, &StateView::default())
+            .unwrap_err();
+        assert!(err.to_string().contains("m.yaml:7:"), "{err}");
+        assert!(err.to_string().contains("twice"), "{err}");
     }
 
     #[test]

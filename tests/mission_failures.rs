@@ -1,0 +1,143 @@
+//! Failure missions (`tests/missions/`) run through the runtime on the simulator: each ends the
+//! way it should, says why, and leaves telemetry that reads and ends with a summary.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use serpens::mission::launch::{run_in_sim, run_in_sim_with, SimRun};
+use serpens::mission::script::NativeFunctions;
+use serpens::telemetry::{Summary, Telemetry};
+
+fn missions() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/missions")
+}
+
+fn out_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("serpens-failures-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// Runs a mission with `functions` and returns its summary and its telemetry, checked to be
+/// readable and to end with the same summary.
+fn run_with(file: &str, functions: &NativeFunctions) -> (Summary, Telemetry) {
+    let out = out_dir(file);
+    let opts = SimRun {
+        out_dir: Some(out.clone()),
+        ..Default::default()
+    };
+    let (_, summary) =
+        run_in_sim_with(&missions().join(file), &opts, functions, &mut |_| {}).expect("runs");
+    let t = Telemetry::read(&out.join("telemetry.jsonl")).expect("telemetry reads");
+    assert_eq!(
+        t.summary.as_ref(),
+        Some(&summary),
+        "telemetry ends with the summary"
+    );
+    let last = std::fs::read_to_string(out.join("telemetry.jsonl")).unwrap();
+    let last = last.lines().last().unwrap();
+    assert!(last.starts_with(r#"{"type":"summary""#), "{last}");
+    assert!(!t.ticks.is_empty());
+    assert!(out.join("report.html").exists());
+    let _ = std::fs::remove_dir_all(&out);
+    (summary, t)
+}
+
+fn run(file: &str) -> (Summary, Telemetry) {
+    run_with(file, &NativeFunctions::default())
+}
+
+#[test]
+fn an_unreachable_target_times_out_and_aborts() {
+    let (s, t) = run("unreachable.yaml");
+    assert_eq!(s.outcome, "aborted", "{}", s.reason);
+    assert_eq!(s.reason, "the head target is out of reach");
+    assert!((s.duration_s - 3.0).abs() < 1e-9, "{}", s.duration_s);
+    assert_eq!(s.phases.len(), 1);
+    assert_eq!(s.phases[0].exit, "abort: the head target is out of reach");
+    // The controller pushed against its input limit on the way, and never got there.
+    assert!(s.limit_trips > 0);
+    assert!(t.ticks.iter().any(|k| k.limited));
+    let last = t.ticks.last().unwrap();
+    assert!(last.estimate.head[2] < 1.0, "{:?}", last.estimate.head);
+    assert!(t.ticks.iter().all(|k| k.phase == "reach"));
+}
+
+#[test]
+fn a_runaway_hook_is_stopped_by_the_budget_and_aborts() {
+    let (s, t) = run("runaway_hook.yaml");
+    assert_eq!(s.outcome, "aborted", "{}", s.reason);
+    assert!(s.reason.contains("budget"), "{}", s.reason);
+    assert!(s.reason.contains("script stopped"), "{}", s.reason);
+    assert!(s.reason.contains("runaway_hook.yaml:16:"), "{}", s.reason);
+    // Stopped in the first cycle of the spinning phase, not at its timeout.
+    assert_eq!(s.phases.len(), 2);
+    assert_eq!(s.phases[1].name, "spin");
+    assert!(
+        s.phases[1].exit.starts_with("abort: "),
+        "{}",
+        s.phases[1].exit
+    );
+    assert!(s.duration_s < 0.75, "{}", s.duration_s);
+    assert!(t.ticks.iter().any(|k| k.phase == "settle"));
+}
+
+#[test]
+fn a_rhai_error_in_a_hook_aborts_with_its_position() {
+    let (s, _) = run("hook_error.yaml");
+    assert_eq!(s.outcome, "aborted", "{}", s.reason);
+    // `joints[29]` on line 16: the reason is `file:line:col: script error: …`.
+    let path = missions().join("hook_error.yaml");
+    let prefix = format!("{}:16:", path.display());
+    assert!(s.reason.starts_with(&prefix), "{}", s.reason);
+    let col: usize = s.reason[prefix.len()..]
+        .split(':')
+        .next()
+        .and_then(|c| c.parse().ok())
+        .expect("a column");
+    assert!(
+        (7..=37).contains(&col),
+        "column {col} is not on the line's code"
+    );
+    assert!(s.reason.contains("script error"), "{}", s.reason);
+    assert!(s.reason.contains("out of bounds"), "{}", s.reason);
+    assert_eq!(s.phases[1].name, "broken");
+}
+
+#[test]
+fn a_transition_to_a_missing_phase_is_rejected_by_check() {
+    let path = missions().join("bad_goto.yaml");
+    let out = Command::new(env!("CARGO_BIN_EXE_serpens"))
+        .arg("check")
+        .arg(&path)
+        .output()
+        .expect("serpens runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    let want = format!(
+        "{}:9:9: transition to unknown phase `opne_door`",
+        path.display()
+    );
+    assert!(err.contains(&want), "{err}");
+    // And it never reaches the runtime.
+    assert!(run_in_sim(&path, &SimRun::default(), &mut |_| {}).is_err());
+}
+
+#[test]
+fn a_native_function_is_called_by_the_mission_and_missing_it_aborts() {
+    let natives = NativeFunctions::new().with(|e: &mut rhai::Engine| {
+        e.register_fn("settle_time_s", || 0.7_f64);
+    });
+    let (s, _) = run_with("native_function.yaml", &natives);
+    assert_eq!(s.outcome, "passed", "{}", s.reason);
+    assert!((s.duration_s - 0.7).abs() < 1e-6, "{}", s.duration_s);
+
+    let (s, _) = run("native_function.yaml");
+    assert_eq!(s.outcome, "aborted", "{}", s.reason);
+    assert!(
+        s.reason.contains("native_function.yaml:11:"),
+        "{}",
+        s.reason
+    );
+    assert!(s.reason.contains("settle_time_s"), "{}", s.reason);
+}
