@@ -1,0 +1,206 @@
+//! The `serpens run` and `serpens test` contracts: exit codes, the summary JSON keys, the files
+//! written, and the test report's lines. Every mission in `missions/` is run here.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn serpens(args: &[&std::ffi::OsStr]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_serpens"))
+        .current_dir(root())
+        .args(args)
+        .output()
+        .expect("serpens runs")
+}
+
+fn out_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("serpens-cli-run-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "stdout:\n{}\nstderr:\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+#[test]
+fn run_writes_summary_json_telemetry_and_report() {
+    let out = out_dir("tail");
+    let summary = out.join("summary.json");
+    let o = serpens(&[
+        "run".as_ref(),
+        "missions/tail_transport.yaml".as_ref(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "--summary-json".as_ref(),
+        summary.as_os_str(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(out.join("telemetry.jsonl").is_file());
+    assert!(out.join("report.html").is_file());
+
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    assert_eq!(s["outcome"], "passed", "{s}");
+    assert!(s["reason"].is_string(), "{s}");
+    assert!(s["duration_s"].as_f64().unwrap() > 0.0, "{s}");
+    for key in [
+        "collisions",
+        "max_joint_ratio",
+        "min_v2",
+        "min_v3",
+        "mode_switches",
+    ] {
+        assert!(s[key].is_number(), "`{key}` missing or not a number: {s}");
+    }
+    // No door in this world: the key is there, and null.
+    assert!(
+        s.as_object().unwrap().contains_key("door_max_angle_rad"),
+        "{s}"
+    );
+    assert!(s["door_max_angle_rad"].is_null(), "{s}");
+    let phases = s["phases"].as_array().expect("phases is an array");
+    let names: Vec<&str> = phases.iter().map(|p| p["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["settle", "move_tail"]);
+    for p in phases {
+        assert!(p["start_s"].is_number() && p["end_s"].is_number(), "{p}");
+        assert!(p["exit"].is_string(), "{p}");
+        assert!(p["start_s"].as_f64() <= p["end_s"].as_f64(), "{p}");
+    }
+    assert_eq!(phases[1]["exit"], "done");
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn run_exits_1_for_an_aborted_mission_and_2_for_a_bad_file() {
+    let out = out_dir("abort");
+    let summary = out.join("summary.json");
+    let o = serpens(&[
+        "run".as_ref(),
+        "tests/missions/unreachable.yaml".as_ref(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "--summary-json".as_ref(),
+        summary.as_os_str(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    assert_eq!(s["outcome"], "aborted", "{s}");
+    assert!(out.join("telemetry.jsonl").is_file());
+
+    let o = serpens(&[
+        "run".as_ref(),
+        "tests/missions/bad_goto.yaml".as_ref(),
+        "--out".as_ref(),
+        out.join("bad").as_os_str(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("bad_goto.yaml:9:9:"),
+        "{}",
+        text(&o)
+    );
+    assert!(!out.join("bad/telemetry.jsonl").exists());
+    let o = serpens(&[
+        "run".as_ref(),
+        "tests/missions/no_such_mission.yaml".as_ref(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn test_prints_a_line_per_mission_and_the_counts() {
+    // Two that meet their expectations (one expects to abort) and one that does not (the
+    // native function it calls is not registered by `serpens test`).
+    let o = serpens(&[
+        "test".as_ref(),
+        "tests/missions/unreachable.yaml".as_ref(),
+        "tests/missions/runaway_hook.yaml".as_ref(),
+        "tests/missions/native_function.yaml".as_ref(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let lines: Vec<&str> = stdout.lines().collect();
+    assert_eq!(lines.len(), 4, "{}", text(&o));
+    assert!(
+        lines[0].starts_with("ok   tests/missions/unreachable.yaml: aborted"),
+        "{}",
+        lines[0]
+    );
+    assert!(
+        lines[1].starts_with("ok   tests/missions/runaway_hook.yaml: aborted"),
+        "{}",
+        lines[1]
+    );
+    assert!(
+        lines[2].starts_with("FAIL tests/missions/native_function.yaml: aborted"),
+        "{}",
+        lines[2]
+    );
+    assert_eq!(lines[3], "2 passed, 1 failed");
+
+    let o = serpens(&["test".as_ref(), "tests/missions/unreachable.yaml".as_ref()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).ends_with("1 passed, 0 failed\n"));
+}
+
+/// Every mission in `missions/` (robots and worlds excluded), run by `serpens test`.
+///
+/// The door missions are being written by the lead: add them to `DOOR_MISSIONS` when they land.
+const MISSIONS: &[&str] = &["missions/head_circle.yaml", "missions/tail_transport.yaml"];
+/// `missions/door_pass.yaml`, `missions/door_pass.rhai`, `missions/door_pass_teleop.yaml` go here.
+const DOOR_MISSIONS: &[&str] = &[];
+
+#[test]
+fn serpens_test_passes_every_mission_in_missions() {
+    let listed: Vec<&str> = MISSIONS.iter().chain(DOOR_MISSIONS).copied().collect();
+    let mut args: Vec<&std::ffi::OsStr> = vec!["test".as_ref()];
+    args.extend(listed.iter().map(|m| std::ffi::OsStr::new(m)));
+    let o = serpens(&args);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    for m in &listed {
+        assert!(stdout.contains(&format!("ok   {m}:")), "{m}: {}", text(&o));
+    }
+    assert!(
+        stdout.ends_with(&format!("{} passed, 0 failed\n", listed.len())),
+        "{}",
+        text(&o)
+    );
+}
+
+#[test]
+fn every_file_in_missions_is_listed_for_a_test() {
+    // `serpens test missions` would pick up exactly these files.
+    let found = serpens::mission::testing::mission_files(&root().join("missions")).unwrap();
+    let listed: Vec<PathBuf> = MISSIONS
+        .iter()
+        .chain(DOOR_MISSIONS)
+        .map(|m| root().join(m))
+        .collect();
+    let door_pending = ["door_pass.yaml", "door_pass.rhai", "door_pass_teleop.yaml"];
+    for f in &found {
+        let name = f.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        if listed.contains(f) {
+            continue;
+        }
+        // Until the lead lists them, the door missions are the only ones allowed to be unlisted.
+        assert!(
+            door_pending.contains(&name),
+            "{} is in missions/ but no test runs it: add it to MISSIONS in tests/cli_run.rs",
+            f.display()
+        );
+    }
+    for l in &listed {
+        assert!(found.contains(l), "{} is listed but not found", l.display());
+    }
+}
