@@ -118,6 +118,39 @@ pub struct SimTruth {
 }
 
 /// One robot: a simulator or a servo bus.
+///
+/// A backend of your own only needs the required methods; `examples/custom_backend.rs` runs
+/// missions on one. Here, joints that reach every goal at once:
+///
+/// ```
+/// use serpens::backend::{Backend, BackendError, Command, JointReading};
+/// use serpens::kinematics::Mode;
+///
+/// struct Perfect(Vec<f64>);
+///
+/// impl Backend for Perfect {
+///     fn name(&self) -> &str { "perfect" }
+///     fn enable(&mut self) -> Result<(), BackendError> { Ok(()) }
+///     fn read_joints(&mut self) -> Result<JointReading, BackendError> {
+///         Ok(JointReading { positions_rad: self.0.clone(), velocities_rad_s: None })
+///     }
+///     fn command(&mut self, c: Command<'_>) -> Result<(), BackendError> {
+///         self.0.copy_from_slice(c.goals_rad);
+///         Ok(())
+///     }
+///     fn advance(&mut self, _dt_s: f64) -> Result<(), BackendError> { Ok(()) }
+///     fn stop(&mut self) -> Result<(), BackendError> { Ok(()) }
+/// }
+///
+/// let mut b = Perfect(vec![0.0; 3]);
+/// let mode: Mode = "GGG".parse().unwrap();
+/// b.enable()?;
+/// b.command(Command { goals_rad: &[0.1, 0.2, 0.3], mode: &mode })?;
+/// b.advance(0.1)?;
+/// assert_eq!(b.read_joints()?.positions_rad, vec![0.1, 0.2, 0.3]);
+/// assert!(b.sim_truth().is_none() && b.take_faults().is_empty());
+/// # Ok::<(), BackendError>(())
+/// ```
 pub trait Backend: Send {
     /// A short name for logs (`sim`, `dynamixel`).
     fn name(&self) -> &str;

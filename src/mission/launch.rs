@@ -93,6 +93,20 @@ pub fn world_frames(world: &World) -> BTreeMap<String, FramePose> {
 }
 
 /// Loads a mission, builds its simulator and runs it to the end.
+///
+/// ```
+/// use std::path::Path;
+/// use serpens::mission::launch::{run_in_sim, SimRun};
+///
+/// let mission = Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/tail_transport.yaml");
+/// let out = std::env::temp_dir().join(format!("serpens-doc-run-in-sim-{}", std::process::id()));
+/// let opts = SimRun { out_dir: Some(out.clone()), ..Default::default() };
+/// let (m, summary) = run_in_sim(&mission, &opts, &mut |_| {})?;
+/// assert_eq!((m.name.as_str(), summary.outcome.as_str()), ("tail_transport", "passed"));
+/// assert!(out.join("telemetry.jsonl").exists() && out.join("report.html").exists());
+/// # std::fs::remove_dir_all(&out).ok();
+/// # Ok::<(), serpens::mission::launch::LaunchError>(())
+/// ```
 pub fn run_in_sim(
     path: &Path,
     opts: &SimRun,

@@ -69,6 +69,20 @@ fn join(d: &[Diagnostic]) -> String {
 
 impl Mission {
     /// Reads and validates a mission file (`.yaml`/`.yml` or `.rhai`).
+    ///
+    /// ```
+    /// use std::path::Path;
+    /// use serpens::mission::Mission;
+    ///
+    /// let dir = Path::new(env!("CARGO_MANIFEST_DIR"));
+    /// let m = Mission::load(&dir.join("missions/tail_transport.yaml"))?;
+    /// assert_eq!(m.name, "tail_transport");
+    /// assert_eq!(m.phases[1].name, "move_tail");
+    /// // A transition to a phase that does not exist: the errors carry file:line:col.
+    /// let err = Mission::load(&dir.join("tests/missions/bad_goto.yaml")).unwrap_err();
+    /// assert!(err.to_string().contains("bad_goto.yaml:9:9: transition to unknown phase"));
+    /// # Ok::<(), serpens::mission::MissionError>(())
+    /// ```
     pub fn load(path: &Path) -> Result<Mission, MissionError> {
         let (m, diags) = compile(path)?;
         m.ok_or(MissionError::Invalid(

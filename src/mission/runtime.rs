@@ -206,6 +206,46 @@ pub fn body_points(chain: &Chain) -> Vec<[f64; 3]> {
 
 /// Runs a mission to its end and returns the summary. Telemetry written so far stays readable
 /// whatever happens.
+///
+/// ```
+/// use serpens::backend::sim::{SimBackend, SimParams};
+/// use serpens::mission::runtime::{run, RunSetup, StartPosture};
+/// use serpens::mission::Mission;
+/// use serpens::robot::Robot;
+///
+/// // A one-phase mission: hold the posture for 0.3 s.
+/// let dir = std::env::temp_dir().join(format!("serpens-doc-run-{}", std::process::id()));
+/// std::fs::create_dir_all(&dir)?;
+/// let path = dir.join("hold.yaml");
+/// std::fs::write(&path, format!(
+///     "name: hold\nrobot: {}/missions/robots/paper_snake15.yaml\nphases:\n  \
+///      - {{ name: wait, controller: hold, transitions: [{{ timeout_s: 0.3, next: done }}] }}\n",
+///     env!("CARGO_MANIFEST_DIR")))?;
+/// let mission = Mission::load(&path)?;
+/// let robot = Robot::load(&mission.robot_path)?;
+/// let mut backend = SimBackend::new(&robot, None, None, SimParams::default())?;
+/// let setup = RunSetup {
+///     world_frames: Default::default(),
+///     world_info: Default::default(),
+///     start: StartPosture {
+///         base_x_m: 0.0,
+///         base_y_m: 0.0,
+///         base_yaw_rad: 0.0,
+///         joints_rad: vec![0.0; robot.joint_count()],
+///     },
+///     operator: None,
+///     telemetry_path: None,
+///     realtime: false,
+///     time_limit_s: 10.0,
+///     estimate_source: Default::default(),
+///     functions: Default::default(),
+/// };
+/// let summary = run(&mission, &robot, &mut backend, setup, &mut |_| {})?;
+/// assert_eq!(summary.outcome, "passed");
+/// assert!((summary.duration_s - 0.3).abs() < 1e-9);
+/// # std::fs::remove_dir_all(&dir).ok();
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn run(
     mission: &Mission,
     robot: &Robot,
