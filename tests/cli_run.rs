@@ -164,7 +164,7 @@ const DOOR_MISSIONS: &[&str] = &[];
 fn serpens_test_passes_every_mission_in_missions() {
     let listed: Vec<&str> = MISSIONS.iter().chain(DOOR_MISSIONS).copied().collect();
     let mut args: Vec<&std::ffi::OsStr> = vec!["test".as_ref()];
-    args.extend(listed.iter().map(|m| std::ffi::OsStr::new(m)));
+    args.extend(listed.iter().map(std::ffi::OsStr::new));
     let o = serpens(&args);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     let stdout = String::from_utf8_lossy(&o.stdout);

@@ -244,8 +244,11 @@ pub const API: &[(&str, usize, &str)] = &[
 /// ```
 #[derive(Clone, Default)]
 pub struct NativeFunctions {
-    registrars: Vec<Arc<dyn Fn(&mut Engine) + Send + Sync>>,
+    registrars: Vec<Registrar>,
 }
+
+/// Registers functions into an engine.
+type Registrar = Arc<dyn Fn(&mut Engine) + Send + Sync>;
 
 impl NativeFunctions {
     /// No functions.

@@ -4,7 +4,7 @@ m.robot("../../missions/robots/paper_snake15.yaml");
 m.params(#{ k_p: [1.0], u_lim: 2.5 });
 m.stdlib(["units", "trajectories"]);
 m.script("head_circle_lib.rhai");
-m.frame("pad", #{ x_m: 0.05, y_m: 0.0, z_m: 0.0, yaw: #{ deg: 90 } });
+m.frame("pad", #{ x_m: 0.5, y_m: 0.0, z_m: 0.0, yaw: #{ deg: 90 } });
 
 m.phase(#{
     name: "raise",
@@ -14,7 +14,7 @@ m.phase(#{
         frame: "pad",
         law: "min_jerk",
         waypoints: [
-            #{ t_s: 2.0, pose: [0.0, -0.3, 0.25, 0.0, 0.0, 0.0] },
+            #{ t_s: 2.0, pose: [0.0, -0.3, 0.15, 0.0, 0.0, 0.0] },
             #{ t_s: 4.0, pose: [0.0, -0.3, 0.2, 0.0, #{ deg: 10 }, 0.0] },
         ],
     } },
@@ -45,10 +45,11 @@ m.phase(#{
 m.expect(#{ outcome: "passed", max_duration_s: 30.0 });
 
 // The start posture of missions/worlds/open_floor.yaml (head raised), turned so the head
-// starts near the first waypoint with its yaw along +y.
+// starts near the first waypoint with its yaw along +y. (The circle then starts 0.45 m away:
+// this mission checks the format and YAML = Rhai, not tracking.)
 m.start(#{
     frame: "world",
-    base_xy_m: [0.35, -0.528],
+    base_xy_m: [0.8, -0.528],
     base_yaw: #{ deg: 90 },
     joints: [0.0, -0.3, 0.0, -0.3, 0.0, 0.7, 0.0, 0.0, 0.4304, 0.0, 0.5997, 0.0, 0.4053, 0.0, -0.035,
              0.0, -0.4541, 0.0, -0.5977, 0.0, -0.3788, 0.0, 0.0699, 0.0, 0.4762, 0.0, 0.5936,
