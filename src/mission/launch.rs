@@ -8,6 +8,7 @@ use thiserror::Error;
 
 use crate::backend::sim::{Posture, SimBackend, SimParams, World};
 use crate::mission::runtime::{self, Progress, RunSetup, StartPosture};
+use crate::mission::script::NativeFunctions;
 use crate::mission::spec::{FramePose, Mission};
 use crate::mission::{MissionError, OperatorScript};
 use crate::robot::{Robot, RobotError};
@@ -92,9 +93,33 @@ pub fn world_frames(world: &World) -> BTreeMap<String, FramePose> {
 }
 
 /// Loads a mission, builds its simulator and runs it to the end.
+///
+/// ```
+/// use std::path::Path;
+/// use serpens::mission::launch::{run_in_sim, SimRun};
+///
+/// let mission = Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/tail_transport.yaml");
+/// let out = std::env::temp_dir().join(format!("serpens-doc-run-in-sim-{}", std::process::id()));
+/// let opts = SimRun { out_dir: Some(out.clone()), ..Default::default() };
+/// let (m, summary) = run_in_sim(&mission, &opts, &mut |_| {})?;
+/// assert_eq!((m.name.as_str(), summary.outcome.as_str()), ("tail_transport", "passed"));
+/// assert!(out.join("telemetry.jsonl").exists() && out.join("report.html").exists());
+/// # std::fs::remove_dir_all(&out).ok();
+/// # Ok::<(), serpens::mission::launch::LaunchError>(())
+/// ```
 pub fn run_in_sim(
     path: &Path,
     opts: &SimRun,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<(Mission, Summary), LaunchError> {
+    run_in_sim_with(path, opts, &NativeFunctions::default(), progress)
+}
+
+/// As [`run_in_sim`], with native Rust functions the mission's scripts may call.
+pub fn run_in_sim_with(
+    path: &Path,
+    opts: &SimRun,
+    functions: &NativeFunctions,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<(Mission, Summary), LaunchError> {
     let mission = Mission::load(path)?;
@@ -140,6 +165,7 @@ pub fn run_in_sim(
         realtime: opts.realtime,
         time_limit_s: opts.time_limit_s.unwrap_or(600.0),
         estimate_source: Default::default(),
+        functions: functions.clone(),
     };
     let summary = runtime::run(&mission, &robot, &mut backend, setup, progress)?;
     if let (Some(t), Some(d)) = (&telemetry_path, &opts.out_dir) {

@@ -43,3 +43,15 @@ m.phase(#{
 });
 
 m.expect(#{ outcome: "passed", max_duration_s: 30.0 });
+
+// The start posture of missions/worlds/open_floor.yaml (head raised), turned so the head
+// starts near the first waypoint with its yaw along +y. (The circle then starts 0.45 m away:
+// this mission checks the format and YAML = Rhai, not tracking.)
+m.start(#{
+    frame: "world",
+    base_xy_m: [0.8, -0.528],
+    base_yaw: #{ deg: 90 },
+    joints: [0.0, -0.3, 0.0, -0.3, 0.0, 0.7, 0.0, 0.0, 0.4304, 0.0, 0.5997, 0.0, 0.4053, 0.0, -0.035,
+             0.0, -0.4541, 0.0, -0.5977, 0.0, -0.3788, 0.0, 0.0699, 0.0, 0.4762, 0.0, 0.5936,
+             0.0, 0.351],
+});
