@@ -158,7 +158,11 @@ fn test_prints_a_line_per_mission_and_the_counts() {
 /// The door missions are being written by the lead: add them to `DOOR_MISSIONS` when they land.
 const MISSIONS: &[&str] = &["missions/head_circle.yaml", "missions/tail_transport.yaml"];
 /// `missions/door_pass.yaml`, `missions/door_pass.rhai`, `missions/door_pass_teleop.yaml` go here.
-const DOOR_MISSIONS: &[&str] = &[];
+const DOOR_MISSIONS: &[&str] = &[
+    "missions/door_pass.yaml",
+    "missions/door_pass.rhai",
+    "missions/door_pass_teleop.yaml",
+];
 
 #[test]
 fn serpens_test_passes_every_mission_in_missions() {

@@ -101,3 +101,80 @@ fn the_teleoperated_variant_passes_under_a_scripted_operator() {
     );
     assert_passed_cleanly(&summary, &t);
 }
+
+#[test]
+fn yaml_and_rhai_door_missions_write_identical_telemetry() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut texts = Vec::new();
+    for m in ["missions/door_pass.yaml", "missions/door_pass.rhai"] {
+        let out = std::env::temp_dir().join(format!(
+            "serpens-door-front-{}-{}",
+            std::process::id(),
+            texts.len()
+        ));
+        let opts = SimRun {
+            out_dir: Some(out.clone()),
+            ..Default::default()
+        };
+        let (_, summary) = run_in_sim(&root.join(m), &opts, &mut |_| {}).expect("mission runs");
+        assert_eq!(summary.outcome, "passed", "{m}");
+        texts.push(std::fs::read_to_string(out.join("telemetry.jsonl")).expect("telemetry"));
+        let _ = std::fs::remove_dir_all(&out);
+    }
+    assert!(texts[0].lines().count() > 700);
+    assert!(
+        texts[0] == texts[1],
+        "the YAML and Rhai door missions differ"
+    );
+}
+
+/// A copy of the paper door with some lines replaced, written to a temp file.
+fn perturbed_world(name: &str, replace: &[(&str, &str)]) -> PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut text =
+        std::fs::read_to_string(root.join("missions/worlds/paper_door.yaml")).expect("world");
+    for (from, to) in replace {
+        assert!(text.contains(from), "{from}");
+        text = text.replacen(from, to, 1);
+    }
+    let path =
+        std::env::temp_dir().join(format!("serpens-world-{name}-{}.yaml", std::process::id()));
+    std::fs::write(&path, text).expect("write world");
+    path
+}
+
+#[test]
+fn the_robot_passes_perturbed_doors() {
+    // Door width ±3 cm (the knob keeps its 0.42 m from the hinge), knob 2 cm lower, spring
+    // twice as strong. Where it breaks (knob higher, knob moved with the free edge, start
+    // offsets) is measured by the sweep in docs/door_pass.md.
+    let cases: [(&str, &[(&str, &str)]); 4] = [
+        ("wider", &[("width_m: 0.47", "width_m: 0.50")]),
+        ("narrower", &[("width_m: 0.47", "width_m: 0.44")]),
+        (
+            "knob_lower",
+            &[("    height_m: 0.25", "    height_m: 0.23")],
+        ),
+        (
+            "spring_x2",
+            &[
+                ("closing_force_n: 2.0", "closing_force_n: 4.0"),
+                ("stiffness_n_m_per_rad: 0.2", "stiffness_n_m_per_rad: 0.4"),
+            ],
+        ),
+    ];
+    for (name, replace) in cases {
+        let world = perturbed_world(name, replace);
+        let (summary, t) = run("missions/door_pass.yaml", None, Some(world.clone()));
+        let last = t.ticks.last().and_then(|k| k.truth.clone()).expect("truth");
+        assert!(
+            summary.outcome == "passed" && last.passed && summary.collisions == 0,
+            "{name}: {} {} passed={} collisions={}",
+            summary.outcome,
+            summary.reason,
+            last.passed,
+            summary.collisions
+        );
+        let _ = std::fs::remove_file(&world);
+    }
+}

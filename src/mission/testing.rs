@@ -45,6 +45,17 @@ pub fn mission_files(path: &Path) -> std::io::Result<Vec<PathBuf>> {
     Ok(out)
 }
 
+/// The scripted operator of a teleoperated mission: `operator/<mission stem>.yaml` (or `.csv`)
+/// next to the mission file, if there is one.
+pub fn scripted_operator(mission: &Path) -> Option<PathBuf> {
+    let stem = mission.file_stem()?;
+    let dir = mission.parent()?.join("operator");
+    ["yaml", "csv"]
+        .iter()
+        .map(|ext| dir.join(stem).with_extension(ext))
+        .find(|p| p.is_file())
+}
+
 fn outcome_name(o: Outcome) -> &'static str {
     match o {
         Outcome::Passed => "passed",
@@ -59,7 +70,14 @@ pub fn run_paths(paths: &[PathBuf]) -> Result<TestReport, String> {
     for p in paths {
         let files = mission_files(p).map_err(|e| format!("{}: {e}", p.display()))?;
         for f in files {
-            let result = run_in_sim(&f, &SimRun::default(), &mut |_| {});
+            let result = run_in_sim(
+                &f,
+                &SimRun {
+                    operator: scripted_operator(&f),
+                    ..Default::default()
+                },
+                &mut |_| {},
+            );
             let (ok, line) = match result {
                 Ok((mission, summary)) => {
                     let want = mission
