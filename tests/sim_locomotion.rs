@@ -2,15 +2,15 @@
 //! shape fitting (Eq. 9–11) along a line or an arc → no propulsion; a serpenoid wave → the robot
 //! moves along the curve, head first when `s_h` increases and tail first when it decreases.
 //!
-//! The serpenoid joint angles are computed here directly from Eq. (10) until the lead's
-//! `crate::control::shape` lands: for `κ_y(s) = −αω sin(ωs + β)`,
-//! `ψ_i = −∫_{s_i−l}^{s_i+l} κ_y ds = 2α sin(ωl) sin(ω s_i + β)` with `s_i = s_h − i·l` for the
-//! yaw joints (odd i), pitch joints 0.
+//! The joint angles come from the controller's shape fitting (`serpens::control::shape`):
+//! [`Profile::Serpenoid`] `κ_y(s) = −αω sin(ωs + β)` on a planar [`Curve`], Eq. (10) through
+//! [`Curve::joint_angles`] and [`ShapeFit::advance`], which moves `s_h` at a speed.
 
 use std::path::Path;
 
 use serpens::backend::sim::{Posture, SimBackend, SimParams};
 use serpens::backend::{Backend, Command, SimTruth};
+use serpens::control::{Curve, Profile, ShapeFit};
 use serpens::kinematics::Mode;
 use serpens::robot::Robot;
 
@@ -23,18 +23,65 @@ const ALPHA: f64 = 0.5;
 /// Two wavelengths over the body (2n·l = 2.955 m).
 const OMEGA: f64 = 2.0 * std::f64::consts::TAU / 2.955;
 
+/// The serpenoid curve of these tests: yaw curvature `−αω sin(ωs)`, no pitch.
+fn serpenoid_curve() -> Curve {
+    Curve::planar(Profile::Serpenoid {
+        amplitude_rad: ALPHA,
+        spatial_frequency_rad_m: OMEGA,
+        phase_rad: 0.0,
+        bias_per_m: 0.0,
+    })
+}
+
+/// Joint angles of the serpenoid with the head at `s_h` (Eq. 10).
 fn serpenoid(robot: &Robot, s_h: f64) -> Vec<f64> {
-    let l = robot.link_length_m;
-    (1..=robot.joint_count())
-        .map(|i| {
-            if i % 2 == 1 {
-                let s_i = s_h - i as f64 * l;
-                2.0 * ALPHA * (OMEGA * l).sin() * (OMEGA * s_i).sin()
+    let mut psi = vec![0.0; robot.joint_count()];
+    serpenoid_curve().joint_angles(s_h, robot.link_length_m, psi.len(), &mut psi);
+    psi
+}
+
+/// Runs shape fitting with [`ShapeFit::advance`]: `s_h` from 0 at `speed` for `seconds`.
+fn run_serpenoid(sim: &mut SimBackend, robot: &Robot, speed_m_s: f64, seconds: f64) -> SimTruth {
+    let mode = Mode::all_grounded(robot.n);
+    let mut fit = ShapeFit {
+        curve: serpenoid_curve(),
+        s_h_m: 0.0,
+        speed_m_s,
+    };
+    let mut goals = vec![0.0; robot.joint_count()];
+    for _ in 0..(seconds / 0.1).round() as usize {
+        fit.advance(0.1, robot.link_length_m, &mut goals);
+        sim.read_joints().unwrap();
+        sim.command(Command {
+            goals_rad: &goals,
+            mode: &mode,
+        })
+        .unwrap();
+        sim.advance(0.1).unwrap();
+    }
+    sim.sim_truth().unwrap()
+}
+
+#[test]
+fn the_shape_module_gives_the_closed_form_serpenoid() {
+    // Eq. (10) for κ_y = −αω sin(ωs): ψ_i = 2α sin(ωl) sin(ω s_i), s_i = s_h − i·l (odd i).
+    let r = robot();
+    let l = r.link_length_m;
+    for s_h in [0.0, 0.137, -0.4] {
+        let psi = serpenoid(&r, s_h);
+        for (k, q) in psi.iter().enumerate() {
+            let i = k + 1;
+            let want = if i % 2 == 1 {
+                2.0 * ALPHA * (OMEGA * l).sin() * (OMEGA * (s_h - i as f64 * l)).sin()
             } else {
                 0.0
-            }
-        })
-        .collect()
+            };
+            assert!(
+                (q - want).abs() < 1e-12,
+                "joint {i} at s_h {s_h}: {q} vs {want}"
+            );
+        }
+    }
 }
 
 /// Constant yaw curvature κ: Eq. (10) gives ψ_i = −2lκ for every yaw joint, whatever s_h.
@@ -135,7 +182,7 @@ fn serpenoid_propels_along_the_curve_head_first_and_tail_first() {
     let mut progress = Vec::new();
     for speed in [0.1, -0.1] {
         let mut s = start.clone();
-        let t = run_shape(&mut s, &r, serpenoid, speed, ds / 0.1);
+        let t = run_serpenoid(&mut s, &r, speed, ds / 0.1);
         let c = wheel_centroid(&t);
         let along = (c[0] - c0[0]) * axis[0] + (c[1] - c0[1]) * axis[1];
         let across = -(c[0] - c0[0]) * axis[1] + (c[1] - c0[1]) * axis[0];
@@ -171,8 +218,8 @@ fn slip_reduces_the_propulsion_measurably() {
         },
     );
     let c0 = wheel_centroid(&ideal.sim_truth().unwrap());
-    let a = run_shape(&mut ideal, &r, serpenoid, 0.1, 2.0);
-    let b = run_shape(&mut slipping, &r, serpenoid, 0.1, 2.0);
+    let a = run_serpenoid(&mut ideal, &r, 0.1, 2.0);
+    let b = run_serpenoid(&mut slipping, &r, 0.1, 2.0);
     let dist = |t: &SimTruth| {
         let c = wheel_centroid(t);
         (c[0] - c0[0]).hypot(c[1] - c0[1])
