@@ -81,6 +81,13 @@ struct RunArgs {
     /// Stop after this much mission time (s).
     #[arg(long, default_value_t = 600.0)]
     time_limit_s: f64,
+    /// Serial device of the bus (--backend dynamixel), e.g. /dev/ttyUSB0 or the pty of
+    /// `serpens emulate`.
+    #[arg(long, required_if_eq("backend", "dynamixel"))]
+    port: Option<String>,
+    /// Bus baud rate (bit/s) for --backend dynamixel; default: the robot file's.
+    #[arg(long)]
+    baud: Option<u32>,
 }
 
 #[derive(clap::Args)]
@@ -299,10 +306,7 @@ fn print_summary(s: &serpens::telemetry::Summary) {
 }
 
 fn run(args: &RunArgs) -> Result<(), Failure> {
-    use serpens::mission::launch::{run_in_sim, LaunchError, SimRun};
-    if args.backend == BackendChoice::Dynamixel {
-        return Err(bad_input("--backend dynamixel: the bus backend is not wired to `serpens run` yet (see docs/dynamixel.md)"));
-    }
+    use serpens::mission::launch::{run_in_sim, run_on_dynamixel, LaunchError, SimRun};
     let opts = SimRun {
         world: args.world.clone(),
         out_dir: Some(args.out.clone()),
@@ -319,7 +323,16 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
             println!("[{t_s:>7.1} s] {message}")
         }
     };
-    let (_, summary) = run_in_sim(&args.mission, &opts, &mut progress).map_err(|e| match e {
+    let launched = match (args.backend, &args.port) {
+        (BackendChoice::Sim, _) => run_in_sim(&args.mission, &opts, &mut progress),
+        (BackendChoice::Dynamixel, Some(port)) => {
+            run_on_dynamixel(&args.mission, port, args.baud, &opts, &mut progress)
+        }
+        (BackendChoice::Dynamixel, None) => {
+            return Err(bad_input("--backend dynamixel needs --port"))
+        }
+    };
+    let (_, summary) = launched.map_err(|e| match e {
         LaunchError::Runtime(r) => Failure {
             code: 1,
             message: r.to_string(),

@@ -173,3 +173,73 @@ pub fn mission_start(
         joints_rad: Some(st.joints_rad.clone()),
     })
 }
+
+/// Loads a mission and runs it on a Dynamixel bus at `port` (a serial device such as
+/// `/dev/ttyUSB0`, or the pty `serpens emulate` prints), paced in real time.
+///
+/// The bus runs at `baud` if given, else at the robot file's `servos.baud`. The start posture
+/// (the mission's, else its world file's, else straight at the origin) is the origin of the head
+/// estimate: put the robot there before starting. The world file only places the mission's
+/// frames and draws the report; there is no ground truth. Of `opts`, `out_dir`, `operator` and
+/// `time_limit_s` are used (`world`, `sim` and `realtime` are simulation options).
+#[cfg(unix)]
+pub fn run_on_dynamixel(
+    path: &Path,
+    port: &str,
+    baud: Option<u32>,
+    opts: &SimRun,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<(Mission, Summary), LaunchError> {
+    use crate::backend::dynamixel::{DynamixelBackend, DynamixelOptions};
+    let mission = Mission::load(path)?;
+    let mut robot = Robot::load(&mission.robot_path)?;
+    if let Some(b) = baud {
+        robot.baud = b;
+    }
+    let world = match &mission.world_path {
+        Some(p) => World::load(p).map_err(|e| LaunchError::World(e.to_string()))?,
+        None => World::empty(),
+    };
+    let frames = world_frames(&world);
+    let posture = mission_start(&mission, &world, &frames)?;
+    let start = StartPosture {
+        base_x_m: posture.base_x_m,
+        base_y_m: posture.base_y_m,
+        base_yaw_rad: posture.base_yaw_rad,
+        joints_rad: posture
+            .joints_rad
+            .clone()
+            .unwrap_or_else(|| vec![0.0; robot.joint_count()]),
+    };
+    let operator = match &opts.operator {
+        Some(p) => Some(OperatorScript::load(p).map_err(|e| LaunchError::Other(e.to_string()))?),
+        None => None,
+    };
+    // The servos' Bus Watchdog must outlast the host's silences, which are up to a control
+    // cycle `t_s` long (longer on a cycle with mode selection): five cycles, within the
+    // register's 20 ms ~ 2.54 s. The backend's 100 ms default equals the paper's t_s and fires
+    // between cycles; after that the servos refuse every goal (Sync Write has no status).
+    let options = DynamixelOptions {
+        bus_watchdog_s: (5.0 * mission.params.t_s).clamp(0.1, 2.54),
+        ..DynamixelOptions::default()
+    };
+    let mut backend = DynamixelBackend::open(robot.clone(), port, options)
+        .map_err(|e| LaunchError::Other(format!("{port}: {e}")))?;
+    let telemetry_path = opts.out_dir.as_ref().map(|d| d.join("telemetry.jsonl"));
+    let setup = RunSetup {
+        world_frames: frames,
+        world_info: world_info(&world),
+        start,
+        operator,
+        telemetry_path: telemetry_path.clone(),
+        realtime: true,
+        time_limit_s: opts.time_limit_s.unwrap_or(600.0),
+        estimate_source: Default::default(),
+    };
+    let summary = runtime::run(&mission, &robot, &mut backend, setup, progress)?;
+    if let (Some(t), Some(d)) = (&telemetry_path, &opts.out_dir) {
+        crate::telemetry::report::write_report(t, &d.join("report.html"))
+            .map_err(|e| LaunchError::Other(e.to_string()))?;
+    }
+    Ok((mission, summary))
+}

@@ -94,6 +94,34 @@ impl EmulatedChain {
         Self::new(&robot.servo_ids, robot.baud)
     }
 
+    /// Places every servo of `robot` at the servo position of its joint angle (rad, joint k at
+    /// index k−1) through the robot file's calibration (`servo = direction · joint +
+    /// zero_offset`, 0 rad at tick 2048), with Goal Position there too — as if the robot had
+    /// been put in that posture by hand before power-up. Joints beyond `joints_rad` or servos
+    /// not on the bus are left alone.
+    pub fn set_joint_positions(&mut self, robot: &crate::robot::Robot, joints_rad: &[f64]) {
+        for (k, &q) in joints_rad.iter().enumerate() {
+            let (Some(&id), Some(&d), Some(&off)) = (
+                robot.servo_ids.get(k),
+                robot.directions.get(k),
+                robot.zero_offsets_rad.get(k),
+            ) else {
+                continue;
+            };
+            if let Some(s) = self.servo_mut(id) {
+                let ticks = ct::rad_to_ticks(f64::from(d) * q + off);
+                s.place_at(f64::from(ticks));
+            }
+        }
+    }
+
+    /// The chain of a robot file at a start posture (see [`EmulatedChain::set_joint_positions`]).
+    pub fn for_robot_at(robot: &crate::robot::Robot, joints_rad: &[f64]) -> Self {
+        let mut chain = Self::for_robot(robot);
+        chain.set_joint_positions(robot, joints_rad);
+        chain
+    }
+
     pub fn time_s(&self) -> f64 {
         self.time_s
     }

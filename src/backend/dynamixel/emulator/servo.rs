@@ -150,6 +150,13 @@ impl EmulatedServo {
         self.update_present();
     }
 
+    /// Places the servo at `ticks` with its Goal Position there (a start posture).
+    pub fn place_at(&mut self, ticks: f64) {
+        self.position_ticks = ticks;
+        self.set(addr::GOAL_POSITION, 4, ticks.round() as i64);
+        self.update_present();
+    }
+
     /// Overrides Model Number(0), e.g. to emulate a wrong model on the bus.
     pub fn set_model_number(&mut self, model: u16) {
         self.set(addr::MODEL_NUMBER, 2, i64::from(model));
