@@ -261,6 +261,7 @@ pub fn run_on_dynamixel(
         realtime: true,
         time_limit_s: opts.time_limit_s.unwrap_or(600.0),
         estimate_source: Default::default(),
+        functions: Default::default(),
     };
     let summary = runtime::run(&mission, &robot, &mut backend, setup, progress)?;
     if let (Some(t), Some(d)) = (&telemetry_path, &opts.out_dir) {
