@@ -178,3 +178,43 @@ fn the_robot_passes_perturbed_doors() {
         let _ = std::fs::remove_file(&world);
     }
 }
+
+#[test]
+fn the_robot_passes_from_offset_starts() {
+    // The start posture 2 cm toward the hinge, 2 cm closer to the wall, and 2° turned (the
+    // sweep in docs/door_pass.md finds where it breaks: 2 cm toward the latch side collides).
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("missions/door_pass.yaml")).expect("mission");
+    for (name, from, to) in [
+        (
+            "toward_hinge",
+            "base_xy_m: [0.42, -0.66]",
+            "base_xy_m: [0.40, -0.66]",
+        ),
+        (
+            "closer",
+            "base_xy_m: [0.42, -0.66]",
+            "base_xy_m: [0.42, -0.64]",
+        ),
+        ("turned", "base_yaw: { deg: 90 }", "base_yaw: { deg: 92 }"),
+    ] {
+        assert!(text.contains(from));
+        // Next to the original, so that its relative robot and world paths resolve.
+        let path = root
+            .join("missions")
+            .join(format!(".offset-{name}-{}.yaml", std::process::id()));
+        std::fs::write(&path, text.replacen(from, to, 1)).expect("write mission");
+        let out =
+            std::env::temp_dir().join(format!("serpens-offset-{name}-{}", std::process::id()));
+        let opts = SimRun {
+            out_dir: Some(out.clone()),
+            ..Default::default()
+        };
+        let result = run_in_sim(&path, &opts, &mut |_| {});
+        let _ = std::fs::remove_file(&path);
+        let (_, summary) = result.expect("mission runs");
+        let t = Telemetry::read(&out.join("telemetry.jsonl")).expect("telemetry");
+        let _ = std::fs::remove_dir_all(&out);
+        assert_passed_cleanly(&summary, &t);
+    }
+}

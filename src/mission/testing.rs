@@ -29,6 +29,9 @@ pub fn mission_files(path: &Path) -> std::io::Result<Vec<PathBuf>> {
         entries.sort();
         for p in entries {
             let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+            if name.starts_with('.') {
+                continue; // hidden files and folders are not missions
+            }
             if p.is_dir() {
                 if !matches!(name, "robots" | "worlds" | "operator") {
                     dirs.push(p);
