@@ -303,6 +303,12 @@ fn print_summary(s: &serpens::telemetry::Summary) {
     if let Some(e) = s.max_estimate_error_m {
         println!("largest head estimate error: {e:.3} m");
     }
+    if let Some(p) = s.sim_passed {
+        println!(
+            "simulator: robot through the door and the door closed: {}",
+            if p { "yes" } else { "no" }
+        );
+    }
 }
 
 fn run(args: &RunArgs) -> Result<(), Failure> {

@@ -819,6 +819,7 @@ pub fn run(
             p.end_s = t;
         }
     }
+    let sim_passed = backend.sim_truth().map(|t| t.passed);
     let stopped = backend.stop();
     if let Err(e) = &stopped {
         events.push(format!("stop failed: {e}"));
@@ -848,6 +849,7 @@ pub fn run(
         door_max_angle_rad: stats.door_max,
         limit_trips: stats.limit_trips,
         max_estimate_error_m: stats.max_estimate_error,
+        sim_passed,
     };
     if let Some(w) = writer.as_mut() {
         w.write(&Line::Summary(summary.clone()))?;

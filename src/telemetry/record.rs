@@ -175,6 +175,10 @@ pub struct Summary {
     pub limit_trips: usize,
     /// Largest distance between estimated and true head position (m), in simulation.
     pub max_estimate_error_m: Option<f64>,
+    /// In simulation: did the robot pass (every link inside, the door closed again) by the
+    /// simulator's truth at the end of the run? `None` on hardware.
+    #[serde(default)]
+    pub sim_passed: Option<bool>,
 }
 
 /// Any line of a telemetry file.
