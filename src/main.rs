@@ -37,6 +37,8 @@ enum Command {
     Test(TestArgs),
     /// Rebuild report.html from a telemetry file.
     Report(ReportArgs),
+    /// Export a telemetry file for Foxglove, Lichtblick or Rerun (MCAP, Foxglove schemas).
+    Export(ExportArgs),
     /// Talk to Dynamixel servos (bring-up, diagnosis).
     #[command(subcommand)]
     Servo(ServoCommand),
@@ -88,6 +90,15 @@ struct TestArgs {
     /// Mission files or folders (searched for .yaml and .rhai missions).
     #[arg(default_value = "missions")]
     paths: Vec<PathBuf>,
+}
+
+#[derive(clap::Args)]
+struct ExportArgs {
+    /// Telemetry file (telemetry.jsonl).
+    telemetry: PathBuf,
+    /// MCAP file to write.
+    #[arg(long)]
+    mcap: PathBuf,
 }
 
 #[derive(clap::Args)]
@@ -371,6 +382,13 @@ fn report(args: &ReportArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+fn export(args: &ExportArgs) -> Result<(), Failure> {
+    let stats = serpens::telemetry::mcap::export_mcap(&args.telemetry, &args.mcap).map_err(bad_input)?;
+    let total: u64 = stats.messages.values().sum();
+    println!("mcap: {} ({total} messages)", args.mcap.display());
+    Ok(())
+}
+
 /// Maps the servo tools' result: their own exit code, or 1 on a bus or servo error.
 fn servo_exit<E: std::fmt::Display>(r: Result<i32, E>) -> Result<(), Failure> {
     match r {
@@ -406,6 +424,7 @@ fn main() -> ExitCode {
         Command::Run(a) => run(a),
         Command::Test(a) => test(a),
         Command::Report(a) => report(a),
+        Command::Export(a) => export(a),
         Command::Servo(cmd) => servo_exit(run_servo(cmd, &mut std::io::stdout().lock())),
         Command::Emulate(args) => servo_exit(run_emulate(args).map(|()| 0)),
     };

@@ -4,8 +4,11 @@
 //! - [`log`]: writing (flushed per line) and reading back.
 //! - [`report`]: the self-contained HTML report with plots and a replay.
 //! - [`svg`]: small SVG plots written directly.
+//! - [`mcap`]: export to MCAP with Foxglove's schemas ([`foxglove`]: the schemas, as JSON).
 
+pub mod foxglove;
 pub mod log;
+pub mod mcap;
 pub mod record;
 pub mod report;
 pub mod svg;
