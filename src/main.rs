@@ -96,9 +96,12 @@ struct TestArgs {
 struct ExportArgs {
     /// Telemetry file (telemetry.jsonl).
     telemetry: PathBuf,
-    /// MCAP file to write.
+    /// MCAP file to write (Foxglove schemas, JSON; see docs/telemetry.md).
+    #[arg(long, required_unless_present = "svg_summary")]
+    mcap: Option<PathBuf>,
+    /// Also (or instead) write Fig. 9(b) as one standalone SVG (docs/report.md).
     #[arg(long)]
-    mcap: PathBuf,
+    svg_summary: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -383,9 +386,16 @@ fn report(args: &ReportArgs) -> Result<(), Failure> {
 }
 
 fn export(args: &ExportArgs) -> Result<(), Failure> {
-    let stats = serpens::telemetry::mcap::export_mcap(&args.telemetry, &args.mcap).map_err(bad_input)?;
-    let total: u64 = stats.messages.values().sum();
-    println!("mcap: {} ({total} messages)", args.mcap.display());
+    if let Some(path) = &args.mcap {
+        let stats =
+            serpens::telemetry::mcap::export_mcap(&args.telemetry, path).map_err(bad_input)?;
+        let total: u64 = stats.messages.values().sum();
+        println!("mcap: {} ({total} messages)", path.display());
+    }
+    if let Some(path) = &args.svg_summary {
+        serpens::telemetry::report::write_summary_svg(&args.telemetry, path).map_err(bad_input)?;
+        println!("svg: {}", path.display());
+    }
     Ok(())
 }
 

@@ -321,6 +321,9 @@ mod tests {
 
     #[test]
     fn color_parses_hex() {
-        assert_eq!(color("#ff0000", 1.0), json!({"r": 1.0, "g": 0.0, "b": 0.0, "a": 1.0}));
+        assert_eq!(
+            color("#ff0000", 1.0),
+            json!({"r": 1.0, "g": 0.0, "b": 0.0, "a": 1.0})
+        );
     }
 }

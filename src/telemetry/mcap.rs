@@ -86,9 +86,7 @@ impl<W: Write + Seek> Out<W> {
             .map_or("", |(_, s)| *s);
         let data = serde_json::to_vec(schema).unwrap_or_default();
         let sid = self.w.add_schema(name, "jsonschema", &data)?;
-        let cid = self
-            .w
-            .add_channel(sid, topic, "json", &BTreeMap::new())?;
+        let cid = self.w.add_channel(sid, topic, "json", &BTreeMap::new())?;
         self.channels.insert(topic, cid);
         self.stats.messages.insert(topic.to_string(), 0);
         Ok(())
@@ -187,7 +185,10 @@ pub fn write_mcap<W: Write + Seek>(tel: &Telemetry, w: W) -> ::mcap::McapResult<
         out.channel("/world/door", &scene)?;
         out.channel(
             "/door",
-            &fx::series_schema("serpens.Door", &[("angle_rad", num()), ("angle_deg", num())]),
+            &fx::series_schema(
+                "serpens.Door",
+                &[("angle_rad", num()), ("angle_deg", num())],
+            ),
         )?;
     }
     out.channel(

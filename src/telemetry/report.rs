@@ -51,44 +51,23 @@ pub fn render(tel: &Telemetry) -> String {
         .iter()
         .map(|(x, l)| Marker { x: *x, label: l })
         .collect();
+    let x_range = time_range(ticks);
     let mut html = String::new();
     let title = format!("Serpens report: {}", tel.header.mission);
     let _ = write!(
         html,
-        "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title><style>{}</style></head><body>",
+        "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title><style>{}</style><script>{}</script></head><body>",
         escape(&title),
-        STYLE
+        STYLE,
+        ERROR_JS
     );
     let _ = write!(html, "<h1>{}</h1>", escape(&title));
     html.push_str(&summary_section(tel));
 
     // Fig. 9(b): weighted evaluation functions and the mode raster.
     html.push_str("<h2>Evaluation functions and modes (Fig. 9(b))</h2>");
-    for (i, name) in ["V'1 = w1 V1", "V'2 = w2 V2", "V'3 = w3 V3"]
-        .iter()
-        .enumerate()
-    {
-        let pts = ticks
-            .iter()
-            .filter(|t| t.controller_is_model())
-            .map(|t| (t.t, t.v_weighted[i]))
-            .collect();
-        html.push_str(&line_plot(
-            name,
-            name,
-            &[Series {
-                name,
-                color: COLORS[i],
-                points: pts,
-                dashed: false,
-            }],
-            &markers,
-            900.0,
-            200.0,
-        ));
-    }
-    let modes: Vec<(f64, String)> = ticks.iter().map(|t| (t.t, t.mode.clone())).collect();
-    html.push_str(&mode_raster(&modes, &markers, 900.0, 260.0));
+    html.push_str("<p class=\"note\">Plotted while a model-based controller (head pose, two point) runs; the other controllers do not evaluate V.</p>");
+    html.push_str(&fig9b(tel, &markers, x_range));
 
     // Joint angles against limits and thresholds, as fractions.
     html.push_str("<h2>Joint angles</h2>");
@@ -143,6 +122,7 @@ pub fn render(tel: &Telemetry) -> String {
         "fraction of limit",
         &plot_series,
         &markers,
+        x_range,
         900.0,
         240.0,
     ));
@@ -171,6 +151,7 @@ pub fn render(tel: &Telemetry) -> String {
                 dashed: false,
             }],
             &markers,
+            x_range,
             900.0,
             200.0,
         ));
@@ -223,12 +204,101 @@ pub fn render(tel: &Telemetry) -> String {
                 dashed: false,
             });
         }
-        html.push_str(&line_plot(label, "m", &s, &markers, 900.0, 180.0));
+        html.push_str(&line_plot(label, "m", &s, &markers, x_range, 900.0, 180.0));
     }
 
     html.push_str(&replay_section(tel, &phases));
     html.push_str("</body></html>\n");
     html
+}
+
+fn time_range(ticks: &[TickRecord]) -> Option<(f64, f64)> {
+    match (ticks.first(), ticks.last()) {
+        (Some(a), Some(b)) if b.t > a.t => Some((a.t, b.t)),
+        _ => None,
+    }
+}
+
+/// Fig. 9(b): the three weighted evaluation functions and the mode raster, as SVG elements.
+fn fig9b(tel: &Telemetry, markers: &[Marker], x_range: Option<(f64, f64)>) -> String {
+    let mut s = String::new();
+    let w = tel.header.w_v;
+    for (i, name) in ["V'1 = w1 V1", "V'2 = w2 V2", "V'3 = w3 V3"]
+        .iter()
+        .enumerate()
+    {
+        let pts = tel
+            .ticks
+            .iter()
+            .filter(|t| t.controller_is_model())
+            .map(|t| (t.t, t.v_weighted[i]))
+            .collect();
+        let title = format!(
+            "{name} (w{} = {})",
+            i + 1,
+            crate::telemetry::svg::short_num(w[i])
+        );
+        s.push_str(&line_plot(
+            &title,
+            name,
+            &[Series {
+                name,
+                color: COLORS[i],
+                points: pts,
+                dashed: false,
+            }],
+            markers,
+            x_range,
+            900.0,
+            170.0,
+        ));
+    }
+    let modes: Vec<(f64, String)> = tel.ticks.iter().map(|t| (t.t, t.mode.clone())).collect();
+    s.push_str(&mode_raster(&modes, markers, x_range, 900.0, 260.0));
+    s
+}
+
+/// Fig. 9(b) of a run as one standalone SVG (for the README: `serpens export … --svg-summary`).
+pub fn summary_svg(tel: &Telemetry) -> String {
+    let phases = phase_markers(&tel.ticks);
+    let markers: Vec<Marker> = phases
+        .iter()
+        .map(|(x, l)| Marker { x: *x, label: l })
+        .collect();
+    let body = fig9b(tel, &markers, time_range(&tel.ticks));
+    let mut out = String::new();
+    let mut y = 30.0;
+    for part in body.split_inclusive("</svg>") {
+        let h = part
+            .split("height=\"")
+            .nth(1)
+            .and_then(|r| r.split('"').next())
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap_or(0.0);
+        out.push_str(&part.replacen("<svg ", &format!("<svg y=\"{y}\" "), 1));
+        y += h;
+    }
+    let title = match &tel.summary {
+        Some(s) => format!(
+            "{}: {} after {:.1} s, mode switches: {}",
+            tel.header.mission, s.outcome, s.duration_s, s.mode_switches
+        ),
+        None => format!("{} (cut short)", tel.header.mission),
+    };
+    format!(
+        r##"<svg xmlns="http://www.w3.org/2000/svg" width="900" height="{y}" viewBox="0 0 900 {y}"><style>text{{font-family:sans-serif}}.title{{font-size:13px;font-weight:bold}}.tick{{font-size:10px}}</style><rect width="900" height="{y}" fill="#fff"/><text x="64" y="20" font-size="15" font-weight="bold">{}</text>{out}</svg>
+"##,
+        escape(&title)
+    )
+}
+
+/// Writes [`summary_svg`] of a telemetry file.
+pub fn write_summary_svg(telemetry_path: &Path, out: &Path) -> Result<(), TelemetryError> {
+    let t = Telemetry::read(telemetry_path)?;
+    std::fs::write(out, summary_svg(&t)).map_err(|source| TelemetryError::Io {
+        path: out.to_path_buf(),
+        source,
+    })
 }
 
 impl TickRecord {
@@ -367,12 +437,56 @@ fn extent(tel: &Telemetry) -> (f64, f64, f64, f64) {
     (x0 - 0.2, x1 + 0.2, y0 - 0.2, y1 + 0.2)
 }
 
+/// A metre grid over the view box `[x0, x0 + w] × [y0, y0 + h]` (SVG units, y down), with
+/// labels `x` and `axis` (the vertical axis' name, its values are −SVG y).
+fn grid_svg(x0: f64, y0: f64, w: f64, h: f64, px_per_m: f64, axis: &str) -> String {
+    let mut s = String::new();
+    let font = 10.0 / px_per_m;
+    let (xs, dx) = crate::telemetry::svg::nice_ticks(x0, x0 + w, 6);
+    let (ys, dy) = crate::telemetry::svg::nice_ticks(-(y0 + h), -y0, 6);
+    let dec = dx.max(dy);
+    for x in xs {
+        let _ = write!(
+            s,
+            r##"<line x1="{x:.3}" x2="{x:.3}" y1="{y0:.3}" y2="{:.3}" stroke="#eee" stroke-width="{:.4}"/><text x="{:.3}" y="{:.3}" font-size="{font:.4}" fill="#888">{x:.dec$}</text>"##,
+            y0 + h,
+            1.0 / px_per_m,
+            x + 2.0 / px_per_m,
+            y0 + h - 3.0 / px_per_m
+        );
+    }
+    for y in ys {
+        let _ = write!(
+            s,
+            r##"<line x1="{x0:.3}" x2="{:.3}" y1="{:.3}" y2="{:.3}" stroke="#eee" stroke-width="{:.4}"/><text x="{:.3}" y="{:.3}" font-size="{font:.4}" fill="#888">{y:.dec$}</text>"##,
+            x0 + w,
+            -y,
+            -y,
+            1.0 / px_per_m,
+            x0 + 2.0 / px_per_m,
+            -y - 2.0 / px_per_m
+        );
+    }
+    let _ = write!(
+        s,
+        r##"<text x="{:.3}" y="{:.3}" font-size="{font:.4}" fill="#555" text-anchor="end">x (m) →</text><text x="{:.3}" y="{:.3}" font-size="{font:.4}" fill="#555">↑ {axis} (m)</text>"##,
+        x0 + w - 4.0 / px_per_m,
+        y0 + h - 14.0 / px_per_m,
+        x0 + 4.0 / px_per_m,
+        y0 + 12.0 / px_per_m
+    );
+    s
+}
+
 fn replay_section(tel: &Telemetry, phases: &[(f64, String)]) -> String {
     let (x0, x1, y0, y1) = extent(tel);
     let (w, h) = (x1 - x0, y1 - y0);
+    // One scale for both views (equal aspect, x aligned), the larger side 600 px.
+    let px_per_m = 600.0 / w.max(h);
     let top_box = format!("{x0:.3} {:.3} {w:.3} {h:.3}", -y1);
     let side_box = format!("{x0:.3} -0.7 {w:.3} 0.8");
     let mut s = String::from("<h2>Replay (Fig. 9(a))</h2>");
+    s.push_str("<p class=\"note\">Top view (x, y) and side view (x, z), equal scale; blue: the body (truth in simulation, otherwise the estimate), dot: the head tip, dashed orange: the head target.</p>");
     let stride = tel.ticks.len().div_ceil(MAX_REPLAY_FRAMES).max(1);
     let frames: Vec<serde_json::Value> = tel
         .ticks
@@ -389,24 +503,41 @@ fn replay_section(tel: &Telemetry, phases: &[(f64, String)]) -> String {
             })
         })
         .collect();
+    let target_path: Vec<[f64; 3]> = tel
+        .ticks
+        .iter()
+        .filter_map(|t| t.target.head.map(|p| [p[0], p[1], p[2]]))
+        .collect();
     let door = serde_json::to_string(&tel.header.world.door).unwrap_or_else(|_| "null".into());
     let data = serde_json::to_string(&frames).unwrap_or_else(|_| "[]".into());
     let first = tel.ticks.first();
+    let head = first
+        .and_then(|t| body_of(t).first().copied())
+        .unwrap_or_default();
     let _ = write!(
         s,
         r##"<div id="replay"><div><button id="play">play</button> <input id="slider" type="range" min="0" max="{}" value="0" step="1" style="width:600px"> <span id="clock"></span></div>
-<svg id="top" xmlns="http://www.w3.org/2000/svg" width="600" height="{:.0}" viewBox="{top_box}">{}<polyline id="body-top" fill="none" stroke="#1f77b4" stroke-width="0.05" stroke-linejoin="round" points="{}"/></svg>
-<svg id="side" xmlns="http://www.w3.org/2000/svg" width="600" height="{:.0}" viewBox="{side_box}"><line x1="{x0}" x2="{x1}" y1="0" y2="0" stroke="#444" stroke-width="0.01"/><polyline id="body-side" fill="none" stroke="#1f77b4" stroke-width="0.03" points="{}"/></svg></div>"##,
+<svg id="top" xmlns="http://www.w3.org/2000/svg" width="{:.0}" height="{:.0}" viewBox="{top_box}">{}{}<polyline fill="none" stroke="#ff7f0e" stroke-width="{:.4}" stroke-dasharray="{:.4}" points="{}"/><polyline id="body-top" fill="none" stroke="#1f77b4" stroke-width="0.05" stroke-linejoin="round" points="{}"/><circle id="head-top" r="0.035" fill="#1f3f77" cx="{:.4}" cy="{:.4}"/></svg>
+<svg id="side" xmlns="http://www.w3.org/2000/svg" width="{:.0}" height="{:.0}" viewBox="{side_box}">{}<line x1="{x0}" x2="{x1}" y1="0" y2="0" stroke="#444" stroke-width="0.01"/><polyline id="body-side" fill="none" stroke="#1f77b4" stroke-width="0.03" points="{}"/></svg></div>"##,
         frames.len().saturating_sub(1),
-        600.0 * h / w,
+        w * px_per_m,
+        h * px_per_m,
+        grid_svg(x0, -y1, w, h, px_per_m, "y"),
         world_svg(
             &tel.header.world,
             first.and_then(|t| t.truth.as_ref().and_then(|tr| tr.door_angle_rad))
         ),
+        1.5 / px_per_m,
+        4.0 / px_per_m,
+        points_attr(&target_path, false),
         first
             .map(|t| points_attr(body_of(t), false))
             .unwrap_or_default(),
-        600.0 * 0.8 / w,
+        head[0],
+        -head[1],
+        w * px_per_m,
+        0.8 * px_per_m,
+        grid_svg(x0, -0.7, w, 0.8, px_per_m, "z"),
         first
             .map(|t| points_attr(body_of(t), true))
             .unwrap_or_default(),
@@ -424,8 +555,9 @@ fn replay_section(tel: &Telemetry, phases: &[(f64, String)]) -> String {
         let door_angle = tick.truth.as_ref().and_then(|tr| tr.door_angle_rad);
         let _ = write!(
             s,
-            r##"<figure><svg xmlns="http://www.w3.org/2000/svg" width="280" height="{:.0}" viewBox="{top_box}">{}<polyline fill="none" stroke="#1f77b4" stroke-width="0.05" points="{}"/></svg><figcaption>{} at {:.1} s</figcaption></figure>"##,
-            280.0 * h / w,
+            r##"<figure><svg xmlns="http://www.w3.org/2000/svg" width="{:.0}" height="{:.0}" viewBox="{top_box}">{}<polyline fill="none" stroke="#1f77b4" stroke-width="0.05" points="{}"/></svg><figcaption>{} at {:.1} s</figcaption></figure>"##,
+            280.0 * w / w.max(h),
+            280.0 * h / w.max(h),
             world_svg(&tel.header.world, door_angle),
             points_attr(body_of(tick), false),
             escape(name),
@@ -436,7 +568,8 @@ fn replay_section(tel: &Telemetry, phases: &[(f64, String)]) -> String {
     s
 }
 
-const STYLE: &str = "body{font-family:sans-serif;margin:24px;max-width:1000px}svg.plot{display:block;margin:8px 0}\
+const STYLE: &str = "body{font-family:sans-serif;margin:24px;max-width:1000px}.note{font-size:13px;color:#555}\
+#selftest{font-size:12px;color:#555}svg.plot{display:block;margin:8px 0}\
 .title{font-size:13px;font-weight:bold}.tick{font-size:10px}table.summary th{text-align:left;padding-right:16px}\
 .snaps{display:flex;flex-wrap:wrap;gap:8px}#replay svg{border:1px solid #ccc;margin:4px 0;display:block}";
 
@@ -444,10 +577,12 @@ const REPLAY_JS: &str = r#"
 (function(){
   const slider=document.getElementById('slider'), clock=document.getElementById('clock'),
         top=document.getElementById('body-top'), side=document.getElementById('body-side'),
-        door=document.querySelector('#top .door'), play=document.getElementById('play');
+        door=document.querySelector('#top .door'), play=document.getElementById('play'),
+        head=document.getElementById('head-top');
   function draw(i){
     const f=FRAMES[i]; if(!f) return;
     top.setAttribute('points', f.top); side.setAttribute('points', f.side);
+    const hp=f.top.split(' ')[0].split(','); head.setAttribute('cx', hp[0]); head.setAttribute('cy', hp[1]);
     clock.textContent = f.t.toFixed(1)+' s · '+f.phase+' · '+f.mode;
     if(door && DOOR && f.door!==null){
       const a=f.door*DOOR.opening_sign, c=Math.cos(a), s=Math.sin(a);
@@ -463,5 +598,33 @@ const REPLAY_JS: &str = r#"
     timer=setInterval(()=>{ let i=+slider.value+1; if(i>=FRAMES.length){i=0;} slider.value=i; draw(i); }, 50);
   });
   draw(0);
+  // Self-test (`report.html#selftest`, used by tests/report_browser.rs): move the slider to the
+  // end and check that the plots are drawn and the robot moved; the result goes into #selftest.
+  if(location.hash==='#selftest'){
+    const plots=[...document.querySelectorAll('svg.plot')];
+    const drawn=plots.filter(p=>[...p.querySelectorAll('polyline,rect')].some(e=>(e.getAttribute('points')||'').length>0||e.getAttribute('fill')==='#d62728')).length;
+    const before=top.getAttribute('points'), beforeSide=side.getAttribute('points');
+    slider.value=String(FRAMES.length-1); slider.dispatchEvent(new Event('input'));
+    const after=top.getAttribute('points'), afterSide=side.getAttribute('points');
+    const moved=before!==after && beforeSide!==afterSide && after.length>0;
+    const problems=[];
+    if(plots.length===0||drawn!==plots.length) problems.push('plots drawn '+drawn+' of '+plots.length);
+    if(!before) problems.push('replay not drawn');
+    if(!moved) problems.push('slider did not move the robot');
+    if(!clock.textContent) problems.push('clock empty');
+    selftestReport(problems.length?'fail '+problems.join('; '):'ok plots='+plots.length+' frames='+FRAMES.length+' clock='+clock.textContent);
+  }
 })();
+"#;
+
+/// Runs first: records uncaught script errors into `#selftest`, so a headless browser's dumped
+/// DOM shows them.
+const ERROR_JS: &str = r#"
+window.selftestReport=function(text){
+  let pre=document.getElementById('selftest');
+  if(!pre){pre=document.createElement('pre'); pre.id='selftest'; (document.body||document.documentElement).appendChild(pre);}
+  if(pre.textContent.startsWith('error')) return;
+  pre.textContent=text;
+};
+window.onerror=function(msg,src,line,col){ window.selftestReport('error '+msg+' (line '+line+':'+col+')'); };
 "#;
