@@ -418,4 +418,87 @@ mod tests {
         let q = f[1].2;
         approx::assert_relative_eq!(q[2], (std::f64::consts::FRAC_PI_4).sin(), epsilon = 1e-12);
     }
+
+    #[test]
+    fn a_world_with_a_door_gets_door_and_wall_channels() {
+        use crate::telemetry::record::*;
+        let header = Header {
+            schema_version: 1,
+            mission: "door".into(),
+            backend: "sim".into(),
+            robot: RobotInfo {
+                name: "r".into(),
+                n: 1,
+                n_h: 0,
+                link_length_m: 1.0,
+                wheel_radius_m: 0.04,
+                body_radius_m: 0.045,
+                joint_limits_rad: vec![1.0],
+                joint_thresholds_rad: vec![0.5],
+            },
+            world: WorldInfo {
+                segments: vec![SegmentInfo {
+                    kind: "wall".into(),
+                    a: [0.0, 1.0],
+                    b: [2.0, 1.0],
+                    height_m: 1.0,
+                }],
+                door: Some(DoorInfo {
+                    hinge: [2.0, 1.0],
+                    closed_direction: [1.0, 0.0],
+                    opening_sign: 1.0,
+                    width_m: 0.8,
+                    height_m: 2.0,
+                    knob_height_m: 1.0,
+                }),
+            },
+            t_s: 0.1,
+            w_v: [1.0; 3],
+            phases: vec!["p".into()],
+        };
+        let ticks: Vec<TickRecord> = (0..3)
+            .map(|i| TickRecord {
+                t: 0.1 * i as f64,
+                mode: "GG".into(),
+                estimate_body: vec![[2.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]],
+                truth: Some(TruthRecord {
+                    body: vec![[2.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]],
+                    door_angle_rad: Some(0.1 * i as f64),
+                    ..Default::default()
+                }),
+                ..Default::default()
+            })
+            .collect();
+        let tel = Telemetry {
+            header,
+            ticks,
+            summary: None,
+        };
+        let mut buf = std::io::Cursor::new(Vec::new());
+        let stats = write_mcap(&tel, &mut buf).unwrap();
+        assert_eq!(stats.messages["/world/door"], 3);
+        assert_eq!(stats.messages["/door"], 3);
+        assert_eq!(stats.messages["/world/walls"], 1);
+        let bytes = buf.into_inner();
+        let mut last_door = None;
+        for m in ::mcap::MessageStream::new(&bytes).unwrap() {
+            let m = m.unwrap();
+            if m.channel.topic == "/world/door" {
+                last_door = Some(serde_json::from_slice::<Value>(&m.data).unwrap());
+            }
+        }
+        // At 0.2 rad the leaf's centre is 0.4 m from the hinge along the turned direction.
+        let door = last_door.unwrap();
+        let c = &door["entities"][0]["cubes"][0]["pose"]["position"];
+        approx::assert_relative_eq!(
+            c["x"].as_f64().unwrap(),
+            2.0 + 0.4 * 0.2_f64.cos(),
+            epsilon = 1e-12
+        );
+        approx::assert_relative_eq!(
+            c["y"].as_f64().unwrap(),
+            1.0 + 0.4 * 0.2_f64.sin(),
+            epsilon = 1e-12
+        );
+    }
 }
