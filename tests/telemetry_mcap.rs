@@ -125,7 +125,7 @@ fn head_circle_exports_frames_scene_and_series() {
         ]
         .map(|v| v.as_f64().unwrap());
         for i in 0..3 {
-            approx::assert_relative_eq!(p[i], body[k][i], epsilon = 1e-12);
+            approx::assert_relative_eq!(p[i], body[k][i], epsilon = 1e-6);
         }
         let q = [
             &tf["rotation"]["x"],
@@ -143,7 +143,7 @@ fn head_circle_exports_frames_scene_and_series() {
         let len = d.iter().map(|v| v * v).sum::<f64>().sqrt();
         approx::assert_relative_eq!(len, tel.header.robot.link_length_m, epsilon = 1e-3);
         for i in 0..3 {
-            approx::assert_relative_eq!(x_axis[i], d[i] / len, epsilon = 1e-9);
+            approx::assert_relative_eq!(x_axis[i], d[i] / len, epsilon = 1e-6);
         }
     }
     let _ = std::fs::remove_dir_all(&out);

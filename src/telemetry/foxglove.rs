@@ -32,12 +32,26 @@ pub fn yaw_pitch_quat(yaw_rad: f64, pitch_rad: f64) -> Quat {
     [-sy * sp, cy * sp, sy * cp, cy * cp]
 }
 
-pub fn vec3(v: [f64; 3]) -> Value {
-    json!({"x": v[0], "y": v[1], "z": v[2]})
+/// `v` rounded to a multiple of `step` (shorter JSON; 1 µm for positions).
+fn round_to(v: f64, step: f64) -> f64 {
+    let r = (v / step).round() * step;
+    if r == 0.0 {
+        0.0
+    } else {
+        r
+    }
 }
 
+/// A position or size, rounded to 1 µm.
+pub fn vec3(v: [f64; 3]) -> Value {
+    let r = |x: f64| round_to(x, 1e-6);
+    json!({"x": r(v[0]), "y": r(v[1]), "z": r(v[2])})
+}
+
+/// A quaternion, rounded to 1e-7.
 pub fn quat(q: Quat) -> Value {
-    json!({"x": q[0], "y": q[1], "z": q[2], "w": q[3]})
+    let r = |x: f64| round_to(x, 1e-7);
+    json!({"x": r(q[0]), "y": r(q[1]), "z": r(q[2]), "w": r(q[3])})
 }
 
 pub fn pose(position: [f64; 3], orientation: Quat) -> Value {

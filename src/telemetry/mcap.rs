@@ -493,12 +493,12 @@ mod tests {
         approx::assert_relative_eq!(
             c["x"].as_f64().unwrap(),
             2.0 + 0.4 * 0.2_f64.cos(),
-            epsilon = 1e-12
+            epsilon = 1e-6
         );
         approx::assert_relative_eq!(
             c["y"].as_f64().unwrap(),
             1.0 + 0.4 * 0.2_f64.sin(),
-            epsilon = 1e-12
+            epsilon = 1e-6
         );
     }
 }
