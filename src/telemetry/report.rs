@@ -478,6 +478,18 @@ fn grid_svg(x0: f64, y0: f64, w: f64, h: f64, px_per_m: f64, axis: &str) -> Stri
     s
 }
 
+/// `G`/`L` per wheel: on the ground in the truth (simulation), otherwise the commanded mode.
+fn wheel_states(t: &TickRecord) -> String {
+    match &t.truth {
+        Some(tr) if !tr.grounded.is_empty() => tr
+            .grounded
+            .iter()
+            .map(|g| if *g { 'G' } else { 'L' })
+            .collect(),
+        _ => t.mode.clone(),
+    }
+}
+
 fn replay_section(tel: &Telemetry, phases: &[(f64, String)]) -> String {
     let (x0, x1, y0, y1) = extent(tel);
     let (w, h) = (x1 - x0, y1 - y0);
@@ -486,7 +498,7 @@ fn replay_section(tel: &Telemetry, phases: &[(f64, String)]) -> String {
     let top_box = format!("{x0:.3} {:.3} {w:.3} {h:.3}", -y1);
     let side_box = format!("{x0:.3} -0.7 {w:.3} 0.8");
     let mut s = String::from("<h2>Replay (Fig. 9(a))</h2>");
-    s.push_str("<p class=\"note\">Top view (x, y) and side view (x, z), equal scale; blue: the body (truth in simulation, otherwise the estimate), dot: the head tip, dashed orange: the head target.</p>");
+    s.push_str("<p class=\"note\">Top view (x, y) and side view (x, z), equal scale; blue: the body (truth in simulation, otherwise the estimate), dark dot: the head tip, circles: the wheels (red on the ground, white lifted; truth in simulation, else the commanded mode), dashed orange: the head target.</p>");
     let stride = tel.ticks.len().div_ceil(MAX_REPLAY_FRAMES).max(1);
     let frames: Vec<serde_json::Value> = tel
         .ticks
@@ -500,6 +512,7 @@ fn replay_section(tel: &Telemetry, phases: &[(f64, String)]) -> String {
                 "top": points_attr(body_of(t), false),
                 "side": points_attr(body_of(t), true),
                 "door": t.truth.as_ref().and_then(|tr| tr.door_angle_rad),
+                "wheels": wheel_states(t),
             })
         })
         .collect();
@@ -578,11 +591,20 @@ const REPLAY_JS: &str = r#"
   const slider=document.getElementById('slider'), clock=document.getElementById('clock'),
         top=document.getElementById('body-top'), side=document.getElementById('body-side'),
         door=document.querySelector('#top .door'), play=document.getElementById('play'),
-        head=document.getElementById('head-top');
+        head=document.getElementById('head-top'), topSvg=document.getElementById('top');
+  // Wheel pair i sits at body point 2i (docs/model.md); red on the ground, white lifted.
+  const wheels=[];
+  for(let i=0;i<(FRAMES.length?FRAMES[0].wheels.length:0);i++){
+    const c=document.createElementNS('http://www.w3.org/2000/svg','circle');
+    c.setAttribute('r','0.03'); c.setAttribute('stroke','#d62728'); c.setAttribute('stroke-width','0.012');
+    topSvg.appendChild(c); wheels.push(c);
+  }
   function draw(i){
     const f=FRAMES[i]; if(!f) return;
     top.setAttribute('points', f.top); side.setAttribute('points', f.side);
-    const hp=f.top.split(' ')[0].split(','); head.setAttribute('cx', hp[0]); head.setAttribute('cy', hp[1]);
+    const pts=f.top.split(' '), hp=pts[0].split(','); head.setAttribute('cx', hp[0]); head.setAttribute('cy', hp[1]);
+    wheels.forEach((c,i)=>{ const p=(pts[2*(i+1)]||'').split(',');
+      c.setAttribute('cx', p[0]); c.setAttribute('cy', p[1]); c.setAttribute('fill', f.wheels[i]==='G'?'#d62728':'#fff'); });
     clock.textContent = f.t.toFixed(1)+' s · '+f.phase+' · '+f.mode;
     if(door && DOOR && f.door!==null){
       const a=f.door*DOOR.opening_sign, c=Math.cos(a), s=Math.sin(a);
