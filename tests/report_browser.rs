@@ -11,7 +11,7 @@ use std::process::Command;
 use serpens::mission::launch::{run_in_sim, SimRun};
 
 // The lead switches this to missions/door_pass.yaml.
-const MISSION: &str = "missions/head_circle.yaml";
+const MISSION: &str = "missions/door_pass.yaml";
 
 fn chromium() -> Option<PathBuf> {
     let from_env = std::env::var_os("SERPENS_CHROMIUM").map(PathBuf::from);
