@@ -200,8 +200,14 @@ fn door_mission_phases_sample() {
     assert!((s.curve_s_m.unwrap() + 0.2).abs() < 1e-12);
     let (ky, _) = push.curvature(-0.0985 * 1.0);
     assert!((ky + 0.1 / (2.0 * 0.0985)).abs() < 1e-9, "{ky}");
-    let (ky, kp) = push.curvature(0.1);
-    assert!((ky - 2.0 * (0.6f64).sin()).abs() < 1e-12 && kp == 0.0);
+    // Beyond the tail (s below −2nl) the curve is the `extend` curve; nothing lies ahead of the
+    // head (own shape is for propagating the body backwards, Sec. 3).
+    let (ky, kp) = push.curvature(-3.5);
+    assert!(
+        (ky - 2.0 * (6.0f64 * -3.5).sin()).abs() < 1e-9 && kp == 0.0,
+        "{ky} {kp}"
+    );
+    assert_eq!(push.curvature(0.1), (0.0, 0.0));
 }
 
 #[test]

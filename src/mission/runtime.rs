@@ -152,23 +152,38 @@ pub fn shape_curve(curve: &Curve, entry_joints: &[f64], link_length_m: f64) -> S
         Curve::Segments {
             start_s_m,
             segments,
-        } => ShapeCurve {
-            yaw: Profile::Segments {
-                start_m: *start_s_m,
-                segments: segments
-                    .iter()
-                    .map(|s| (s.length_m, s.kappa_yaw_per_m))
-                    .collect(),
-            },
-            pitch: Profile::Segments {
-                start_m: *start_s_m,
-                segments: segments
-                    .iter()
-                    .map(|s| (s.length_m, s.kappa_pitch_per_m))
-                    .collect(),
-            },
-            beyond: None,
-        },
+        } => {
+            // The first segment continues before its start and the last beyond its end
+            // (docs/missions.md): pad both ends with a long segment of the same curvature.
+            const PAD_M: f64 = 1.0e3;
+            let padded = |pick: fn(&crate::mission::spec::CurveSegment) -> f64| {
+                let mut v = Vec::with_capacity(segments.len() + 2);
+                if let Some(first) = segments.first() {
+                    v.push((PAD_M, pick(first)));
+                }
+                v.extend(segments.iter().map(|g| (g.length_m, pick(g))));
+                if let Some(last) = segments.last() {
+                    v.push((PAD_M, pick(last)));
+                }
+                v
+            };
+            let start = if segments.is_empty() {
+                *start_s_m
+            } else {
+                start_s_m - PAD_M
+            };
+            ShapeCurve {
+                yaw: Profile::Segments {
+                    start_m: start,
+                    segments: padded(|g| g.kappa_yaw_per_m),
+                },
+                pitch: Profile::Segments {
+                    start_m: start,
+                    segments: padded(|g| g.kappa_pitch_per_m),
+                },
+                beyond: None,
+            }
+        }
         Curve::OwnShape { extend } => {
             let beyond = extend
                 .as_deref()

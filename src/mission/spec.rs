@@ -249,8 +249,9 @@ pub enum Curve {
         start_s_m: f64,
         segments: Vec<CurveSegment>,
     },
-    /// The body's own shape at phase entry (head at `s = 0`, tail at `s = −2nl`), extended
-    /// beyond both ends by `extend` (straight if `None`).
+    /// The body's own planar shape at phase entry (head at `s = 0`, tail at `s = −2nl`; pitch
+    /// joints flat), extended beyond the tail by `extend` (straight if `None`); see
+    /// `runtime::shape_curve`, which turns it into the controller's curve.
     OwnShape { extend: Option<Box<Curve>> },
 }
 

@@ -213,7 +213,10 @@ impl TargetSampler {
     /// phases without a curve.
     pub fn curvature(&self, s_m: f64) -> (f64, f64) {
         match &self.controller {
-            ControllerSpec::ShapeFit { curve, .. } => curvature(curve, s_m, &self.entry),
+            ControllerSpec::ShapeFit { curve, .. } => {
+                super::runtime::shape_curve(curve, &self.entry.joints_rad, self.entry.link_length_m)
+                    .curvature(s_m)
+            }
             _ => (0.0, 0.0),
         }
     }
@@ -407,66 +410,6 @@ pub fn arc(a: &ArcSpec, t: f64, dim: usize) -> (Vec<f64>, Vec<f64>) {
     )
 }
 
-/// Curvatures `(κ_y, κ_p)` of a curve at `s` (1/m).
-pub fn curvature(curve: &Curve, s: f64, entry: &EntryState) -> (f64, f64) {
-    match curve {
-        Curve::Serpenoid {
-            amplitude_per_m,
-            spatial_frequency_rad_m,
-            phase_rad,
-            bias_per_m,
-            pitch,
-        } => {
-            let k = amplitude_per_m * (spatial_frequency_rad_m * s + phase_rad).sin() + bias_per_m;
-            if *pitch {
-                (0.0, k)
-            } else {
-                (k, 0.0)
-            }
-        }
-        Curve::Segments {
-            start_s_m,
-            segments,
-        } => {
-            let mut at = *start_s_m;
-            for seg in segments {
-                at += seg.length_m;
-                if s < at {
-                    return (seg.kappa_yaw_per_m, seg.kappa_pitch_per_m);
-                }
-            }
-            segments
-                .last()
-                .map(|g| (g.kappa_yaw_per_m, g.kappa_pitch_per_m))
-                .unwrap_or((0.0, 0.0))
-        }
-        Curve::OwnShape { extend } => {
-            let l = entry.link_length_m;
-            let joints = entry.joints_rad.len();
-            let body_m = (joints + 1) as f64 * l;
-            if l <= 0.0 || s > 0.0 || s < -body_m {
-                return extend
-                    .as_deref()
-                    .map(|c| curvature(c, s, entry))
-                    .unwrap_or((0.0, 0.0));
-            }
-            // Joint i (1-based) sits at s_i = −i·l and bends the interval [s_i − l, s_i + l]
-            // with constant κ = −ψ_i / (2l) (Eq. 10); odd joints yaw, even joints pitch.
-            let kappa = |odd: bool| {
-                let i = (-s / l).round() as i64;
-                let candidates = [i - 1, i, i + 1];
-                candidates
-                    .iter()
-                    .filter(|&&k| k >= 1 && (k as usize) <= joints && (k % 2 == 1) == odd)
-                    .find(|&&k| (s + k as f64 * l).abs() <= l + 1e-12)
-                    .map(|&k| -entry.joints_rad[k as usize - 1] / (2.0 * l))
-                    .unwrap_or(0.0)
-            };
-            (kappa(true), kappa(false))
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -565,32 +508,5 @@ mod tests {
         }
         let w = head_to_world(&f, &[1.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
         assert!((w[0] - (1.0 + 0.7f64.cos())).abs() < 1e-12 && (w[5] - 0.7).abs() < 1e-12);
-    }
-
-    #[test]
-    fn own_shape_reproduces_joint_angles() {
-        let l = 0.1;
-        let joints: Vec<f64> = (1..=9).map(|k| 0.05 * k as f64 - 0.2).collect();
-        let entry = EntryState {
-            joints_rad: joints.clone(),
-            link_length_m: l,
-            ..Default::default()
-        };
-        let curve = Curve::OwnShape { extend: None };
-        for (k, q) in joints.iter().enumerate() {
-            let i = (k + 1) as f64;
-            // ψ_i = −∫ κ over [s_i − l, s_i + l] (Eq. 10), midpoint rule on each half.
-            let (a, b) = (
-                curvature(&curve, -i * l - 0.5 * l, &entry),
-                curvature(&curve, -i * l + 0.5 * l, &entry),
-            );
-            let (ka, kb) = if (k + 1) % 2 == 1 {
-                (a.0, b.0)
-            } else {
-                (a.1, b.1)
-            };
-            assert!((-(ka + kb) * l - q).abs() < 1e-12, "joint {}", k + 1);
-        }
-        assert_eq!(curvature(&curve, 0.5, &entry), (0.0, 0.0));
     }
 }
