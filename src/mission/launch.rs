@@ -92,6 +92,64 @@ pub fn world_frames(world: &World) -> BTreeMap<String, FramePose> {
     out
 }
 
+/// What every backend's run needs from the files: the robot, the world (for frames, the report
+/// and the simulator), the start posture and the operator script.
+struct Prepared {
+    robot: Robot,
+    world: World,
+    frames: BTreeMap<String, FramePose>,
+    posture: Posture,
+    start: StartPosture,
+    operator: Option<OperatorScript>,
+}
+
+fn prepare(
+    mission: &Mission,
+    world_path: Option<&Path>,
+    operator: Option<&Path>,
+) -> Result<Prepared, LaunchError> {
+    let robot = Robot::load(&mission.robot_path)?;
+    let world = match world_path {
+        Some(p) => World::load(p).map_err(|e| LaunchError::World(e.to_string()))?,
+        None => World::empty(),
+    };
+    let frames = world_frames(&world);
+    let posture = mission_start(mission, &world, &frames)?;
+    let start = StartPosture {
+        base_x_m: posture.base_x_m,
+        base_y_m: posture.base_y_m,
+        base_yaw_rad: posture.base_yaw_rad,
+        joints_rad: posture
+            .joints_rad
+            .clone()
+            .unwrap_or_else(|| vec![0.0; robot.joint_count()]),
+    };
+    let operator = match operator {
+        Some(p) => Some(OperatorScript::load(p).map_err(|e| LaunchError::Other(e.to_string()))?),
+        None => None,
+    };
+    Ok(Prepared {
+        robot,
+        world,
+        frames,
+        posture,
+        start,
+        operator,
+    })
+}
+
+/// Writes `report.html` next to the telemetry, if the run had an output folder.
+fn write_report_if(
+    telemetry_path: &Option<PathBuf>,
+    out_dir: &Option<PathBuf>,
+) -> Result<(), LaunchError> {
+    if let (Some(t), Some(d)) = (telemetry_path, out_dir) {
+        crate::telemetry::report::write_report(t, &d.join("report.html"))
+            .map_err(|e| LaunchError::Other(e.to_string()))?;
+    }
+    Ok(())
+}
+
 /// Loads a mission, builds its simulator and runs it to the end.
 ///
 /// ```
@@ -123,23 +181,15 @@ pub fn run_in_sim_with(
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<(Mission, Summary), LaunchError> {
     let mission = Mission::load(path)?;
-    let robot = Robot::load(&mission.robot_path)?;
     let world_path = opts.world.clone().or_else(|| mission.world_path.clone());
-    let world = match &world_path {
-        Some(p) => World::load(p).map_err(|e| LaunchError::World(e.to_string()))?,
-        None => World::empty(),
-    };
-    let frames = world_frames(&world);
-    let posture = mission_start(&mission, &world, &frames)?;
-    let start = StartPosture {
-        base_x_m: posture.base_x_m,
-        base_y_m: posture.base_y_m,
-        base_yaw_rad: posture.base_yaw_rad,
-        joints_rad: posture
-            .joints_rad
-            .clone()
-            .unwrap_or_else(|| vec![0.0; robot.joint_count()]),
-    };
+    let Prepared {
+        robot,
+        world,
+        frames,
+        posture,
+        start,
+        operator,
+    } = prepare(&mission, world_path.as_deref(), opts.operator.as_deref())?;
     let params = opts.sim.unwrap_or_default();
     let mut backend = SimBackend::new(
         &robot,
@@ -151,10 +201,6 @@ pub fn run_in_sim_with(
         },
     )
     .map_err(|e| LaunchError::World(e.to_string()))?;
-    let operator = match &opts.operator {
-        Some(p) => Some(OperatorScript::load(p).map_err(|e| LaunchError::Other(e.to_string()))?),
-        None => None,
-    };
     let telemetry_path = opts.out_dir.as_ref().map(|d| d.join("telemetry.jsonl"));
     let setup = RunSetup {
         world_frames: frames,
@@ -168,10 +214,7 @@ pub fn run_in_sim_with(
         functions: functions.clone(),
     };
     let summary = runtime::run(&mission, &robot, &mut backend, setup, progress)?;
-    if let (Some(t), Some(d)) = (&telemetry_path, &opts.out_dir) {
-        crate::telemetry::report::write_report(t, &d.join("report.html"))
-            .map_err(|e| LaunchError::Other(e.to_string()))?;
-    }
+    write_report_if(&telemetry_path, &opts.out_dir)?;
     Ok((mission, summary))
 }
 
@@ -218,29 +261,21 @@ pub fn run_on_dynamixel(
 ) -> Result<(Mission, Summary), LaunchError> {
     use crate::backend::dynamixel::{DynamixelBackend, DynamixelOptions};
     let mission = Mission::load(path)?;
-    let mut robot = Robot::load(&mission.robot_path)?;
+    let Prepared {
+        mut robot,
+        world,
+        frames,
+        posture: _,
+        start,
+        operator,
+    } = prepare(
+        &mission,
+        mission.world_path.as_deref(),
+        opts.operator.as_deref(),
+    )?;
     if let Some(b) = baud {
         robot.baud = b;
     }
-    let world = match &mission.world_path {
-        Some(p) => World::load(p).map_err(|e| LaunchError::World(e.to_string()))?,
-        None => World::empty(),
-    };
-    let frames = world_frames(&world);
-    let posture = mission_start(&mission, &world, &frames)?;
-    let start = StartPosture {
-        base_x_m: posture.base_x_m,
-        base_y_m: posture.base_y_m,
-        base_yaw_rad: posture.base_yaw_rad,
-        joints_rad: posture
-            .joints_rad
-            .clone()
-            .unwrap_or_else(|| vec![0.0; robot.joint_count()]),
-    };
-    let operator = match &opts.operator {
-        Some(p) => Some(OperatorScript::load(p).map_err(|e| LaunchError::Other(e.to_string()))?),
-        None => None,
-    };
     // The servos' Bus Watchdog must outlast the host's silences, which are up to a control
     // cycle `t_s` long (longer on a cycle with mode selection): five cycles, within the
     // register's 20 ms ~ 2.54 s. The backend's 100 ms default equals the paper's t_s and fires
@@ -264,9 +299,6 @@ pub fn run_on_dynamixel(
         functions: Default::default(),
     };
     let summary = runtime::run(&mission, &robot, &mut backend, setup, progress)?;
-    if let (Some(t), Some(d)) = (&telemetry_path, &opts.out_dir) {
-        crate::telemetry::report::write_report(t, &d.join("report.html"))
-            .map_err(|e| LaunchError::Other(e.to_string()))?;
-    }
+    write_report_if(&telemetry_path, &opts.out_dir)?;
     Ok((mission, summary))
 }
