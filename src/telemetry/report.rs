@@ -355,6 +355,14 @@ fn summary_section(tel: &Telemetry) -> String {
             if let Some(e) = sum.max_estimate_error_m {
                 row(&mut s, "largest head estimate error", format!("{:.3} m", e));
             }
+            if let Some(p) = sum.sim_passed {
+                let v = if p { "yes" } else { "no" };
+                row(
+                    &mut s,
+                    "through the door, door closed (simulator truth)",
+                    v.into(),
+                );
+            }
         }
         None => row(
             &mut s,
