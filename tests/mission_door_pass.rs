@@ -51,9 +51,19 @@ pub fn assert_passed_cleanly(summary: &Summary, t: &Telemetry) {
         summary.min_v2,
         summary.min_v3
     );
-    // The hook keeps the knob for the whole pull.
+    // The hook keeps the knob for the whole pull (as the backend reports it and by the truth).
     let pull: Vec<_> = t.ticks.iter().filter(|k| k.phase == "pull").collect();
     assert!(!pull.is_empty() && pull.iter().all(|k| k.hook == "engaged"));
+    assert!(pull
+        .iter()
+        .skip(1)
+        .all(|k| k.truth.as_ref().is_some_and(|tr| tr.hook_engaged)));
+    // The door rests on the body while it pushes through.
+    assert!(t
+        .ticks
+        .iter()
+        .filter(|k| k.phase == "push")
+        .any(|k| k.truth.as_ref().is_some_and(|tr| tr.door_contact)));
     let opened = pull
         .last()
         .and_then(|k| k.truth.as_ref())
@@ -217,4 +227,45 @@ fn the_robot_passes_from_offset_starts() {
         let _ = std::fs::remove_dir_all(&out);
         assert_passed_cleanly(&summary, &t);
     }
+}
+
+#[test]
+fn collisions_are_reported_with_link_and_wall() {
+    // Started 2 cm toward the latch side, the body grazes the latch jamb on its way through
+    // (docs/door_pass.md): every collision the summary counts is in the telemetry with its link
+    // and the wall.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("missions/door_pass.yaml")).expect("mission");
+    let path = root
+        .join("missions")
+        .join(format!(".grazing-{}.yaml", std::process::id()));
+    std::fs::write(
+        &path,
+        text.replacen("base_xy_m: [0.42, -0.66]", "base_xy_m: [0.44, -0.66]", 1),
+    )
+    .expect("write");
+    let out = std::env::temp_dir().join(format!("serpens-grazing-{}", std::process::id()));
+    let opts = SimRun {
+        out_dir: Some(out.clone()),
+        ..Default::default()
+    };
+    let result = run_in_sim(&path, &opts, &mut |_| {});
+    let _ = std::fs::remove_file(&path);
+    let (_, summary) = result.expect("mission runs");
+    let t = Telemetry::read(&out.join("telemetry.jsonl")).expect("telemetry");
+    let _ = std::fs::remove_dir_all(&out);
+    assert!(summary.collisions > 0, "expected the jamb to be grazed");
+    let onsets: Vec<_> = t
+        .ticks
+        .iter()
+        .filter_map(|k| k.truth.as_ref())
+        .flat_map(|tr| tr.collision_onsets.clone())
+        .collect();
+    assert_eq!(onsets.len(), summary.collisions);
+    assert!(
+        onsets
+            .iter()
+            .all(|c| c.with == "wall wall_latch_side" && c.depth_m > 0.0 && c.link >= 1),
+        "{onsets:?}"
+    );
 }

@@ -152,6 +152,24 @@ mod tests {
     }
 
     #[test]
+    fn conditioning_names_the_nearer_singular_configuration() {
+        let a = MatX::from_row_slice(3, 2, &[1.0, 0.0, 0.0, 1.0, 1.0, 1.0]);
+        let b = MatX::from_row_slice(2, 3, &[1.0, 0.0, 0.0, 0.0, 1.0, 0.0]);
+        assert_eq!(Conditioning::of(&a, &b).near, None);
+        // A loses column rank (second column tiny): configuration I.
+        let a_sing = MatX::from_row_slice(3, 2, &[1.0, 0.0, 0.0, 1e-6, 1.0, 0.0]);
+        let c = Conditioning::of(&a_sing, &b);
+        assert_eq!(c.near, Some(Singularity::I));
+        assert!(c.relative_min_a < NEAR_SINGULAR);
+        // B loses row rank (rows nearly parallel): configuration II.
+        let b_sing = MatX::from_row_slice(2, 3, &[1.0, 0.0, 0.0, 1.0, 1e-7, 0.0]);
+        let c = Conditioning::of(&a, &b_sing);
+        assert_eq!(c.near, Some(Singularity::II));
+        assert_eq!(c.rank_b, 2);
+        assert!(c.relative_min_b < NEAR_SINGULAR);
+    }
+
+    #[test]
     fn gram_determinants_match_direct_products() {
         let a = MatX::from_row_slice(3, 2, &[1.0, 2.0, 3.0, 4.0, 5.0, 7.0]);
         let direct = (a.transpose() * &a).determinant();

@@ -916,6 +916,22 @@ fn write_tick(
             passed: tr.passed,
             collisions: tr.collisions,
             slip_m_s: tr.slip_m_s,
+            door_contact: tr.door_contact,
+            hook_engaged: tr.hook_engaged,
+            collision_onsets: tr
+                .collision_log
+                .iter()
+                .filter(|c| c.time_s > t - state.params.t_s - 1e-9 && c.time_s <= t + 1e-9)
+                .map(|c| crate::telemetry::record::CollisionNote {
+                    time_s: c.time_s,
+                    link: c.link,
+                    with: match &c.with {
+                        crate::backend::sim::Obstacle::Wall(w) => format!("wall {w}"),
+                        crate::backend::sim::Obstacle::Link(k) => format!("link {k}"),
+                    },
+                    depth_m: c.depth_m,
+                })
+                .collect(),
         }
     });
     let vec =

@@ -113,6 +113,26 @@ pub struct TruthRecord {
     pub passed: bool,
     pub collisions: usize,
     pub slip_m_s: f64,
+    /// The door leaf rests on the body (intended contact).
+    #[serde(default)]
+    pub door_contact: bool,
+    /// The hook holds the knob.
+    #[serde(default)]
+    pub hook_engaged: bool,
+    /// Collisions that began during the last control cycle.
+    #[serde(default)]
+    pub collision_onsets: Vec<CollisionNote>,
+}
+
+/// One collision onset: when, which link, with what, how deep.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CollisionNote {
+    pub time_s: f64,
+    /// Link number (1 = head link … 2n = tail link).
+    pub link: usize,
+    /// `wall <name>` or `link <k>` (self-collision).
+    pub with: String,
+    pub depth_m: f64,
 }
 
 /// One control cycle.
