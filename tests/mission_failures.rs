@@ -78,7 +78,8 @@ fn a_runaway_hook_is_stopped_by_the_budget_and_aborts() {
         "{}",
         s.phases[1].exit
     );
-    assert!(s.duration_s < 0.75, "{}", s.duration_s);
+    // (duration_s also counts the default on_abort lowering the head afterwards.)
+    assert!(s.phases[1].end_s < 0.75, "{}", s.phases[1].end_s);
     assert!(t.ticks.iter().any(|k| k.phase == "settle"));
 }
 
@@ -140,4 +141,37 @@ fn a_native_function_is_called_by_the_mission_and_missing_it_aborts() {
         s.reason
     );
     assert!(s.reason.contains("settle_time_s"), "{}", s.reason);
+}
+
+#[test]
+fn the_default_on_abort_lowers_a_raised_head() {
+    let (s, t) = run("abort_lowers_head.yaml");
+    assert_eq!(s.outcome, "aborted");
+    let lowering: Vec<_> = t.ticks.iter().filter(|k| k.phase == "abort").collect();
+    assert!(!lowering.is_empty(), "no lowering cycles in the telemetry");
+    assert!(lowering[0]
+        .events
+        .iter()
+        .any(|e| e.contains("lowering a raised head")));
+    let first_head_z = t
+        .ticks
+        .first()
+        .and_then(|k| k.truth.as_ref())
+        .map(|tr| tr.poses.head[2])
+        .unwrap();
+    let last = lowering.last().unwrap();
+    let head_z = last.truth.as_ref().map(|tr| tr.poses.head[2]).unwrap();
+    assert!(
+        first_head_z > 0.2 && head_z < 0.06,
+        "head from {first_head_z:.3} m to {head_z:.3} m"
+    );
+    // Every head-part pitch joint is down, every wheel on the ground.
+    for k in [2, 4, 6] {
+        assert!(
+            last.joints_measured[k - 1].abs() < 0.01,
+            "joint {k}: {}",
+            last.joints_measured[k - 1]
+        );
+    }
+    assert!(last.truth.as_ref().unwrap().grounded.iter().all(|g| *g));
 }

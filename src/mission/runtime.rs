@@ -833,6 +833,30 @@ pub fn run(
             }
             p.end_s = t;
         }
+        // The default on_abort (a phase without its own): hold still and, if the backend still
+        // answers, lower a raised head so the robot rests on all its wheels.
+        let default_abort = active
+            .as_ref()
+            .is_some_and(|a| mission.phases[a.index].hooks.on_abort.is_none());
+        let backend_ok = !(reason.starts_with("backend") || reason.starts_with("fault"));
+        if default_abort && backend_ok {
+            events.push("on_abort (default): lowering a raised head".into());
+            let mut lowering = LoweringContext {
+                g: &g,
+                t_s,
+                last_tilt,
+                params: &params,
+                writer: &mut writer,
+                estimator: &estimator,
+            };
+            match lower_head(&mut lowering, backend, &mut t, &mut events) {
+                Ok(0) => {}
+                Ok(cycles) => events.push(format!(
+                    "on_abort (default): lowered the head in {cycles} cycles"
+                )),
+                Err(e) => events.push(format!("on_abort (default): could not lower the head: {e}")),
+            }
+        }
     }
     let sim_passed = backend.sim_truth().map(|t| t.passed);
     let stopped = backend.stop();
@@ -870,6 +894,84 @@ pub fn run(
         w.write(&Line::Summary(summary.clone()))?;
     }
     Ok(summary)
+}
+
+/// How long the default `on_abort` takes to lower a raised head (s).
+pub const LOWER_HEAD_S: f64 = 2.0;
+
+/// What lowering the head after an abort needs from the run.
+struct LoweringContext<'a> {
+    g: &'a Geometry,
+    t_s: f64,
+    last_tilt: f64,
+    params: &'a crate::control::ControlParams,
+    writer: &'a mut Option<TelemetryWriter>,
+    estimator: &'a Estimator,
+}
+
+/// Moves the head-part pitch joints to 0 over [`LOWER_HEAD_S`] (minimum jerk) with every wheel
+/// down, holding every other joint, and writes a telemetry line per cycle (phase `abort`).
+/// Returns the number of cycles (0 when the head was not raised).
+fn lower_head(
+    cx: &mut LoweringContext<'_>,
+    backend: &mut dyn Backend,
+    t: &mut f64,
+    events: &mut Vec<String>,
+) -> Result<usize, RuntimeError> {
+    let g = cx.g;
+    let mut from = backend.read_joints()?.positions_rad;
+    if from.len() != g.joint_count() {
+        return Ok(0);
+    }
+    from[2 * g.n_h + 1] -= cx.last_tilt;
+    let head_pitch: Vec<usize> = (2..=2 * g.n_h + 2).step_by(2).collect();
+    if head_pitch.iter().all(|k| from[k - 1].abs() < 0.02) {
+        return Ok(0);
+    }
+    let mode = Mode::all_grounded(g.n);
+    let cycles = (LOWER_HEAD_S / cx.t_s).ceil() as usize;
+    let start_s = *t;
+    for i in 1..=cycles {
+        let s = crate::mission::trajectory::min_jerk(i as f64 / cycles as f64).0;
+        let mut goals = from.clone();
+        for k in &head_pitch {
+            goals[k - 1] = from[k - 1] * (1.0 - s);
+        }
+        backend.command(Command {
+            goals_rad: &goals,
+            mode: &mode,
+        })?;
+        backend.advance(cx.t_s)?;
+        *t += cx.t_s;
+        let psi = backend.read_joints()?.positions_rad;
+        let state = StateView {
+            t_s: *t,
+            phase: "abort".into(),
+            phase_t_s: *t - start_s,
+            params: cx.params.clone(),
+            ..Default::default()
+        };
+        let truth = backend.sim_truth();
+        let psi_model = g.model_part(&psi);
+        write_tick(
+            cx.writer,
+            *t,
+            &state,
+            cx.estimator,
+            &psi_model,
+            g,
+            &goals,
+            &psi,
+            &mode,
+            None,
+            None,
+            &TargetRecord::default(),
+            truth.as_ref(),
+            events,
+            "lower_head",
+        )?;
+    }
+    Ok(cycles)
 }
 
 #[allow(clippy::too_many_arguments)]

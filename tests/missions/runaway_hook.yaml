@@ -17,4 +17,4 @@ phases:
     transitions:
       - timeout_s: 1.0
         next: done
-expect: { outcome: aborted, max_duration_s: 2.0 }
+expect: { outcome: aborted, max_duration_s: 5.0 }
