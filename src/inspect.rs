@@ -204,15 +204,8 @@ pub fn load_params(path: &Path) -> Result<ControlParams, InspectError> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| InspectError::BadArgument(format!("{}: cannot read: {e}", path.display())))?;
     let params: ControlParams = serde_yaml::from_str(&text).map_err(|e| {
-        let (l, c) = e
-            .location()
-            .map(|l| (l.line(), l.column()))
-            .unwrap_or((0, 0));
-        InspectError::BadArgument(format!(
-            "{}:{l}:{c}: {}",
-            path.display(),
-            crate::robot::strip_location(&e.to_string())
-        ))
+        let (l, c, message) = crate::robot::yaml_error_parts(&e);
+        InspectError::BadArgument(format!("{}:{l}:{c}: {message}", path.display()))
     })?;
     params
         .validate()

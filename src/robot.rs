@@ -351,17 +351,25 @@ impl Robot {
     }
 }
 
-/// Turns a YAML error into file:line:column form (the column of the offending token).
-pub fn yaml_error(path: &Path, e: &serde_yaml::Error) -> RobotError {
+/// Where a YAML error is and what it says: `(line, column, message)`, 1-based (0 when the
+/// parser gives no place), the message without serde_yaml's own " at line L column C". Every
+/// file format of the project reports its parse errors through this.
+pub fn yaml_error_parts(e: &serde_yaml::Error) -> (usize, usize, String) {
     let (line, column) = e
         .location()
         .map(|l| (l.line(), l.column()))
         .unwrap_or((0, 0));
+    (line, column, strip_location(&e.to_string()))
+}
+
+/// Turns a YAML error into file:line:column form (the column of the offending token).
+pub fn yaml_error(path: &Path, e: &serde_yaml::Error) -> RobotError {
+    let (line, column, message) = yaml_error_parts(e);
     RobotError::Parse {
         path: path.to_path_buf(),
         line,
         column,
-        message: strip_location(&e.to_string()),
+        message,
     }
 }
 

@@ -95,15 +95,12 @@ impl OperatorScript {
     /// Parses the YAML form; `path` is for messages.
     pub fn from_yaml(text: &str, path: &Path) -> Result<OperatorScript, OperatorError> {
         let lines: Vec<Line> = serde_yaml::from_str(text).map_err(|e| {
-            let (line, column) = e
-                .location()
-                .map(|l| (l.line(), l.column()))
-                .unwrap_or((0, 0));
+            let (line, column, message) = crate::robot::yaml_error_parts(&e);
             OperatorError::Parse {
                 path: path.to_path_buf(),
                 line,
                 column,
-                message: crate::robot::strip_location(&e.to_string()),
+                message,
             }
         })?;
         let out = OperatorScript {

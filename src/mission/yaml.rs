@@ -11,7 +11,6 @@ use super::raw::MissionFile;
 use super::source_map::SourceMap;
 use super::spec::Mission;
 use super::validate::validate;
-use crate::robot::strip_location;
 
 /// Parses and validates a YAML mission held in `text`; `path` is the file it came from (paths
 /// in the mission are relative to its folder). Returns the mission if there are no errors,
@@ -28,19 +27,8 @@ pub(crate) fn parse_yaml_partial(text: &str, path: &Path) -> (Option<Mission>, V
     let file: MissionFile = match serde_yaml::from_str(text) {
         Ok(f) => f,
         Err(e) => {
-            let (line, column) = e
-                .location()
-                .map(|l| (l.line(), l.column()))
-                .unwrap_or((0, 0));
-            return (
-                None,
-                vec![Diagnostic::error(
-                    path,
-                    line,
-                    column,
-                    strip_location(&e.to_string()),
-                )],
-            );
+            let (line, column, message) = crate::robot::yaml_error_parts(&e);
+            return (None, vec![Diagnostic::error(path, line, column, message)]);
         }
     };
     let map = SourceMap::new(path, text);

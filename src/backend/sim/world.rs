@@ -14,7 +14,7 @@ use serde::Deserialize;
 use super::capsule::Capsule;
 use super::SimError;
 use crate::math::DVec3;
-use crate::robot::{strip_location, Angle};
+use crate::robot::Angle;
 
 /// A wall segment in the file.
 #[derive(Debug, Clone, Deserialize)]
@@ -224,15 +224,12 @@ impl World {
     /// Parses and validates a world file; `path` is for messages only.
     pub fn from_yaml_str(text: &str, path: &Path) -> Result<World, SimError> {
         let file: WorldFile = serde_yaml::from_str(text).map_err(|e| {
-            let (line, column) = e
-                .location()
-                .map(|l| (l.line(), l.column()))
-                .unwrap_or((0, 0));
+            let (line, column, message) = crate::robot::yaml_error_parts(&e);
             SimError::WorldParse {
                 path: path.to_path_buf(),
                 line,
                 column,
-                message: strip_location(&e.to_string()),
+                message,
             }
         })?;
         Self::from_file(file, path)
