@@ -30,6 +30,29 @@ fn run(mission: &str, operator: Option<&str>, world: Option<PathBuf>) -> (Summar
     (summary, t)
 }
 
+/// Runs a copy of the door mission with one line replaced, written next to the original so
+/// that its relative robot and world paths resolve.
+fn run_variant(name: &str, from: &str, to: &str) -> (Summary, Telemetry) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("missions/door_pass.yaml")).expect("mission");
+    assert!(text.contains(from), "{from}");
+    let path = root
+        .join("missions")
+        .join(format!(".{name}-{}.yaml", std::process::id()));
+    std::fs::write(&path, text.replacen(from, to, 1)).expect("write mission");
+    let out = std::env::temp_dir().join(format!("serpens-{name}-{}", std::process::id()));
+    let opts = SimRun {
+        out_dir: Some(out.clone()),
+        ..Default::default()
+    };
+    let result = run_in_sim(&path, &opts, &mut |_| {});
+    let _ = std::fs::remove_file(&path);
+    let (_, summary) = result.expect("mission runs");
+    let t = Telemetry::read(&out.join("telemetry.jsonl")).expect("telemetry");
+    let _ = std::fs::remove_dir_all(&out);
+    (summary, t)
+}
+
 /// Asserts the outcome the issue asks for, on the simulator's truth.
 pub fn assert_passed_cleanly(summary: &Summary, t: &Telemetry) {
     assert_eq!(summary.outcome, "passed", "{}", summary.reason);
@@ -193,8 +216,6 @@ fn the_robot_passes_perturbed_doors() {
 fn the_robot_passes_from_offset_starts() {
     // The start posture 2 cm toward the hinge, 2 cm closer to the wall, and 2° turned (the
     // sweep in docs/door_pass.md finds where it breaks: 2 cm toward the latch side collides).
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(root.join("missions/door_pass.yaml")).expect("mission");
     for (name, from, to) in [
         (
             "toward_hinge",
@@ -208,23 +229,7 @@ fn the_robot_passes_from_offset_starts() {
         ),
         ("turned", "base_yaw: { deg: 90 }", "base_yaw: { deg: 92 }"),
     ] {
-        assert!(text.contains(from));
-        // Next to the original, so that its relative robot and world paths resolve.
-        let path = root
-            .join("missions")
-            .join(format!(".offset-{name}-{}.yaml", std::process::id()));
-        std::fs::write(&path, text.replacen(from, to, 1)).expect("write mission");
-        let out =
-            std::env::temp_dir().join(format!("serpens-offset-{name}-{}", std::process::id()));
-        let opts = SimRun {
-            out_dir: Some(out.clone()),
-            ..Default::default()
-        };
-        let result = run_in_sim(&path, &opts, &mut |_| {});
-        let _ = std::fs::remove_file(&path);
-        let (_, summary) = result.expect("mission runs");
-        let t = Telemetry::read(&out.join("telemetry.jsonl")).expect("telemetry");
-        let _ = std::fs::remove_dir_all(&out);
+        let (summary, t) = run_variant(name, from, to);
         assert_passed_cleanly(&summary, &t);
     }
 }
@@ -234,26 +239,11 @@ fn collisions_are_reported_with_link_and_wall() {
     // Started 2 cm toward the latch side, the body grazes the latch jamb on its way through
     // (docs/door_pass.md): every collision the summary counts is in the telemetry with its link
     // and the wall.
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(root.join("missions/door_pass.yaml")).expect("mission");
-    let path = root
-        .join("missions")
-        .join(format!(".grazing-{}.yaml", std::process::id()));
-    std::fs::write(
-        &path,
-        text.replacen("base_xy_m: [0.42, -0.66]", "base_xy_m: [0.44, -0.66]", 1),
-    )
-    .expect("write");
-    let out = std::env::temp_dir().join(format!("serpens-grazing-{}", std::process::id()));
-    let opts = SimRun {
-        out_dir: Some(out.clone()),
-        ..Default::default()
-    };
-    let result = run_in_sim(&path, &opts, &mut |_| {});
-    let _ = std::fs::remove_file(&path);
-    let (_, summary) = result.expect("mission runs");
-    let t = Telemetry::read(&out.join("telemetry.jsonl")).expect("telemetry");
-    let _ = std::fs::remove_dir_all(&out);
+    let (summary, t) = run_variant(
+        "grazing",
+        "base_xy_m: [0.42, -0.66]",
+        "base_xy_m: [0.44, -0.66]",
+    );
     assert!(summary.collisions > 0, "expected the jamb to be grazed");
     let onsets: Vec<_> = t
         .ticks

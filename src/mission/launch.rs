@@ -138,6 +138,30 @@ fn prepare(
     })
 }
 
+/// The runtime's setup for a prepared mission: telemetry in `opts.out_dir`, the time limit, the
+/// pacing and the native functions.
+fn run_setup(
+    frames: BTreeMap<String, FramePose>,
+    world: &World,
+    start: StartPosture,
+    operator: Option<OperatorScript>,
+    opts: &SimRun,
+    realtime: bool,
+    functions: NativeFunctions,
+) -> RunSetup {
+    RunSetup {
+        world_frames: frames,
+        world_info: world_info(world),
+        start,
+        operator,
+        telemetry_path: opts.out_dir.as_ref().map(|d| d.join("telemetry.jsonl")),
+        realtime,
+        time_limit_s: opts.time_limit_s.unwrap_or(600.0),
+        estimate_source: Default::default(),
+        functions,
+    }
+}
+
 /// Writes `report.html` next to the telemetry, if the run had an output folder.
 fn write_report_if(
     telemetry_path: &Option<PathBuf>,
@@ -201,18 +225,16 @@ pub fn run_in_sim_with(
         },
     )
     .map_err(|e| LaunchError::World(e.to_string()))?;
-    let telemetry_path = opts.out_dir.as_ref().map(|d| d.join("telemetry.jsonl"));
-    let setup = RunSetup {
-        world_frames: frames,
-        world_info: world_info(&world),
+    let setup = run_setup(
+        frames,
+        &world,
         start,
         operator,
-        telemetry_path: telemetry_path.clone(),
-        realtime: opts.realtime,
-        time_limit_s: opts.time_limit_s.unwrap_or(600.0),
-        estimate_source: Default::default(),
-        functions: functions.clone(),
-    };
+        opts,
+        opts.realtime,
+        functions.clone(),
+    );
+    let telemetry_path = setup.telemetry_path.clone();
     let summary = runtime::run(&mission, &robot, &mut backend, setup, progress)?;
     write_report_if(&telemetry_path, &opts.out_dir)?;
     Ok((mission, summary))
@@ -286,18 +308,16 @@ pub fn run_on_dynamixel(
     };
     let mut backend = DynamixelBackend::open(robot.clone(), port, options)
         .map_err(|e| LaunchError::Other(format!("{port}: {e}")))?;
-    let telemetry_path = opts.out_dir.as_ref().map(|d| d.join("telemetry.jsonl"));
-    let setup = RunSetup {
-        world_frames: frames,
-        world_info: world_info(&world),
+    let setup = run_setup(
+        frames,
+        &world,
         start,
         operator,
-        telemetry_path: telemetry_path.clone(),
-        realtime: true,
-        time_limit_s: opts.time_limit_s.unwrap_or(600.0),
-        estimate_source: Default::default(),
-        functions: Default::default(),
-    };
+        opts,
+        true,
+        NativeFunctions::default(),
+    );
+    let telemetry_path = setup.telemetry_path.clone();
     let summary = runtime::run(&mission, &robot, &mut backend, setup, progress)?;
     write_report_if(&telemetry_path, &opts.out_dir)?;
     Ok((mission, summary))
