@@ -122,86 +122,47 @@ pub const LIFT_SIGN: f64 = 1.0;
 mod tests {
     use super::*;
     use crate::kinematics::{Chain, Geometry};
-    use crate::math::{euler_zyx, DMat3, DVec3};
+    use crate::math::DMat3;
 
-    /// Places the chain so that the last head-part link (frame 2n_h+2) is level and wheel n_h+1
-    /// is on the ground, as the head part stays while the base lifts its wheels.
-    fn place_by_last_head_link(g: &Geometry, psi: &[f64]) -> Chain {
-        let at_origin = Chain::new(g, &[0.0; 6], psi);
-        let f = 2 * g.n_h + 2;
-        let r_head = at_origin.rotation(f).transpose();
-        let c = at_origin.wheel_center(g.n_h + 1);
-        let o = DVec3::new(0.0, 0.0, g.wheel_radius_m) - r_head * c;
-        let (roll, pitch, yaw) = euler_zyx(&r_head);
-        Chain::new(g, &[o.x, o.y, o.z, roll, pitch, yaw], psi)
-    }
-
+    /// Every Table 3 mode, on a straight base with the head down and on a U-shaped base (three
+    /// 60° yaw bends) with the head raised: after `apply`, with the robot placed as it was when
+    /// the base lay flat, the head part keeps its pose and every base wheel is where the mode
+    /// wants it. The straight base is exact (the closed form); the bent one is Newton-solved.
     #[test]
     fn every_table_3_mode_lifts_exactly_its_lifted_wheels() {
         let robot = crate::robot::tests::paper_robot();
         let g = Geometry::of(&robot);
-        for (_, _, modes) in &robot.mode_sets {
-            for mode in modes {
-                let mut psi = vec![0.0; robot.joint_count()];
-                apply(&robot, mode, &mut psi);
-                let chain = place_by_last_head_link(&g, &psi);
-                assert!((chain.rotation(2 * g.n_h + 2) - DMat3::IDENTITY)
-                    .abs_diff_eq(DMat3::ZERO, 1e-12));
-                for i in g.n_h + 1..=g.n {
-                    let want = robot.wheel_radius_m
-                        + if mode.is_grounded(i) {
-                            0.0
-                        } else {
-                            robot.lift_height_m
-                        };
-                    let z = chain.wheel_center(i).z;
-                    assert!(
-                        (z - want).abs() < 1e-12,
-                        "{mode}: wheel {i} at {z}, want {want}"
-                    );
-                }
-            }
+        let straight = vec![0.0; robot.joint_count()];
+        let mut bent = straight.clone();
+        bent[1] = -0.3;
+        bent[3] = -0.3;
+        bent[5] = 0.75;
+        for k in [15, 17, 19] {
+            bent[k - 1] = 60f64.to_radians();
         }
-    }
-
-    #[test]
-    fn lifts_exactly_on_a_bent_base_too() {
-        let robot = crate::robot::tests::paper_robot();
-        let g = Geometry::of(&robot);
-        for (_, _, modes) in &robot.mode_sets {
-            for mode in modes {
-                // A U-shaped base (three 60° yaw bends) with a raised head.
-                let mut psi = vec![0.0; robot.joint_count()];
-                psi[1] = -0.3;
-                psi[3] = -0.3;
-                psi[5] = 0.75;
-                for k in [15, 17, 19] {
-                    psi[k - 1] = 60f64.to_radians();
-                }
-                let head_before = {
-                    let h = head_pose_for_base(&g, 0.0, 0.0, 0.0, &psi);
-                    Chain::new(&g, &h, &psi).rotation(2 * g.n_h + 2)
-                };
-                let reference = head_pose_for_base(&g, 0.0, 0.0, 0.0, &psi);
-                apply(&robot, mode, &mut psi);
-                let chain = Chain::new(&g, &reference, &psi);
-                // The head part kept its pose…
-                assert!(
-                    (chain.rotation(2 * g.n_h + 2) - head_before).abs_diff_eq(DMat3::ZERO, 1e-12)
-                );
-                // …and every base wheel is where the mode wants it.
-                for i in g.n_h + 1..=g.n {
-                    let want = robot.wheel_radius_m
-                        + if mode.is_grounded(i) {
+        for (posture, tol_m) in [(straight, 1e-12), (bent, 1e-8)] {
+            for (_, _, modes) in &robot.mode_sets {
+                for mode in modes {
+                    let reference = head_pose_for_base(&g, 0.0, 0.0, 0.0, &posture);
+                    let head_before = Chain::new(&g, &reference, &posture).rotation(2 * g.n_h + 2);
+                    let mut psi = posture.clone();
+                    apply(&robot, mode, &mut psi);
+                    let chain = Chain::new(&g, &reference, &psi);
+                    assert!((chain.rotation(2 * g.n_h + 2) - head_before)
+                        .abs_diff_eq(DMat3::ZERO, 1e-12));
+                    for i in g.n_h + 1..=g.n {
+                        let lift = if mode.is_grounded(i) {
                             0.0
                         } else {
                             robot.lift_height_m
                         };
-                    let z = chain.wheel_center(i).z;
-                    assert!(
-                        (z - want).abs() < 1e-8,
-                        "{mode}: wheel {i} at {z}, want {want}"
-                    );
+                        let z = chain.wheel_center(i).z;
+                        let want = robot.wheel_radius_m + lift;
+                        assert!(
+                            (z - want).abs() < tol_m,
+                            "{mode}: wheel {i} at {z}, want {want}"
+                        );
+                    }
                 }
             }
         }
