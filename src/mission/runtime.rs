@@ -589,10 +589,8 @@ pub fn run(
         let Some(a) = active.as_mut().filter(|_| outcome.is_none()) else {
             write_tick(
                 &mut writer,
-                t,
                 &state,
                 &estimator,
-                &psi_model,
                 &g,
                 &goals,
                 &psi,
@@ -780,10 +778,8 @@ pub fn run(
         // 7. Telemetry.
         write_tick(
             &mut writer,
-            t,
             &state,
             &estimator,
-            &psi_model,
             &g,
             &goals,
             &psi,
@@ -952,13 +948,10 @@ fn lower_head(
             ..Default::default()
         };
         let truth = backend.sim_truth();
-        let psi_model = g.model_part(&psi);
         write_tick(
             cx.writer,
-            *t,
             &state,
             cx.estimator,
-            &psi_model,
             g,
             &goals,
             &psi,
@@ -977,10 +970,8 @@ fn lower_head(
 #[allow(clippy::too_many_arguments)]
 fn write_tick(
     writer: &mut Option<TelemetryWriter>,
-    t: f64,
     state: &StateView,
     estimator: &Estimator,
-    psi_model: &[f64],
     g: &Geometry,
     goals: &[f64],
     psi: &[f64],
@@ -996,7 +987,8 @@ fn write_tick(
         events.clear();
         return Ok(());
     };
-    let est_chain = Chain::from_model(g, &estimator.head_pose, psi_model);
+    let t = state.t_s;
+    let est_chain = Chain::from_model(g, &estimator.head_pose, &g.model_part(psi));
     let truth_rec = truth.map(|tr| {
         let chain = Chain::new(
             g,
