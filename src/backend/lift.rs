@@ -74,6 +74,17 @@ pub fn apply(robot: &Robot, mode: &Mode, goals_rad: &mut [f64]) -> f64 {
         return 0.0;
     }
     let tilt_joint = 2 * robot.n_h + 2;
+    if goals_rad.iter().any(|q| !q.is_finite()) {
+        // A non-finite goal is the caller's to refuse; the solve through the forward kinematics
+        // would spread it to every base pitch goal, so these get the closed form and the bad
+        // goal stays the only bad one.
+        for (joint, angle) in base_pitch_goals(robot, mode) {
+            goals_rad[joint - 1] = angle;
+        }
+        let tilt = first_link_tilt(robot, mode);
+        goals_rad[tilt_joint - 1] += tilt;
+        return tilt;
+    }
     let commanded_tilt_joint = goals_rad[tilt_joint - 1];
     // The reference: base pitch joints at 0, the head part placed by the level first base link.
     for (joint, _) in base_pitch_goals(robot, mode) {
@@ -164,6 +175,24 @@ mod tests {
                         );
                     }
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn a_non_finite_goal_stays_where_it_is() {
+        let robot = crate::robot::tests::paper_robot();
+        let mode: Mode = "LLGLLGGLGLGLGLL".parse().unwrap();
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let mut goals = vec![0.1; robot.joint_count()];
+            goals[0] = bad;
+            apply(&robot, &mode, &mut goals);
+            assert!(goals[0].is_nan() || goals[0] == bad);
+            for (k, q) in goals.iter().enumerate().skip(1) {
+                assert!(q.is_finite(), "joint {} became {q}", k + 1);
+            }
+            for (joint, angle) in base_pitch_goals(&robot, &mode) {
+                assert_eq!(goals[joint - 1], angle);
             }
         }
     }
