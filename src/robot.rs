@@ -46,6 +46,18 @@ pub struct JointLimitsSpec {
     pub pitch: Angle,
 }
 
+/// Default largest joint speed (rad/s): the paper's `u_lim` (Sec. 6, Eq. 22).
+pub const DEFAULT_JOINT_SPEED_RAD_S: f64 = 2.0;
+
+/// Largest speed of the yaw and pitch joints (rad/s): every backend bounds each joint goal's
+/// change per control cycle to this speed times the cycle (`backend::step_limit`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointSpeedLimitsSpec {
+    pub yaw_rad_s: f64,
+    pub pitch_rad_s: f64,
+}
+
 /// Servo chain description: model, ids and calibration.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -87,6 +99,10 @@ pub struct RobotFile {
     pub link_length_m: f64,
     pub wheel_radius_m: f64,
     pub joint_limits: JointLimitsSpec,
+    /// Largest joint speeds (rad/s); default 2.0 for both, the paper's `u_lim` (Eq. 22), so a
+    /// model-based step that passes the input constraint is never cut.
+    #[serde(default)]
+    pub joint_speed_limits: Option<JointSpeedLimitsSpec>,
     /// `n_c` of condition (i): adjacent lifted base wheel pairs at most.
     pub max_adjacent_lifted: usize,
     /// Hook tip in the head frame (m); default 3 cm ahead of the head tip, 2 cm below.
@@ -119,6 +135,10 @@ pub struct Robot {
     pub yaw_limit_rad: f64,
     /// Limit of the pitch joints (rad).
     pub pitch_limit_rad: f64,
+    /// Largest speed of the yaw joints (rad/s).
+    pub yaw_speed_rad_s: f64,
+    /// Largest speed of the pitch joints (rad/s).
+    pub pitch_speed_rad_s: f64,
     /// `n_c` of condition (i).
     pub n_c: usize,
     /// Hook tip in the head frame (m).
@@ -210,6 +230,12 @@ impl Robot {
         let wheel_radius_m = positive("wheel_radius_m", f.wheel_radius_m)?;
         let yaw_limit_rad = positive("joint_limits.yaw", f.joint_limits.yaw.radians())?;
         let pitch_limit_rad = positive("joint_limits.pitch", f.joint_limits.pitch.radians())?;
+        let (yaw_speed, pitch_speed) = f.joint_speed_limits.as_ref().map_or(
+            (DEFAULT_JOINT_SPEED_RAD_S, DEFAULT_JOINT_SPEED_RAD_S),
+            |s| (s.yaw_rad_s, s.pitch_rad_s),
+        );
+        let yaw_speed_rad_s = positive("joint_speed_limits.yaw_rad_s", yaw_speed)?;
+        let pitch_speed_rad_s = positive("joint_speed_limits.pitch_rad_s", pitch_speed)?;
         let body_radius_m = positive("body_radius_m", f.body_radius_m.unwrap_or(0.045))?;
         let lift_height_m = positive("lift_height_m", f.lift_height_m.unwrap_or(0.01))?;
         if lift_height_m >= link_length_m {
@@ -310,6 +336,8 @@ impl Robot {
             wheel_radius_m,
             yaw_limit_rad,
             pitch_limit_rad,
+            yaw_speed_rad_s,
+            pitch_speed_rad_s,
             n_c: f.max_adjacent_lifted,
             hook_offset_m: f.hook_offset_m.unwrap_or([0.03, 0.0, -0.02]),
             body_radius_m,
@@ -339,6 +367,15 @@ impl Robot {
             self.yaw_limit_rad
         } else {
             self.pitch_limit_rad
+        }
+    }
+
+    /// Largest speed of joint `k` (1-based, rad/s): yaw joints are odd, pitch joints even.
+    pub fn joint_speed_limit_rad_s(&self, k: usize) -> f64 {
+        if k % 2 == 1 {
+            self.yaw_speed_rad_s
+        } else {
+            self.pitch_speed_rad_s
         }
     }
 

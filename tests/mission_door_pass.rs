@@ -5,6 +5,8 @@
 //! limit, V2 and V3 positive, and the hook holding the knob from the start of the pull until the
 //! tail is through the doorway (it lets go only when the mission lowers the head in `release`).
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use serpens::mission::launch::{run_in_sim, SimRun};
@@ -114,6 +116,17 @@ pub fn assert_passed_cleanly(summary: &Summary, t: &Telemetry) {
         tail[0] < -0.05,
         "the hook let go with the tail at x = {:.2} m (not through the doorway)",
         tail[0]
+    );
+    // No servo goal jumps, and the mission's own goals do not either: lowering the raised head
+    // on entering `release` is a ramp, not a step.
+    let robot =
+        serpens::robot::Robot::load(&common::root().join("missions/robots/paper_snake15.yaml"))
+            .expect("robot");
+    common::assert_servo_steps_bounded(t, &robot);
+    let r = common::commanded_step_ratio(t, &robot);
+    assert!(
+        r <= 1.0 + 1e-9,
+        "a joint goal stepped {r:.3}× its per-cycle bound"
     );
 }
 

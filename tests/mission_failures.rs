@@ -29,6 +29,10 @@ fn run_with(file: &str, functions: &NativeFunctions) -> (Summary, Telemetry) {
     let (_, summary) =
         run_in_sim_with(&missions().join(file), &opts, functions, &mut |_| {}).expect("runs");
     let t = Telemetry::read(&out.join("telemetry.jsonl")).expect("telemetry reads");
+    // Whatever the mission asks, no servo goal jumps.
+    let mission = serpens::mission::Mission::load(&missions().join(file)).expect("loads");
+    let robot = serpens::robot::Robot::load(&mission.robot_path).expect("robot");
+    common::assert_servo_steps_bounded(&t, &robot);
     assert_eq!(
         t.summary.as_ref(),
         Some(&summary),
@@ -174,4 +178,160 @@ fn the_default_on_abort_lowers_a_raised_head() {
         );
     }
     assert!(last.truth.as_ref().unwrap().grounded.iter().all(|g| *g));
+}
+
+/// Where the wrapped backend fails.
+#[derive(Clone, Copy, Debug)]
+enum FailAt {
+    /// `read_joints` returns an error on this call.
+    Read(usize),
+    /// `command` returns an error on this call.
+    Command(usize),
+    /// A servo fault is raised during this `advance`.
+    Advance(usize),
+}
+
+/// A simulator that fails once, where the test says.
+struct Failing {
+    inner: serpens::backend::sim::SimBackend,
+    at: FailAt,
+    reads: usize,
+    commands: usize,
+    advances: usize,
+    raised: Vec<serpens::backend::Fault>,
+}
+
+impl serpens::backend::Backend for Failing {
+    fn name(&self) -> &str {
+        "failing"
+    }
+    fn enable(&mut self) -> Result<(), serpens::backend::BackendError> {
+        self.inner.enable()
+    }
+    fn read_joints(
+        &mut self,
+    ) -> Result<serpens::backend::JointReading, serpens::backend::BackendError> {
+        self.reads += 1;
+        if matches!(self.at, FailAt::Read(n) if n == self.reads) {
+            return Err(serpens::backend::BackendError::Io("port gone".into()));
+        }
+        self.inner.read_joints()
+    }
+    fn command(
+        &mut self,
+        c: serpens::backend::Command<'_>,
+    ) -> Result<(), serpens::backend::BackendError> {
+        self.commands += 1;
+        if matches!(self.at, FailAt::Command(n) if n == self.commands) {
+            return Err(serpens::backend::Fault::Servo {
+                id: 7,
+                joint: 7,
+                what: "overload (sent goal 0.12 rad)".into(),
+            }
+            .into());
+        }
+        self.inner.command(c)
+    }
+    fn advance(&mut self, dt_s: f64) -> Result<(), serpens::backend::BackendError> {
+        self.advances += 1;
+        if matches!(self.at, FailAt::Advance(n) if n == self.advances) {
+            self.raised.push(serpens::backend::Fault::Servo {
+                id: 12,
+                joint: 12,
+                what: "overheating".into(),
+            });
+        }
+        self.inner.advance(dt_s)
+    }
+    fn take_faults(&mut self) -> Vec<serpens::backend::Fault> {
+        std::mem::take(&mut self.raised)
+    }
+    fn stop(&mut self) -> Result<(), serpens::backend::BackendError> {
+        self.inner.stop()
+    }
+    fn sent_goals_rad(&self) -> Option<&[f64]> {
+        serpens::backend::Backend::sent_goals_rad(&self.inner)
+    }
+    fn sim_truth(&self) -> Option<serpens::backend::SimTruth> {
+        self.inner.sim_truth()
+    }
+}
+
+/// A backend fault is an event of the tick in which it happened, the run aborts on it, and the
+/// telemetry stays readable and ends with the summary.
+#[test]
+fn a_backend_fault_is_written_as_an_event_of_its_tick() {
+    use serpens::backend::sim::{SimBackend, SimParams};
+    use serpens::mission::runtime::{run, RunSetup, StartPosture};
+    use serpens::mission::Mission;
+    use serpens::robot::Robot;
+
+    let path = missions().join("abort_lowers_head.yaml");
+    let mission = Mission::load(&path).expect("loads");
+    let robot = Robot::load(&mission.robot_path).expect("robot");
+    for (at, tick, needle) in [
+        (FailAt::Read(4), 3, "port gone"),
+        (
+            FailAt::Command(4),
+            3,
+            "servo 7 (joint 7): overload (sent goal 0.12 rad)",
+        ),
+        (FailAt::Advance(4), 3, "servo 12 (joint 12): overheating"),
+    ] {
+        let out = out_dir(&format!("fault-{at:?}"));
+        std::fs::create_dir_all(&out).unwrap();
+        let telemetry = out.join("telemetry.jsonl");
+        let joints = vec![0.0; robot.joint_count()];
+        let inner = SimBackend::new(&robot, None, None, SimParams::default()).expect("sim");
+        let mut backend = Failing {
+            inner,
+            at,
+            reads: 0,
+            commands: 0,
+            advances: 0,
+            raised: Vec::new(),
+        };
+        let setup = RunSetup {
+            world_frames: Default::default(),
+            world_info: Default::default(),
+            start: StartPosture {
+                base_x_m: 0.0,
+                base_y_m: 0.0,
+                base_yaw_rad: 0.0,
+                joints_rad: joints,
+            },
+            operator: None,
+            telemetry_path: Some(telemetry.clone()),
+            realtime: false,
+            time_limit_s: 10.0,
+            estimate_source: Default::default(),
+            functions: Default::default(),
+        };
+        let s = run(&mission, &robot, &mut backend, setup, &mut |_| {}).expect("runs");
+        assert_eq!(s.outcome, "aborted", "{at:?}: {}", s.reason);
+        assert!(s.reason.contains(needle), "{at:?}: {}", s.reason);
+        let t = Telemetry::read(&telemetry).expect("telemetry reads");
+        assert_eq!(t.summary.as_ref(), Some(&s));
+        let with_fault: Vec<usize> = t
+            .ticks
+            .iter()
+            .enumerate()
+            .filter(|(_, k)| {
+                k.events
+                    .iter()
+                    .any(|e| e.starts_with("fault: ") && e.contains(needle))
+            })
+            .map(|(i, _)| i)
+            .collect();
+        assert_eq!(
+            with_fault,
+            vec![tick],
+            "{at:?}: the fault is an event of tick {tick}"
+        );
+        assert!((t.ticks[tick].t - tick as f64 * 0.1).abs() < 1e-9);
+        // Nothing runs after the faulting tick but the abort path (no lowering: the backend
+        // faulted), and the servo goals stayed bounded.
+        assert_eq!(t.ticks.len(), tick + 1, "{at:?}");
+        let _ = std::fs::remove_dir_all(&out);
+    }
 }

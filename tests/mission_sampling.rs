@@ -256,3 +256,150 @@ fn joint_pose_interpolates_and_hold_holds() {
         "{e}"
     );
 }
+
+/// A phase entered off the selection grid (at tick 3 with `t_σ/t_s = 10`) still predicts each of
+/// its selections with the targets at the coming ticks, Eq. (20): the logged scores are
+/// reproduced from targets the test computes itself (a linear waypoint law, so the target at
+/// phase time τ is `e + (p₁ − e)·τ/T`), and not from the present target repeated.
+#[test]
+fn a_phase_entered_off_the_selection_grid_predicts_with_the_coming_targets() {
+    use serpens::control::joint_input::{ModelState, Target};
+    use serpens::control::selection::ModeSelector;
+    use serpens::kinematics::{head_pose_for_base, Geometry, ModelPhase};
+    use serpens::mission::launch::{run_in_sim, SimRun};
+    use serpens::robot::Robot;
+    use serpens::telemetry::Telemetry;
+
+    let robot_path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/robots/paper_snake15.yaml");
+    let robot = Robot::load(&robot_path).unwrap();
+    let g = Geometry::of(&robot);
+    let mut joints = vec![0.0; 29];
+    joints[1] = -0.3;
+    joints[3] = -0.3;
+    joints[5] = 0.75;
+    let head = head_pose_for_base(&g, 0.0, 0.0, 0.0, &joints);
+    let goal: Vec<f64> = head
+        .iter()
+        .zip([0.06, 0.04, -0.02, 0.0, 0.05, 0.1])
+        .map(|(a, d)| a + d)
+        .collect();
+    let duration_s = 4.0;
+    let joints_yaml: Vec<String> = joints.iter().map(|j| format!("{j}")).collect();
+    let goal_yaml: Vec<String> = goal.iter().map(|v| format!("{v:?}")).collect();
+    let path = write(
+        "off_grid.yaml",
+        &format!(
+            "start: {{ base_xy_m: [0.0, 0.0], base_yaw: 0.0, joints: [{}] }}\n\
+             params: {{ k_p: [0.8] }}\n\
+             phases:\n\
+             \x20 - {{ name: wait, controller: hold, transitions: [{{ timeout_s: 0.3, next: track }}] }}\n\
+             \x20 - name: track\n\
+             \x20   controller: head_pose\n\
+             \x20   modes: s1\n\
+             \x20   targets: {{ head: {{ law: linear, waypoints: [{{ t_s: {duration_s}, pose: [{}] }}] }} }}\n\
+             \x20   transitions: [{{ timeout_s: 2.5, next: done }}]\n",
+            joints_yaml.join(", "),
+            goal_yaml.join(", ")
+        ),
+    );
+    let out = std::env::temp_dir().join(format!("serpens-off-grid-{}", std::process::id()));
+    let opts = SimRun {
+        out_dir: Some(out.clone()),
+        ..Default::default()
+    };
+    let (_, summary) = run_in_sim(&path, &opts, &mut |_| {}).expect("runs");
+    assert_eq!(summary.outcome, "passed", "{}", summary.reason);
+    let t = Telemetry::read(&out.join("telemetry.jsonl")).expect("telemetry reads");
+    let mission = Mission::load(&path).unwrap();
+    let params = mission.params.clone();
+    let cycles = params.cycles_per_selection();
+    assert_eq!(cycles, 10);
+
+    let track: Vec<_> = t.ticks.iter().filter(|k| k.phase == "track").collect();
+    let entry_tick = t.ticks.iter().position(|k| k.phase == "track").unwrap();
+    assert_eq!(entry_tick, 3, "the phase is entered at tick 3");
+    let e = track[0].target.head.expect("a head target");
+    let target_at = |tau: f64| -> Target {
+        let s = (tau / duration_s).clamp(0.0, 1.0);
+        let moving = tau < duration_s;
+        Target {
+            w: (0..6).map(|i| e[i] + (goal[i] - e[i]) * s).collect(),
+            w_rate: (0..6)
+                .map(|i| {
+                    if moving {
+                        (goal[i] - e[i]) / duration_s
+                    } else {
+                        0.0
+                    }
+                })
+                .collect(),
+        }
+    };
+    // The logged targets follow the test's own law (the last tick, where the mission ends,
+    // samples none).
+    for k in &track[..track.len() - 1] {
+        let w = target_at(k.phase_t).w;
+        let logged = k.target.head.expect("a head target");
+        for i in 0..6 {
+            assert!(
+                (w[i] - logged[i]).abs() < 1e-12,
+                "target at {} s",
+                k.phase_t
+            );
+        }
+    }
+
+    let (_, candidates) = robot.mode_set("s1").unwrap();
+    let mut selector = ModeSelector::new(&g);
+    let mut checked = 0;
+    for (i, k) in track.iter().enumerate() {
+        let Some(sel) = &k.selection else { continue };
+        assert_eq!(i % cycles, 0, "selections every t_σ from the phase's entry");
+        if i == 0 {
+            continue;
+        }
+        // The controller's state at this tick: the estimate before this tick's step (the one
+        // logged a tick earlier, the estimate integrates the commanded input) and the joints read.
+        let state = ModelState {
+            head_pose: track[i - 1].estimate.head,
+            psi: g.model_part(&k.joints_measured),
+        };
+        let coming: Vec<Target> = (0..cycles)
+            .map(|j| target_at(k.phase_t + j as f64 * params.t_s))
+            .collect();
+        let frozen = vec![target_at(k.phase_t)];
+        let with_coming = selector
+            .select(candidates, &state, ModelPhase::HeadPose, &coming, &params)
+            .expect("a selection");
+        let with_frozen = selector
+            .select(candidates, &state, ModelPhase::HeadPose, &frozen, &params)
+            .expect("a selection");
+        let mut frozen_differs = false;
+        for ((logged, c), f) in sel
+            .scores
+            .iter()
+            .zip(&with_coming.scores)
+            .zip(&with_frozen.scores)
+        {
+            assert_eq!(logged.mode, c.mode.to_string());
+            assert_eq!(logged.excluded, c.excluded);
+            assert!(
+                (logged.j - c.j).abs() <= 1e-9 * c.j.abs().max(1.0),
+                "at {} s mode {}: logged J {} but the coming targets give {}",
+                k.t,
+                logged.mode,
+                logged.j,
+                c.j
+            );
+            frozen_differs |= (f.j - c.j).abs() > 1e-6 * c.j.abs().max(1.0);
+        }
+        assert!(
+            frozen_differs,
+            "the frozen target must give other scores here"
+        );
+        checked += 1;
+    }
+    assert!(checked >= 2, "{checked} selections off the grid checked");
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -14,10 +14,14 @@
 //! - The wheel mode is commanded with the goals. The backend lifts the lifted base wheels by
 //!   applying [`lift::apply`] to the goals (one shared mapping for
 //!   every backend), so the runtime never writes base pitch joints directly.
+//! - No servo goal jumps: every backend bounds the change of each servo goal per command with
+//!   a [`step_limit::StepLimiter`] (the robot file's joint speed limits times the cycle), after
+//!   the lift mapping, and reports what it sent through [`Backend::sent_goals_rad`].
 
 pub mod dynamixel;
 pub mod lift;
 pub mod sim;
+pub mod step_limit;
 
 use thiserror::Error;
 
@@ -212,6 +216,13 @@ pub trait Backend: Send {
 
     /// Ground truth, in simulation only.
     fn sim_truth(&self) -> Option<SimTruth> {
+        None
+    }
+
+    /// The servo goals (rad, joint k at index k−1) the last command sent: after the lift
+    /// mapping and the step bound. `None` before the first command or where the backend does
+    /// not tell.
+    fn sent_goals_rad(&self) -> Option<&[f64]> {
         None
     }
 }

@@ -48,6 +48,14 @@ impl Controller {
         self.mode.as_ref()
     }
 
+    /// Whether the next [`tick`](Self::tick) selects a mode: no mode is set yet (a phase was
+    /// just entered) or `t_σ` has passed since the last selection, counted from the phase's
+    /// entry. The caller samples the targets over the coming `t_σ` exactly when this holds;
+    /// this is the one place that decides the selection cadence.
+    pub fn selection_due(&self) -> bool {
+        self.mode.is_none() || self.cycles_since_selection >= self.params.cycles_per_selection()
+    }
+
     /// One control cycle: select a mode if `t_σ` has passed (or none is set), then compute the
     /// input. `targets[s]` is the target `s·t_s` from now: `targets[0]` is this tick's target,
     /// and a selection uses one entry per cycle of the coming period (a shorter slice repeats
@@ -60,10 +68,8 @@ impl Controller {
         targets: &[Target],
     ) -> Option<Tick> {
         let now = targets.first()?;
-        let due = self.mode.is_none()
-            || self.cycles_since_selection >= self.params.cycles_per_selection();
         let mut selection = None;
-        if due {
+        if self.selection_due() {
             let s = if candidates.len() == 1 {
                 None
             } else {

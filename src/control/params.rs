@@ -34,6 +34,11 @@ pub struct ControlParams {
     /// Central-difference step for `∂A/∂ψ~`, `∂B/∂ψ~` with `eta_method: finite_difference` (rad).
     /// Default 1e-6.
     pub fd_step_rad: f64,
+    /// The least duration of the ramp by which a phase that commands joint angles directly
+    /// (shape fitting, joint postures) blends in from the posture at its entry (s, minimum
+    /// jerk; `mission::blend`). The ramp lasts longer where the joints' speed limits need it.
+    /// Default 1.0; 0 blends only as fast as the speed limits allow.
+    pub blend_in_s: f64,
 }
 
 /// How `η` gets the derivatives of `A_p`, `B_p` (docs/control.md).
@@ -63,6 +68,7 @@ impl Default for ControlParams {
             parallel: true,
             eta_method: EtaMethod::Analytic,
             fd_step_rad: 1e-6,
+            blend_in_s: 1.0,
         }
     }
 }
@@ -110,6 +116,9 @@ impl ControlParams {
         }
         if self.w_v.iter().any(|w| !w.is_finite()) {
             return err("w_v", "weights must be finite");
+        }
+        if !(self.blend_in_s.is_finite() && self.blend_in_s >= 0.0) {
+            return err("blend_in_s", "must be finite and ≥ 0");
         }
         Ok(())
     }

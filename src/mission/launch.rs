@@ -232,6 +232,7 @@ pub fn run_in_sim_with(
         Some(posture),
         SimParams {
             realtime: false,
+            cycle_s: mission.params.t_s,
             ..params
         },
     )

@@ -17,6 +17,7 @@
 //!   and live input (keyboard, gamepad).
 //! - [`check`]: `serpens check` as a library function ([`check_mission`]).
 
+pub mod blend;
 pub mod check;
 mod diagnostic;
 pub mod launch;

@@ -101,6 +101,8 @@ struct ActivePhase {
     candidates: Vec<Mode>,
     model_phase: Option<ModelPhase>,
     shape: Option<ShapeCurve>,
+    /// The ramp from the entry posture, for a phase that commands joint angles directly.
+    blend: crate::mission::blend::Blend,
 }
 
 /// Running statistics for the summary.
@@ -342,6 +344,8 @@ pub fn run(
     let mut controller = Controller::new(&g, params.clone());
     let all_grounded = Mode::all_grounded(g.n);
     let mut goals = start.joints_rad.clone();
+    // The joints read last, for a tick record when a read fails.
+    let mut last_psi = start.joints_rad.clone();
     let limits: Vec<f64> = (1..=g.joint_count())
         .map(|k| robot.joint_limit_rad(k))
         .collect();
@@ -370,6 +374,36 @@ pub fn run(
         let reading = match backend.read_joints() {
             Ok(r) => r,
             Err(e) => {
+                // The fault is an event of this tick, written before the abort path runs.
+                events.push(format!("fault: {e}"));
+                let state = StateView {
+                    t_s: t,
+                    phase_t_s: active.as_ref().map_or(0.0, |a| t - a.entered_s),
+                    phase: active
+                        .as_ref()
+                        .map(|a| mission.phases[a.index].name.clone())
+                        .unwrap_or_default(),
+                    joints_rad: last_psi.clone(),
+                    mode: last_mode.to_string(),
+                    params: params.clone(),
+                    ..Default::default()
+                };
+                write_tick(
+                    &mut writer,
+                    &state,
+                    &estimator,
+                    &g,
+                    &goals,
+                    &last_psi,
+                    &last_mode,
+                    None,
+                    None,
+                    &TargetRecord::default(),
+                    backend.sim_truth().as_ref(),
+                    backend.sent_goals_rad(),
+                    &mut events,
+                    "",
+                )?;
                 outcome = Some(("aborted".into(), format!("backend: {e}")));
                 break;
             }
@@ -398,6 +432,7 @@ pub fn run(
             break;
         }
         let psi_model = g.model_part(&psi);
+        last_psi.clone_from(&psi);
 
         // 2. Estimate (the commanded input was integrated when it was commanded; measured
         // joint motion and the non-model phases integrate here).
@@ -514,6 +549,7 @@ pub fn run(
                         candidates,
                         model_phase,
                         shape,
+                        blend: crate::mission::blend::Blend::new(&psi, params.blend_in_s),
                     });
                     phases_done.push(PhaseSummary {
                         name: phase.name.clone(),
@@ -609,6 +645,7 @@ pub fn run(
                 None,
                 &TargetRecord::default(),
                 truth.as_ref(),
+                backend.sent_goals_rad(),
                 &mut events,
                 "",
             )?;
@@ -645,8 +682,7 @@ pub fn run(
                 // The targets over the coming selection period: sampled ahead where the
                 // trajectory is a function of time, extrapolated at the present rate for
                 // teleoperation (whose integration only moves forward).
-                let due = controller.mode().is_none()
-                    || tick_index % params.cycles_per_selection() as u64 == 0;
+                let due = controller.selection_due() && a.candidates.len() > 1;
                 let teleop = matches!(&phase.controller,
                     ControllerSpec::HeadPose { head, .. } if matches!(head.kind, TrajectoryKind::Teleop(_)))
                     || matches!(&phase.controller, ControllerSpec::TwoPoint { head, tail, .. }
@@ -731,11 +767,19 @@ pub fn run(
                 }
             }
             _ => {
-                if let (Some(curve), Some(s_h)) = (&a.shape, sample.curve_s_m) {
+                let direct = if let (Some(curve), Some(s_h)) = (&a.shape, sample.curve_s_m) {
                     curve.joint_angles(s_h, g.link_length_m, g.joint_count(), &mut goals);
                     target_rec.s_h_m = Some(s_h);
+                    true
                 } else if let Some(j) = &sample.joints {
                     goals.clone_from(j);
+                    true
+                } else {
+                    false
+                };
+                if direct {
+                    a.blend
+                        .apply(phase_t, &mut goals, |k| robot.joint_speed_limit_rad_s(k));
                 }
                 all_grounded.clone()
             }
@@ -762,7 +806,14 @@ pub fn run(
             })
             .and_then(|_| backend.advance(t_s))
         {
+            events.push(format!("fault: {e}"));
             outcome = Some(("aborted".into(), format!("backend: {e}")));
+        }
+        // Faults the backend raised while commanding or advancing belong to this tick too.
+        let late = backend.take_faults();
+        if let Some(f) = late.first() {
+            outcome.get_or_insert(("aborted".into(), format!("fault: {f}")));
+            events.extend(late.iter().map(|f| format!("fault: {f}")));
         }
 
         // Statistics on what was measured this tick.
@@ -795,6 +846,7 @@ pub fn run(
             selection_rec,
             &target_rec,
             truth.as_ref(),
+            backend.sent_goals_rad(),
             &mut events,
             phase.controller.name(),
         )?;
@@ -968,6 +1020,7 @@ fn lower_head(
             None,
             &TargetRecord::default(),
             truth.as_ref(),
+            backend.sent_goals_rad(),
             events,
             "lower_head",
         )?;
@@ -988,6 +1041,7 @@ fn write_tick(
     selection: Option<SelectionRecord>,
     target: &TargetRecord,
     truth: Option<&crate::backend::SimTruth>,
+    sent: Option<&[f64]>,
     events: &mut Vec<String>,
     controller: &str,
 ) -> Result<(), RuntimeError> {
@@ -1013,6 +1067,7 @@ fn write_tick(
                 tail: tr.tail_pose,
             },
             body: body_points(&chain),
+            joints_rad: tr.joints_rad.clone(),
             grounded: tr.grounded.clone(),
             door_angle_rad: tr.door_angle_rad,
             passed: tr.passed,
@@ -1053,6 +1108,7 @@ fn write_tick(
         estimate_body: body_points(&est_chain),
         joints_commanded: goals.to_vec(),
         joints_measured: psi.to_vec(),
+        servo_goals_rad: sent.map(<[f64]>::to_vec).unwrap_or_default(),
         u_c: vec(step.map(|s| &s.u_c)),
         u_ker: vec(step.map(|s| &s.u_ker)),
         u: vec(step.map(|s| &s.u)),

@@ -108,6 +108,10 @@ pub struct TruthRecord {
     pub poses: Poses,
     /// Positions of the head tip, every joint and the tail tip (2n+1 points, m).
     pub body: Vec<[f64; 3]>,
+    /// True joint angles 1..2n−1 (rad), as the plant has them: the measured ones differ on the
+    /// tilted first base link (the lift mapping) and by the servos' quantisation.
+    #[serde(default)]
+    pub joints_rad: Vec<f64>,
     pub grounded: Vec<bool>,
     pub door_angle_rad: Option<f64>,
     pub passed: bool,
@@ -150,6 +154,11 @@ pub struct TickRecord {
     pub estimate_body: Vec<[f64; 3]>,
     pub joints_commanded: Vec<f64>,
     pub joints_measured: Vec<f64>,
+    /// The servo goals the backend sent this tick (rad): the commanded joints after the lift
+    /// mapping and the per-cycle step bound (`backend::step_limit`); empty where the backend
+    /// does not tell.
+    #[serde(default)]
+    pub servo_goals_rad: Vec<f64>,
     pub u_c: Vec<f64>,
     pub u_ker: Vec<f64>,
     pub u: Vec<f64>,

@@ -26,3 +26,64 @@ pub fn text(o: &Output) -> String {
         String::from_utf8_lossy(&o.stderr)
     )
 }
+
+/// The largest change of each servo goal between consecutive ticks of a run, over the bound
+/// `speed_k · t_s` of the robot file (≤ 1 when no commanded step exceeds it). Panics when the
+/// telemetry carries no servo goals.
+pub fn servo_step_ratio(t: &serpens::telemetry::Telemetry, robot: &serpens::robot::Robot) -> f64 {
+    let t_s = t.header.t_s;
+    let mut worst = 0.0_f64;
+    let mut prev: Option<&[f64]> = None;
+    let mut counted = 0;
+    for tick in &t.ticks {
+        let sent = tick.servo_goals_rad.as_slice();
+        if sent.is_empty() {
+            continue;
+        }
+        if let Some(p) = prev {
+            for (k, (a, b)) in sent.iter().zip(p).enumerate() {
+                let bound = robot.joint_speed_limit_rad_s(k + 1) * t_s;
+                worst = worst.max((a - b).abs() / bound);
+            }
+            counted += 1;
+        }
+        prev = Some(sent);
+    }
+    assert!(counted > 0, "the telemetry has no servo goals");
+    worst
+}
+
+/// Asserts that no servo goal of a run changed by more than its speed limit times `t_s` in
+/// one cycle (a relative margin of 1e-9 for rounding).
+pub fn assert_servo_steps_bounded(
+    t: &serpens::telemetry::Telemetry,
+    robot: &serpens::robot::Robot,
+) {
+    let r = servo_step_ratio(t, robot);
+    assert!(
+        r <= 1.0 + 1e-9,
+        "a servo goal stepped {r:.3}× its per-cycle bound"
+    );
+}
+
+/// The largest change of a controller goal (`joints_commanded`, before the lift mapping and the
+/// step bound) between consecutive ticks, over the same bound.
+pub fn commanded_step_ratio(
+    t: &serpens::telemetry::Telemetry,
+    robot: &serpens::robot::Robot,
+) -> f64 {
+    let t_s = t.header.t_s;
+    let mut worst = 0.0_f64;
+    for w in t.ticks.windows(2) {
+        for (k, (a, b)) in w[1]
+            .joints_commanded
+            .iter()
+            .zip(&w[0].joints_commanded)
+            .enumerate()
+        {
+            let bound = robot.joint_speed_limit_rad_s(k + 1) * t_s;
+            worst = worst.max((a - b).abs() / bound);
+        }
+    }
+    worst
+}

@@ -16,6 +16,7 @@ use super::plant::{Plant, PlantParams};
 use super::servo::{ServoBank, XM540_W270_NO_LOAD_SPEED_RAD_S};
 use super::world::{Posture, World};
 use super::{PlantEvent, PlantEventKind, SimError};
+use crate::backend::step_limit::StepLimiter;
 use crate::backend::{
     lift, Backend, BackendError, Command, Fault, HookState, JointReading, SimTruth,
 };
@@ -49,6 +50,10 @@ pub struct SimParams {
     pub ground_tolerance_m: f64,
     /// Sleep so that simulated time keeps pace with wall time. Default false.
     pub realtime: bool,
+    /// The control cycle the goals come at (s): each servo goal moves by at most its speed limit
+    /// times the simulated time since the previous command, and at least this
+    /// (`backend::step_limit`). Default 0.1, the paper's `t_s`.
+    pub cycle_s: f64,
 }
 
 impl Default for SimParams {
@@ -63,6 +68,7 @@ impl Default for SimParams {
             track_width_m: 0.1,
             ground_tolerance_m: 0.002,
             realtime: false,
+            cycle_s: 0.1,
         }
     }
 }
@@ -95,7 +101,9 @@ impl SimParams {
         let v = self.track_width_m;
         check("track_width_m", v.is_finite() && v > 0.0, v)?;
         let v = self.ground_tolerance_m;
-        check("ground_tolerance_m", v.is_finite() && v > 0.0, v)
+        check("ground_tolerance_m", v.is_finite() && v > 0.0, v)?;
+        let v = self.cycle_s;
+        check("cycle_s", v.is_finite() && v > 0.0, v)
     }
 }
 
@@ -119,6 +127,9 @@ pub struct SimBackend {
     penetration_active: bool,
     capsules: Vec<Capsule>,
     top_capsules: Vec<Capsule>,
+    limiter: StepLimiter,
+    /// Simulated time of the last command (s) and whether one was sent.
+    last_command_s: Option<f64>,
 }
 
 impl SimBackend {
@@ -205,6 +216,8 @@ impl SimBackend {
             penetration_active: false,
             capsules: Vec::with_capacity(links),
             top_capsules: Vec::with_capacity(links),
+            limiter: StepLimiter::new(robot, &psi),
+            last_command_s: None,
         };
         sim.observe();
         Ok(sim)
@@ -381,6 +394,12 @@ impl Backend for SimBackend {
         }
         let mut goals = command.goals_rad.to_vec();
         lift::apply(&self.robot, command.mode, &mut goals);
+        let now_s = self.plant.time_s();
+        let dt_s = self.last_command_s.map_or(self.params.cycle_s, |t| {
+            (now_s - t).max(self.params.cycle_s)
+        });
+        self.limiter.limit(&mut goals, dt_s);
+        self.last_command_s = Some(now_s);
         let servos = self.plant.servos_mut();
         for (j, g) in goals.iter().enumerate() {
             servos.set_goal(j, *g);
@@ -435,6 +454,10 @@ impl Backend for SimBackend {
         }
         self.stopped = true;
         Ok(())
+    }
+
+    fn sent_goals_rad(&self) -> Option<&[f64]> {
+        self.last_command_s.map(|_| self.limiter.last_rad())
     }
 
     fn sim_truth(&self) -> Option<SimTruth> {
