@@ -143,10 +143,8 @@ fn test_prints_a_line_per_mission_and_the_counts() {
 }
 
 /// Every mission in `missions/` (robots and worlds excluded), run by `serpens test`.
-///
-/// The door missions are being written by the lead: add them to `DOOR_MISSIONS` when they land.
 const MISSIONS: &[&str] = &["missions/head_circle.yaml", "missions/tail_transport.yaml"];
-/// `missions/door_pass.yaml`, `missions/door_pass.rhai`, `missions/door_pass_teleop.yaml` go here.
+/// The door-passing missions (the paper's experiment), listed apart from the others.
 const DOOR_MISSIONS: &[&str] = &[
     "missions/door_pass.yaml",
     "missions/door_pass.rhai",
@@ -180,15 +178,9 @@ fn every_file_in_missions_is_listed_for_a_test() {
         .chain(DOOR_MISSIONS)
         .map(|m| root().join(m))
         .collect();
-    let door_pending = ["door_pass.yaml", "door_pass.rhai", "door_pass_teleop.yaml"];
     for f in &found {
-        let name = f.file_name().and_then(|n| n.to_str()).unwrap_or("");
-        if listed.contains(f) {
-            continue;
-        }
-        // Until the lead lists them, the door missions are the only ones allowed to be unlisted.
         assert!(
-            door_pending.contains(&name),
+            listed.contains(f),
             "{} is in missions/ but no test runs it: add it to MISSIONS in tests/cli_run.rs",
             f.display()
         );

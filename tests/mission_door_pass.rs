@@ -1,4 +1,4 @@
-//! The door-passing mission on the simulator (issue: the paper's experiment end to end).
+//! The door-passing mission on the simulator: the paper's experiment end to end.
 //!
 //! What a successful run must show, checked on the simulator's truth: every link inside and the
 //! door closed again (`passed`), no collision with walls or door frame, every joint within its
@@ -54,7 +54,7 @@ fn run_variant(name: &str, from: &str, to: &str) -> (Summary, Telemetry) {
     (summary, t)
 }
 
-/// Asserts the outcome the issue asks for, on the simulator's truth.
+/// Asserts a clean pass, on the simulator's truth.
 pub fn assert_passed_cleanly(summary: &Summary, t: &Telemetry) {
     assert_eq!(summary.outcome, "passed", "{}", summary.reason);
     let last = t
@@ -192,7 +192,7 @@ fn perturbed_world(name: &str, replace: &[(&str, &str)]) -> PathBuf {
 #[test]
 fn the_robot_passes_perturbed_doors() {
     // Door width ±3 cm (the knob keeps its 0.42 m from the hinge), knob ±2 cm, spring twice as
-    // strong: the whole outcome of the issue, hook criterion included. Where it breaks is
+    // strong: the whole clean-pass outcome, hook criterion included. Where it breaks is
     // measured by the sweep in docs/door_pass.md.
     let cases: [(&str, &[(&str, &str)]); 5] = [
         ("wider", &[("width_m: 0.47", "width_m: 0.50")]),

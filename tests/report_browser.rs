@@ -10,7 +10,7 @@ use std::process::Command;
 
 use serpens::mission::launch::{run_in_sim, SimRun};
 
-// The lead switches this to missions/door_pass.yaml.
+// The mission whose report is checked: the main job's.
 const MISSION: &str = "missions/door_pass.yaml";
 
 fn chromium() -> Option<PathBuf> {

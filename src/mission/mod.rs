@@ -1,4 +1,4 @@
-//! Missions: what a run does, phase by phase (issue 5).
+//! Missions: what a run does, phase by phase.
 //!
 //! A mission is written in YAML (`*.yaml`, [`yaml`]) or built by a Rhai script (`*.rhai`,
 //! [`rhai_front`]); both compile to one validated [`Mission`] (see `docs/missions.md`), so the
