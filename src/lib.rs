@@ -14,6 +14,7 @@ pub mod inspect;
 pub mod kinematics;
 pub mod math;
 pub mod mission;
+pub mod number;
 pub mod perf;
 pub mod robot;
 pub mod telemetry;

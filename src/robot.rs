@@ -9,6 +9,7 @@ use serde::Deserialize;
 use thiserror::Error;
 
 use crate::kinematics::mode::{Mode, ModelPhase};
+use crate::number::{check, Range};
 
 /// An angle in a description file: a number in radians, or `{ deg: x }` / `{ rad: x }`.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
@@ -196,28 +197,44 @@ impl Robot {
                 format!("need 1 ≤ n_h ≤ n − 3 = {}, got {n_h}", n - 3),
             ));
         }
-        let positive = |field: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(v)
-            } else {
-                Err(invalid(
-                    field,
-                    format!("must be a positive number, got {v}"),
-                ))
-            }
-        };
-        let link_length_m = positive("link_length_m", f.link_length_m)?;
-        let wheel_radius_m = positive("wheel_radius_m", f.wheel_radius_m)?;
-        let yaw_limit_rad = positive("joint_limits.yaw", f.joint_limits.yaw.radians())?;
-        let pitch_limit_rad = positive("joint_limits.pitch", f.joint_limits.pitch.radians())?;
-        let body_radius_m = positive("body_radius_m", f.body_radius_m.unwrap_or(0.045))?;
-        let lift_height_m = positive("lift_height_m", f.lift_height_m.unwrap_or(0.01))?;
-        if lift_height_m >= link_length_m {
+        let number =
+            |field: &str, v: f64, range: Range| check(v, range).map_err(|m| invalid(field, m));
+        if f.max_adjacent_lifted < 1 || f.max_adjacent_lifted > n - n_h {
             return Err(invalid(
-                "lift_height_m",
-                "must be smaller than the link length".into(),
+                "max_adjacent_lifted",
+                format!(
+                    "need 1 ≤ n_c ≤ n − n_h = {}, got {}",
+                    n - n_h,
+                    f.max_adjacent_lifted
+                ),
             ));
         }
+        let link_length_m = number("link_length_m", f.link_length_m, Range::Positive)?;
+        let wheel_radius_m = number("wheel_radius_m", f.wheel_radius_m, Range::Positive)?;
+        let limit = Range::OpenClosed(0.0, std::f64::consts::PI);
+        let yaw_limit_rad = number("joint_limits.yaw", f.joint_limits.yaw.radians(), limit)?;
+        let pitch_limit_rad = number("joint_limits.pitch", f.joint_limits.pitch.radians(), limit)?;
+        let hook_offset_m = f.hook_offset_m.unwrap_or([0.03, 0.0, -0.02]);
+        for (i, v) in hook_offset_m.iter().enumerate() {
+            number(&format!("hook_offset_m[{i}]"), *v, Range::Finite)?;
+        }
+        // A capsule of half a link or more touches the capsule two links on when the body is
+        // straight: every standing robot would be in self-collision.
+        let body_radius_m = check(
+            f.body_radius_m.unwrap_or(0.045),
+            Range::Open(0.0, 0.5 * link_length_m),
+        )
+        .map_err(|m| {
+            invalid(
+                "body_radius_m",
+                format!("{m} (less than half the link length: a straight body would touch itself)"),
+            )
+        })?;
+        let lift_height_m = number(
+            "lift_height_m",
+            f.lift_height_m.unwrap_or(0.01),
+            Range::Open(0.0, link_length_m),
+        )?;
         let joints = 2 * n - 1;
         let servo_ids = match f.servos.ids {
             Some(ids) => {
@@ -232,10 +249,10 @@ impl Robot {
                 if sorted.windows(2).any(|w| w[0] == w[1]) {
                     return Err(invalid("servos.ids", "ids must be unique".into()));
                 }
-                if let Some(bad) = ids.iter().find(|&&id| id > 252) {
+                if let Some(i) = ids.iter().position(|&id| id > 252) {
                     return Err(invalid(
-                        "servos.ids",
-                        format!("id {bad} is outside 0..=252"),
+                        &format!("servos.ids[{i}]"),
+                        format!("id {} is outside 0..=252", ids[i]),
                     ));
                 }
                 ids
@@ -257,7 +274,18 @@ impl Robot {
                     format!("need {joints} entries, got {}", v.len()),
                 ))
             }
-            Some(v) => v.into_iter().map(Angle::radians).collect(),
+            Some(v) => {
+                let mut out = Vec::with_capacity(joints);
+                for (i, a) in v.into_iter().enumerate() {
+                    let field = format!("servos.zero_offsets[{i}]");
+                    out.push(number(
+                        &field,
+                        a.radians(),
+                        Range::AbsAtMost(std::f64::consts::PI),
+                    )?);
+                }
+                out
+            }
             None => vec![0.0; joints],
         };
         let directions = match f.servos.directions {
@@ -278,6 +306,8 @@ impl Robot {
             }
             None => vec![1; joints],
         };
+        let baud = f.servos.baud.unwrap_or(1_000_000);
+        number("servos.baud", f64::from(baud), Range::Positive)?;
         let mut mode_sets = Vec::new();
         for (name, set) in f.mode_sets {
             let field = format!("mode_sets.{name}");
@@ -311,14 +341,14 @@ impl Robot {
             yaw_limit_rad,
             pitch_limit_rad,
             n_c: f.max_adjacent_lifted,
-            hook_offset_m: f.hook_offset_m.unwrap_or([0.03, 0.0, -0.02]),
+            hook_offset_m,
             body_radius_m,
             lift_height_m,
             servo_model: f.servos.model,
             servo_ids,
             zero_offsets_rad,
             directions,
-            baud: f.servos.baud.unwrap_or(1_000_000),
+            baud,
             mode_sets,
         })
     }

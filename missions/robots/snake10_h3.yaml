@@ -9,6 +9,8 @@ joint_limits:
   yaw: 1.6
   pitch: { rad: 2.0 }
 max_adjacent_lifted: 1
+# Below half a link: capsules of half a link would touch two links on even when straight.
+body_radius_m: 0.04
 servos:
   model: XM540-W270-R
 mode_sets: {}

@@ -11,9 +11,13 @@ use std::path::{Component, Path, PathBuf};
 use super::diagnostic::Diagnostic;
 use super::raw::*;
 use super::script::stdlib_dir;
+use super::source_map::SourceMap;
 use super::spec::*;
 use super::validate_targets::controller;
-use crate::robot::Robot;
+use crate::backend::sim::{SimError, World};
+use crate::control::ControlParams;
+use crate::number::{check, Range};
+use crate::robot::{Robot, RobotError};
 
 /// Positions of fields and inline scripts in the mission file.
 pub(crate) trait Locator {
@@ -43,12 +47,127 @@ impl Ctx<'_> {
         self.diags
             .push(Diagnostic::warning(self.loc.file(), line, column, message));
     }
+    /// Checks a number of the mission with [`check`]: an error at `path` unless it is finite
+    /// and in `range`. Returns whether it is.
+    pub(super) fn number(&mut self, path: &str, v: f64, range: Range) -> bool {
+        match check(v, range) {
+            Ok(_) => true,
+            Err(m) => {
+                let key = path.rsplit('.').next().unwrap_or(path);
+                self.error(path, format!("`{key}` {m}"));
+                false
+            }
+        }
+    }
+    /// An error in another file the mission names (robot, world): at `line:column` of that
+    /// file if given, else at the field path `field` placed in that file, else at the
+    /// mission's own field `here`.
+    fn error_in(&mut self, here: &str, file: &Path, at: FileSpot, message: String) {
+        let (line, column) = match at {
+            FileSpot::Position(l, c) => (l, c),
+            FileSpot::Field(field) => match std::fs::read_to_string(file) {
+                Ok(text) => SourceMap::new(file, &text).position(field),
+                Err(_) => (0, 0),
+            },
+        };
+        if line == 0 {
+            self.error(here, format!("{}: {message}", file.display()));
+        } else {
+            self.diags
+                .push(Diagnostic::error(file, line, column, message));
+        }
+    }
     fn origin(&self, path: &str) -> Origin {
         let (line, column) = self.loc.locate(path);
         Origin {
             file: self.loc.file().to_path_buf(),
             line,
             column,
+        }
+    }
+}
+
+/// Where in another file an error is.
+enum FileSpot<'a> {
+    Position(usize, usize),
+    Field(&'a str),
+}
+
+/// Reports a robot-file error in the robot file, at the field it names.
+fn robot_error(cx: &mut Ctx, e: &RobotError) {
+    match e {
+        RobotError::Io { .. } => cx.error("robot", format!("robot file: {e}")),
+        RobotError::Parse {
+            path,
+            line,
+            column,
+            message,
+        } => cx.error_in(
+            "robot",
+            path,
+            FileSpot::Position(*line, *column),
+            message.clone(),
+        ),
+        RobotError::Invalid {
+            path,
+            field,
+            message,
+        } => cx.error_in(
+            "robot",
+            path,
+            FileSpot::Field(field),
+            format!("{field}: {message}"),
+        ),
+    }
+}
+
+/// Loads the world file and reports its errors in it, at the field they name.
+fn world_check(cx: &mut Ctx, path: &Path) {
+    match World::load(path) {
+        Ok(_) => {}
+        Err(SimError::WorldParse {
+            path,
+            line,
+            column,
+            message,
+        }) => cx.error_in("world", &path, FileSpot::Position(line, column), message),
+        Err(SimError::WorldInvalid {
+            path,
+            field,
+            message,
+        }) => cx.error_in(
+            "world",
+            &path,
+            FileSpot::Field(&field),
+            format!("{field}: {message}"),
+        ),
+        Err(e) => cx.error("world", format!("world file: {e}")),
+    }
+}
+
+/// The controller parameters' numbers, each at its own field (`docs/missions.md`).
+fn params_check(cx: &mut Ctx, p: &ControlParams) {
+    let mut ok = true;
+    for (i, k) in p.k_p.iter().enumerate() {
+        ok &= cx.number(&format!("params.k_p[{i}]"), *k, Range::NonNegative);
+    }
+    for (i, w) in p.w_v.iter().enumerate() {
+        ok &= cx.number(&format!("params.w_v[{i}]"), *w, Range::NonNegative);
+    }
+    let pi = std::f64::consts::PI;
+    ok &= cx.number("params.k_v", p.k_v, Range::NonNegative);
+    ok &= cx.number("params.t_s", p.t_s, Range::Positive);
+    if p.t_s.is_finite() {
+        ok &= cx.number("params.t_sigma_s", p.t_sigma_s, Range::AtLeast(p.t_s));
+    }
+    ok &= cx.number("params.u_lim", p.u_lim, Range::Positive);
+    ok &= cx.number("params.c_yaw_rad", p.c_yaw_rad, Range::Closed(0.0, pi));
+    ok &= cx.number("params.c_pitch_rad", p.c_pitch_rad, Range::Closed(0.0, pi));
+    ok &= cx.number("params.fd_step_rad", p.fd_step_rad, Range::Open(0.0, 1e-2));
+    // What the numbers alone do not say (the length of `k_p`, `candidates`).
+    if ok {
+        if let Err(e) = p.validate() {
+            cx.error(&format!("params.{}", e.field), e.to_string());
         }
     }
 }
@@ -81,14 +200,15 @@ pub(crate) fn validate(f: &MissionFile, loc: &dyn Locator) -> (Mission, Vec<Diag
     let robot = match Robot::load(&robot_path) {
         Ok(r) => Some(r),
         Err(e) => {
-            cx.error("robot", format!("robot file: {e}"));
+            robot_error(&mut cx, &e);
             None
         }
     };
-    let params = f.params.clone().unwrap_or_default();
-    if let Err(e) = params.validate() {
-        cx.error(&format!("params.{}", e.field), e.to_string());
+    if let Some(w) = &f.world {
+        world_check(&mut cx, &resolve_path(&file, w));
     }
+    let params = f.params.clone().unwrap_or_default();
+    params_check(&mut cx, &params);
     let stdlib = stdlib_dir(&file);
     for (i, name) in f.stdlib.iter().enumerate() {
         let ok = stays_inside(name)
@@ -136,6 +256,11 @@ pub(crate) fn validate(f: &MissionFile, loc: &dyn Locator) -> (Mission, Vec<Diag
                 frames.insert(name.clone(), FrameSpec::World { name: w.clone() });
             }
             (None, true) => {
+                for (key, v) in [("x_m", fr.x_m), ("y_m", fr.y_m), ("z_m", fr.z_m)] {
+                    cx.number(&format!("{path}.{key}"), v.unwrap_or(0.0), Range::Finite);
+                }
+                let yaw = fr.yaw.map(|a| a.radians()).unwrap_or(0.0);
+                cx.number(&format!("{path}.yaw"), yaw, Range::Finite);
                 frames.insert(
                     name.clone(),
                     FrameSpec::Fixed(FramePose {
@@ -226,9 +351,7 @@ pub(crate) fn validate(f: &MissionFile, loc: &dyn Locator) -> (Mission, Vec<Diag
     }
     let expect = f.expect.as_ref().map(|e| {
         if let Some(d) = e.max_duration_s {
-            if !(d.is_finite() && d > 0.0) {
-                cx.error("expect.max_duration_s", format!("must be > 0, got {d}"));
-            }
+            cx.number("expect.max_duration_s", d, Range::Positive);
         }
         Expect {
             outcome: match e.outcome {
@@ -256,19 +379,19 @@ pub(crate) fn validate(f: &MissionFile, loc: &dyn Locator) -> (Mission, Vec<Diag
                     ),
                 );
             }
-            for (k0, a) in joints_rad.iter().enumerate() {
-                if !(a.is_finite() && a.abs() <= r.joint_limit_rad(k0 + 1)) {
-                    cx.error(
-                        &format!("start.joints[{k0}]"),
-                        format!("{a} rad is beyond the joint limit"),
-                    );
-                }
-            }
+        }
+        for (k0, a) in joints_rad.iter().enumerate() {
+            let range = match &robot {
+                Some(r) => Range::AbsAtMost(r.joint_limit_rad(k0 + 1)),
+                None => Range::Finite,
+            };
+            cx.number(&format!("start.joints[{k0}]"), *a, range);
         }
         let yaw = st.base_yaw.radians();
-        if !(st.base_xy_m.iter().all(|v| v.is_finite()) && yaw.is_finite()) {
-            cx.error("start", "base pose must be finite numbers".into());
+        for (i, v) in st.base_xy_m.iter().enumerate() {
+            cx.number(&format!("start.base_xy_m[{i}]"), *v, Range::Finite);
         }
+        cx.number("start.base_yaw", yaw, Range::Finite);
         Start {
             frame,
             base_x_m: st.base_xy_m[0],
@@ -312,12 +435,7 @@ fn transition(cx: &mut Ctx, path: &str, t: &TransitionRaw, names: &[&str]) -> Op
     let trigger = if let Some(w) = &t.when {
         Trigger::When(cx.loc.script(&format!("{path}.when"), w))
     } else if let Some(after_s) = t.timeout_s {
-        if !(after_s.is_finite() && after_s >= 0.0) {
-            cx.error(
-                &format!("{path}.timeout_s"),
-                format!("must be ≥ 0 s, got {after_s}"),
-            );
-        }
+        cx.number(&format!("{path}.timeout_s"), after_s, Range::NonNegative);
         Trigger::Timeout { after_s }
     } else {
         Trigger::Button(t.button.clone().unwrap_or_default())

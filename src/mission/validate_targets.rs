@@ -6,6 +6,7 @@ use std::collections::BTreeMap;
 use super::raw::*;
 use super::spec::*;
 use super::validate::Ctx;
+use crate::number::Range;
 use crate::robot::Robot;
 
 fn law(l: Option<LawRaw>) -> TimeLaw {
@@ -111,14 +112,9 @@ pub(super) fn controller(
         ControllerName::ShapeFit => {
             allow(cx, false, false, false, true);
             let speed_m_s = match t.speed_m_s {
-                Some(v) if v.is_finite() => Some(v),
-                Some(v) => {
-                    cx.error(
-                        &format!("{tp}.speed_m_s"),
-                        format!("must be finite, got {v}"),
-                    );
-                    None
-                }
+                Some(v) => cx
+                    .number(&format!("{tp}.speed_m_s"), v, Range::Finite)
+                    .then_some(v),
                 None => {
                     need(cx, "speed_m_s");
                     None
@@ -156,18 +152,15 @@ pub(super) fn controller(
                         ),
                     );
                 }
-                for (k, q) in joints_rad.iter().enumerate() {
-                    if q.abs() > r.joint_limit_rad(k + 1) {
-                        cx.error(
-                            &format!("{jp}.to"),
-                            format!("joint {} angle {q:.3} rad exceeds its limit", k + 1),
-                        );
-                    }
-                }
             }
-            if !(j.duration_s.is_finite() && j.duration_s > 0.0) {
-                cx.error(&format!("{jp}.duration_s"), "must be > 0 s".into());
+            for (k, q) in joints_rad.iter().enumerate() {
+                let range = match robot {
+                    Some(r) => Range::AbsAtMost(r.joint_limit_rad(k + 1)),
+                    None => Range::Finite,
+                };
+                cx.number(&format!("{jp}.to[{k}]"), *q, range);
             }
+            cx.number(&format!("{jp}.duration_s"), j.duration_s, Range::Positive);
             Some(ControllerSpec::JointPose(JointTarget {
                 joints_rad,
                 duration_s: j.duration_s,
@@ -288,16 +281,19 @@ fn trajectory(
         let mut last = -f64::INFINITY;
         for (i, p) in w.iter().enumerate() {
             let wp = format!("{path}.waypoints[{i}]");
-            if !(p.t_s.is_finite() && p.t_s >= 0.0 && p.t_s > last) {
+            if cx.number(&format!("{wp}.t_s"), p.t_s, Range::NonNegative) && p.t_s <= last {
                 cx.error(
-                    &wp,
+                    &format!("{wp}.t_s"),
                     format!(
-                        "waypoint times must be ≥ 0 and increasing, got t_s = {}",
+                        "waypoint times must increase, got t_s = {} after {last}",
                         p.t_s
                     ),
                 );
             }
-            last = p.t_s;
+            last = last.max(p.t_s);
+            for (k, a) in p.pose.iter().enumerate() {
+                cx.number(&format!("{wp}.pose[{k}]"), a.radians(), Range::Finite);
+            }
             if p.pose.len() != dim {
                 cx.error(
                     &wp,
@@ -322,6 +318,29 @@ fn trajectory(
     } else if let Some(a) = &t.arc {
         let ap = format!("{path}.arc");
         let axis = a.axis.unwrap_or([0.0, 0.0, 1.0]);
+        let mut finite = true;
+        for (key, v) in [("center_m", a.center_m), ("axis", axis)] {
+            for (i, x) in v.iter().enumerate() {
+                finite &= cx.number(&format!("{ap}.{key}[{i}]"), *x, Range::Finite);
+            }
+        }
+        for (key, v) in [
+            ("from", a.from.radians()),
+            ("to", a.to.radians()),
+            ("along_axis_m", a.along_axis_m.unwrap_or(0.0)),
+        ] {
+            cx.number(&format!("{ap}.{key}"), v, Range::Finite);
+        }
+        for (i, o) in a.orientation.iter().enumerate() {
+            cx.number(
+                &format!("{ap}.orientation[{i}]"),
+                o.radians(),
+                Range::Finite,
+            );
+        }
+        if !finite {
+            return None;
+        }
         let norm = axis.iter().map(|v| v * v).sum::<f64>().sqrt();
         if !(norm.is_finite() && norm > 1e-9) {
             cx.error(
@@ -336,18 +355,8 @@ fn trajectory(
                 "a tail arc turns about the vertical axis".into(),
             );
         }
-        if !(a.radius_m.is_finite() && a.radius_m > 0.0) {
-            cx.error(
-                &format!("{ap}.radius_m"),
-                format!("must be > 0 m, got {}", a.radius_m),
-            );
-        }
-        if !(a.duration_s.is_finite() && a.duration_s > 0.0) {
-            cx.error(
-                &format!("{ap}.duration_s"),
-                format!("must be > 0 s, got {}", a.duration_s),
-            );
-        }
+        cx.number(&format!("{ap}.radius_m"), a.radius_m, Range::Positive);
+        cx.number(&format!("{ap}.duration_s"), a.duration_s, Range::Positive);
         let want = if dim == 6 { 3 } else { 1 };
         if a.orientation.len() != want {
             cx.error(
@@ -391,12 +400,7 @@ fn trajectory(
         for (key, a) in t.teleop.iter().flatten() {
             match names.iter().position(|n| n == key) {
                 Some(component) => {
-                    if !a.rate.is_finite() {
-                        cx.error(
-                            &format!("{path}.teleop.{key}.rate"),
-                            "must be finite".into(),
-                        );
-                    }
+                    cx.number(&format!("{path}.teleop.{key}.rate"), a.rate, Range::Finite);
                     axes.push(TeleopAxis {
                         component,
                         axis: a.axis.clone(),
@@ -432,16 +436,14 @@ fn curve(cx: &mut Ctx, path: &str, c: &CurveRaw, allow_own: bool) -> Option<Curv
         );
     }
     if let Some(s) = &c.serpenoid {
-        let all = [
-            s.amplitude_per_m,
-            s.spatial_frequency_rad_m,
-            s.bias_per_m.unwrap_or(0.0),
-        ];
-        if all.iter().any(|v| !v.is_finite()) {
-            cx.error(
-                &format!("{path}.serpenoid"),
-                "parameters must be finite".into(),
-            );
+        let sp = format!("{path}.serpenoid");
+        for (key, v) in [
+            ("amplitude_per_m", s.amplitude_per_m),
+            ("spatial_frequency_rad_m", s.spatial_frequency_rad_m),
+            ("phase", s.phase.map(|a| a.radians()).unwrap_or(0.0)),
+            ("bias_per_m", s.bias_per_m.unwrap_or(0.0)),
+        ] {
+            cx.number(&format!("{sp}.{key}"), v, Range::Finite);
         }
         Some(Curve::Serpenoid {
             amplitude_per_m: s.amplitude_per_m,
@@ -458,12 +460,17 @@ fn curve(cx: &mut Ctx, path: &str, c: &CurveRaw, allow_own: bool) -> Option<Curv
             );
         }
         let mut segments = Vec::new();
+        if let Some(s0) = c.start_s_m {
+            cx.number(&format!("{path}.start_s_m"), s0, Range::Finite);
+        }
         for (i, s) in segs.iter().enumerate() {
-            if !(s.length_m.is_finite() && s.length_m > 0.0) {
-                cx.error(
-                    &format!("{path}.segments[{i}].length_m"),
-                    format!("must be > 0 m, got {}", s.length_m),
-                );
+            let sp = format!("{path}.segments[{i}]");
+            cx.number(&format!("{sp}.length_m"), s.length_m, Range::Positive);
+            for (key, v) in [
+                ("kappa_yaw_per_m", s.kappa_yaw_per_m),
+                ("kappa_pitch_per_m", s.kappa_pitch_per_m),
+            ] {
+                cx.number(&format!("{sp}.{key}"), v.unwrap_or(0.0), Range::Finite);
             }
             segments.push(CurveSegment {
                 length_m: s.length_m,

@@ -14,6 +14,7 @@ use serde::Deserialize;
 use super::capsule::Capsule;
 use super::SimError;
 use crate::math::DVec3;
+use crate::number::{check, Range};
 use crate::robot::Angle;
 
 /// A wall segment in the file.
@@ -242,29 +243,15 @@ impl World {
             field: field.to_string(),
             message,
         };
-        let positive = |field: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(v)
-            } else {
-                Err(invalid(
-                    field,
-                    format!("must be a positive number, got {v}"),
-                ))
-            }
-        };
-        let non_negative = |field: &str, v: f64| {
-            if v.is_finite() && v >= 0.0 {
-                Ok(v)
-            } else {
-                Err(invalid(field, format!("must be ≥ 0, got {v}")))
-            }
-        };
+        let number =
+            |field: &str, v: f64, range: Range| check(v, range).map_err(|m| invalid(field, m));
+        let positive = |field: &str, v: f64| number(field, v, Range::Positive);
+        let non_negative = |field: &str, v: f64| number(field, v, Range::NonNegative);
         let finite2 = |field: &str, v: [f64; 2]| {
-            if v.iter().all(|x| x.is_finite()) {
-                Ok(DVec3::new(v[0], v[1], 0.0))
-            } else {
-                Err(invalid(field, format!("must be finite, got {v:?}")))
+            for (i, x) in v.iter().enumerate() {
+                number(&format!("{field}[{i}]"), *x, Range::Finite)?;
             }
+            Ok(DVec3::new(v[0], v[1], 0.0))
         };
         let mut walls = Vec::new();
         for (i, w) in f.walls.iter().enumerate() {
@@ -301,35 +288,29 @@ impl World {
                     ));
                 }
                 let width_m = positive("door.width_m", d.width_m)?;
-                let max_opening_rad = positive("door.max_opening", d.max_opening.radians())?;
-                if max_opening_rad > std::f64::consts::PI {
-                    return Err(invalid("door.max_opening", "must be at most 180°".into()));
-                }
-                let initial = non_negative(
+                let max_opening_rad = number(
+                    "door.max_opening",
+                    d.max_opening.radians(),
+                    Range::OpenClosed(0.0, std::f64::consts::PI),
+                )?;
+                // The opening lies between closed and the door stop.
+                let initial = number(
                     "door.initial_opening",
                     d.initial_opening.map(Angle::radians).unwrap_or(0.0),
+                    Range::Closed(0.0, max_opening_rad),
                 )?;
-                if initial > max_opening_rad {
-                    return Err(invalid(
-                        "door.initial_opening",
-                        "must not exceed max_opening".into(),
-                    ));
-                }
-                let knob_distance_m = positive(
+                // The knob is on the leaf.
+                let knob_distance_m = number(
                     "door.knob.distance_from_hinge_m",
                     d.knob.distance_from_hinge_m,
+                    Range::OpenClosed(0.0, width_m),
                 )?;
-                if knob_distance_m > width_m {
-                    return Err(invalid(
-                        "door.knob.distance_from_hinge_m",
-                        "the knob must be on the leaf (≤ width_m)".into(),
-                    ));
-                }
                 let height_m = positive("door.height_m", d.height_m)?;
-                let knob_height_m = positive("door.knob.height_m", d.knob.height_m)?;
-                if knob_height_m > height_m {
-                    return Err(invalid("door.knob.height_m", "above the leaf".into()));
-                }
+                let knob_height_m = number(
+                    "door.knob.height_m",
+                    d.knob.height_m,
+                    Range::OpenClosed(0.0, height_m),
+                )?;
                 Some(DoorParams {
                     frame: DoorFrame {
                         hinge,
@@ -372,17 +353,28 @@ impl World {
             None => None,
             Some(s) => {
                 let xy = finite2("robot_start.base_xy_m", s.base_xy_m)?;
-                let yaw = s.base_yaw.radians();
-                if !yaw.is_finite() {
-                    return Err(invalid("robot_start.base_yaw", "must be finite".into()));
-                }
+                let yaw = number("robot_start.base_yaw", s.base_yaw.radians(), Range::Finite)?;
+                let joints_rad = match s.joints {
+                    None => None,
+                    Some(j) => {
+                        let mut out = Vec::with_capacity(j.len());
+                        for (i, a) in j.into_iter().enumerate() {
+                            // A joint turns less than half a turn either way; the robot's
+                            // own limits are checked against the mission's robot.
+                            out.push(number(
+                                &format!("robot_start.joints[{i}]"),
+                                a.radians(),
+                                Range::AbsAtMost(std::f64::consts::PI),
+                            )?);
+                        }
+                        Some(out)
+                    }
+                };
                 Some(Posture {
                     base_x_m: xy.x,
                     base_y_m: xy.y,
                     base_yaw_rad: yaw,
-                    joints_rad: s
-                        .joints
-                        .map(|j| j.into_iter().map(Angle::radians).collect()),
+                    joints_rad,
                 })
             }
         };
