@@ -298,17 +298,24 @@ fn bench(args: &BenchArgs) -> Result<(), Failure> {
 }
 
 fn check(args: &CheckArgs) -> Result<(), Failure> {
-    let diags = serpens::mission::check_mission(&args.mission);
+    checked(&args.mission)?;
+    println!("{}: ok", args.mission.display());
+    Ok(())
+}
+
+/// Prints every diagnostic of the mission at `path` (`file:line:col: message`, on stderr);
+/// exit code 2 if any is an error. `serpens check` and `serpens run` share it.
+fn checked(path: &std::path::Path) -> Result<(), Failure> {
+    let diags = serpens::mission::check_mission(path);
     for d in &diags {
         eprintln!("{d}");
     }
     if serpens::mission::check::has_errors(&diags) {
         return Err(Failure {
             code: 2,
-            message: format!("{}: the mission has errors", args.mission.display()),
+            message: format!("{}: the mission has errors", path.display()),
         });
     }
-    println!("{}: ok", args.mission.display());
     Ok(())
 }
 
@@ -351,8 +358,10 @@ fn print_summary(s: &serpens::telemetry::Summary) {
 fn run(args: &RunArgs) -> Result<(), Failure> {
     use serpens::mission::launch::{run_in_sim, run_on_dynamixel, LaunchError, SimRun};
     use serpens::mission::runtime::Progress;
+    // Checked first, as `serpens check` does: a mission with errors does not start.
+    checked(&args.mission)?;
     let console = Console::default();
-    // Opened first: a live device that is not there fails before anything moves. It holds the
+    // Opened next: a live device that is not there fails before anything moves. It holds the
     // terminal (raw mode) until dropped, after the run.
     let live = match &args.operator {
         Some(OperatorArg::Live(kind)) => Some(
