@@ -3,7 +3,8 @@
 //! Beyond what loading finds (unknown fields, bad values, unknown controllers or phases,
 //! unreachable phases, mode sets the robot lacks, bad `generate` counts, missing targets),
 //! the check compiles every script in the sandbox (syntax errors with file:line:col), scans
-//! the scripts' tokens for calls of our API with the wrong number of arguments, for imports
+//! the scripts' tokens for reads of `state` fields that do not exist, for calls of our API
+//! with the wrong number of arguments, for imports
 //! the sandbox would refuse, and — in missions marked `hardware: true` — for any use of
 //! `sim_truth`, which exists only in simulation.
 
@@ -12,6 +13,8 @@ use std::path::{Path, PathBuf};
 use super::diagnostic::Diagnostic;
 use super::script::{mission_scripts, stdlib_dir, SandboxResolver, ScriptHost, ScriptLimits, API};
 use super::spec::{Mission, Origin, Script};
+use super::state::StateView;
+use rhai::Map;
 
 /// Every diagnostic of the mission at `path`, sorted by file and position. `serpens check`
 /// prints them one a line and exits with 2 if any is an error.
@@ -70,6 +73,9 @@ pub fn check_scripts(m: &Mission) -> Vec<Diagnostic> {
                 .collect::<Vec<_>>()
         })
         .collect();
+    for s in mission_scripts(m).into_iter().map(|(_, _, s)| s) {
+        out.extend(state_field_errors(s));
+    }
     let resolver = SandboxResolver::new(&m.origin.file);
     for s in &scripts {
         let at = |t: &Token| {
@@ -122,6 +128,65 @@ pub fn check_scripts(m: &Mission) -> Vec<Diagnostic> {
                     ));
                 }
             }
+        }
+    }
+    out
+}
+
+/// Reads of `state` fields that do not exist (`state.phase_time` for `state.phase_t`): an
+/// error at the misspelled name. The fields are those of [`StateView::to_rhai`]; inside a
+/// field that is a map of fixed fields (`state.operator`, `state.params`) those are checked
+/// too, while maps keyed by name (`state.frames`, `state.operator.axes`) and `sim_truth` are
+/// not. A script that binds its own `state` is skipped.
+fn state_field_errors(s: &Script) -> Vec<Diagnostic> {
+    let toks = tokens(&s.source);
+    let rebinds = toks
+        .windows(2)
+        .any(|w| matches!(w[0].text.as_str(), "let" | "const" | "fn") && w[1].text == "state");
+    if rebinds {
+        return Vec::new();
+    }
+    let shape = StateView::default().to_rhai();
+    let mut out = Vec::new();
+    for (i, t) in toks.iter().enumerate() {
+        let after_dot = i > 0 && toks[i - 1].text == ".";
+        if t.kind != Kind::Ident || t.text != "state" || after_dot {
+            continue;
+        }
+        let mut here = shape.clone();
+        let mut path = String::from("state");
+        let mut j = i + 1;
+        while let (Some(dot), Some(name)) = (toks.get(j), toks.get(j + 1)) {
+            if dot.text != "." || name.kind != Kind::Ident {
+                break;
+            }
+            if toks.get(j + 2).is_some_and(|n| n.text == "(") {
+                break; // a method call
+            }
+            let Some(fields) = here.read_lock::<Map>().map(|m| m.clone()) else {
+                break;
+            };
+            if fields.is_empty() {
+                break; // keyed by name
+            }
+            let Some(next) = fields.get(name.text.as_str()) else {
+                let (line, column) = s.file_position(name.line, name.column);
+                let known: Vec<&str> = fields.keys().map(|k| k.as_str()).collect();
+                out.push(Diagnostic::error(
+                    s.origin.file.clone(),
+                    line,
+                    column,
+                    format!(
+                        "`{path}` has no field `{}` (it has: {})",
+                        name.text,
+                        known.join(", ")
+                    ),
+                ));
+                break;
+            };
+            here = next.clone();
+            path = format!("{path}.{}", name.text);
+            j += 2;
         }
     }
     out
@@ -278,6 +343,54 @@ fn count_args(toks: &[Token]) -> Option<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn script(source: &str) -> Script {
+        Script {
+            source: source.into(),
+            origin: Origin {
+                file: "m.yaml".into(),
+                line: 7,
+                column: 14,
+            },
+            block_column: None,
+        }
+    }
+
+    #[test]
+    fn unknown_state_fields_are_errors_at_their_name() {
+        let d = state_field_errors(&script("state.t > 1.0 && state.phase_time >= 1.0"));
+        assert_eq!(d.len(), 1, "{d:?}");
+        assert_eq!((d[0].line, d[0].column), (7, 14 + 23), "{}", d[0]);
+        assert!(d[0].message.contains("`phase_time`"), "{}", d[0]);
+        assert!(d[0].message.contains("phase_t"), "{}", d[0]);
+        let d = state_field_errors(&script("state.params.kv > 0.0 || state.operator.button"));
+        let names: Vec<&str> = d.iter().map(|x| x.message.as_str()).collect();
+        assert_eq!(d.len(), 2, "{names:?}");
+        assert!(
+            names[0].starts_with("`state.params` has no field `kv`"),
+            "{names:?}"
+        );
+        assert!(
+            names[1].starts_with("`state.operator` has no field `button`"),
+            "{names:?}"
+        );
+    }
+
+    #[test]
+    fn known_state_fields_and_named_maps_pass() {
+        let ok = [
+            "state.phase_t >= 1.0 && state.limited",
+            "state.params.k_v > 0.0 && state.operator.buttons.len() > 0",
+            "state.frames.door[0] > 0.0 || state.operator.axes.left_y > 0.5",
+            "state.sim_truth.passed",
+            "state.head[2] > mem.state.height",
+            "let state = #{ a: 1 }; state.a",
+        ];
+        for src in ok {
+            let d = state_field_errors(&script(src));
+            assert!(d.is_empty(), "{src}: {d:?}");
+        }
+    }
 
     #[test]
     fn arguments_are_counted() {

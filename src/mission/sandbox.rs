@@ -320,6 +320,10 @@ pub(crate) fn sandbox_engine(
     BasicFnPackage::new().register_into_engine(&mut e);
     e.disable_symbol("eval");
     e.set_strict_variables(true);
+    // Reading a map field that is not there is an error, not `()`: a misspelled `state` field
+    // in a condition would otherwise read as `()` and the guard would never fire. Test for an
+    // optional field with `"name" in map`.
+    e.set_fail_on_invalid_map_property(true);
     e.set_max_call_levels(limits.max_call_levels);
     e.set_max_expr_depths(limits.max_expr_depths.0, limits.max_expr_depths.1);
     e.set_max_string_size(limits.max_string_size);

@@ -439,6 +439,23 @@ mod tests {
     }
 
     #[test]
+    fn a_missing_field_is_an_error_not_unit() {
+        let m = mission("phases:\n  - name: a\n    controller: hold\n    transitions:\n      - { when: \"state.phase_time >= 1.0\", next: done }\n");
+        let mut h = ScriptHost::new(&m, ScriptLimits::default()).unwrap();
+        let state = StateView {
+            phase_t_s: 5.0,
+            ..StateView::default()
+        };
+        let e = h.evaluate_transitions(0, &state).unwrap_err();
+        assert!(e.to_string().contains("phase_time"), "{e}");
+        assert!(e.to_string().contains("m.yaml:7:"), "{e}");
+        let mut h =
+            ScriptHost::new(&hook("mem.count = mem.count + 1"), ScriptLimits::default()).unwrap();
+        let e = h.run_hook(0, Slot::OnTick, &state).unwrap_err();
+        assert!(e.to_string().contains("count"), "{e}");
+    }
+
+    #[test]
     fn conditions_must_be_booleans() {
         let m = mission("phases:\n  - name: a\n    controller: hold\n    transitions:\n      - { when: \"1 + 1\", next: done }\n");
         let mut h = ScriptHost::new(&m, ScriptLimits::default()).unwrap();
