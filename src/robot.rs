@@ -473,6 +473,25 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn a_body_radius_of_half_a_link_is_refused() {
+        let text = std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/robots/snake10_h3.yaml"),
+        )
+        .unwrap();
+        assert!(second_robot().body_radius_m < 0.5 * second_robot().link_length_m);
+        for radius in ["0.045", "0.05"] {
+            let bad = text.replace("body_radius_m: 0.04", &format!("body_radius_m: {radius}"));
+            let err = Robot::from_yaml_str(&bad, Path::new("r.yaml"))
+                .unwrap_err()
+                .to_string();
+            assert!(err.contains("body_radius_m"), "{err}");
+            assert!(err.contains("half the link length"), "{err}");
+        }
+        let ok = text.replace("body_radius_m: 0.04", "body_radius_m: 0.0449");
+        assert!(Robot::from_yaml_str(&ok, Path::new("r.yaml")).is_ok());
+    }
+
+    #[test]
     fn degrees_and_radians_agree() {
         assert!(
             (Angle::Tagged(TaggedAngle {
