@@ -310,6 +310,9 @@ mod terminal {
         term.wait_for("phase pull", Duration::from_secs(10));
         term.send(if kitty { b"\x1b[27u" } else { b"\x1b" });
         let o = wait_at_most(child, Duration::from_secs(30));
+        // The process has exited, but the reader thread may not have drained the pty yet: wait
+        // for the summary's last phase line before reading what the terminal shows.
+        term.wait_for("to pull", Duration::from_secs(5));
         let shown = term.text();
         let all = format!("{}\nterminal:\n{shown}", text(&o));
         assert_eq!(o.status.code(), Some(1), "{all}");
