@@ -1,27 +1,35 @@
-//! A mission end to end on the Dynamixel backend (issue 7): the emulated XM540-W270-R chain is
-//! served on a pseudo-terminal in-process (as `serpens emulate` does), `run_on_dynamixel` runs
-//! `tests/missions/dxl_head_arc.yaml` (a 3 s quarter of `missions/head_circle.yaml`) on it in
-//! real time, and the measured joint trajectory is compared with the simulator's run of the
-//! same mission, tick by tick.
+//! A mission end to end on the Dynamixel backend: the emulated XM540-W270-R chain is served on a
+//! pseudo-terminal in-process (as `serpens emulate` does), `run_on_dynamixel` opens that
+//! pseudo-terminal and runs `tests/missions/dxl_head_arc.yaml` (a 3 s quarter of
+//! `missions/head_circle.yaml`) on it, paced in real time, and the measured joint trajectory is
+//! compared with the simulator's run of the same mission, tick by tick.
 //!
 //! The emulator's servos start at the mission's start posture (`EmulatedChain::for_robot_at`),
 //! as the simulator's joints do; otherwise the first reading would be the centre position (all
 //! joints 0) while the estimate starts from the start posture.
 //!
+//! ## Time
+//! The chain's clock is the host's control cycles (`ChainClock::PerGoalWrite`): each cycle's
+//! Sync Write of Goal Position moves the servos for one `t_s`, as the simulator advances its
+//! servos by `t_s` after each command. On the wall clock the servos would instead move for
+//! whatever time is left of the cycle after the host's computation, and on a loaded machine
+//! (this test shares two cores with builds) that was measured to leave a servo 15-30 ticks
+//! short of its goal at the next reading, or a cycle 250 ms late; the comparison would then test
+//! the machine's load. The exchanges themselves still run on the wall clock, over the
+//! pseudo-terminal, with the deadlines the backend sets for one (`PTY_MARGIN_S`).
+//!
 //! ## Tolerance
 //! Both plants move a servo toward its goal at the XM540-W270-R's no-load speed (30 rev/min =
-//! π rad/s) and report 4096-tick readings. The input constraint keeps a cycle's goal increment
-//! below `u_lim·t_s = 0.2 rad`, which either servo covers in 64 ms, so at the next reading both
-//! report the goal, quantised: the simulator `round(g/Δ)·Δ`, the emulator the goal it was sent,
-//! already rounded to a tick (`Δ = 2π/4096`). The readings then agree to the tick and so do the
-//! controller's inputs. What real time adds: a cycle that starts late or a Sync Read that
-//! catches a servo still moving. We allow **3 ticks** (4.6 mrad) per joint: one for the two
-//! roundings, two for timing (at π rad/s, 2 ticks are 1 ms of motion). The measured difference
-//! is printed.
+//! π rad/s) for `t_s` = 0.1 s between a command and the next reading, and report 4096-tick
+//! readings. The input constraint keeps a cycle's goal increment below `u_lim·t_s = 0.2 rad`,
+//! which either servo covers in 64 ms, so at the next reading both report the goal, quantised:
+//! the simulator `round(g/Δ)·Δ`, the emulator the goal it was sent, already rounded to a tick
+//! (`Δ = 2π/4096`). The two roundings agree but for a tie or the calibration's zero offset, so
+//! we allow **1 tick** (1.5 mrad) per joint. The measured difference is printed.
 
 use std::path::Path;
 
-use serpens::backend::dynamixel::emulator::{EmulatedChain, PtyServer};
+use serpens::backend::dynamixel::emulator::{ChainClock, EmulatedChain, PtyServer};
 use serpens::backend::sim::World;
 use serpens::mission::launch::{mission_start, run_in_sim, run_on_dynamixel, world_frames, SimRun};
 use serpens::mission::Mission;
@@ -35,7 +43,7 @@ fn out_dir(name: &str) -> std::path::PathBuf {
 }
 
 #[test]
-fn issue_7_head_arc_on_the_emulated_bus_matches_the_simulator() {
+fn head_arc_on_the_emulated_bus_matches_the_simulator() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/missions/dxl_head_arc.yaml");
     let mission = Mission::load(&path).unwrap();
     let robot = Robot::load(&mission.robot_path).unwrap();
@@ -53,54 +61,25 @@ fn issue_7_head_arc_on_the_emulated_bus_matches_the_simulator() {
             k + 1
         );
     }
-    // The comparison assumes real time. The emulated servos answer from a thread of this process,
-    // so a stall of the machine (this CI runs in a VM) can delay a status packet past its
-    // deadline or a cycle past its slot; such a run proves nothing either way. It is run again,
-    // at most three times in all; the comparison below is made on the first run that kept time
-    // and is never retried.
+    let chain = chain.with_clock(ChainClock::PerGoalWrite {
+        cycle_s: mission.params.t_s,
+    });
     let dxl_out = out_dir("bus");
-    let mut attempts = Vec::new();
-    let dxl = loop {
-        let mut server =
-            PtyServer::start(std::sync::Arc::new(std::sync::Mutex::new(chain.clone()))).unwrap();
-        let _ = std::fs::remove_dir_all(&dxl_out);
-        let run = run_on_dynamixel(
-            &path,
-            &server.path,
-            None,
-            &SimRun {
-                out_dir: Some(dxl_out.clone()),
-                time_limit_s: Some(10.0),
-                ..Default::default()
-            },
-            &mut |_| {},
-        );
-        server.stop();
-        let lost_time = match &run {
-            Ok((_, summary)) if summary.reason.contains("no status packet") => {
-                Some(summary.reason.clone())
-            }
-            Ok(_) => Telemetry::read(&dxl_out.join("telemetry.jsonl"))
-                .ok()
-                .and_then(|t| {
-                    t.ticks
-                        .iter()
-                        .flat_map(|k| k.events.iter())
-                        .find(|e| e.starts_with("missed cycle"))
-                        .cloned()
-                }),
-            Err(e) if e.to_string().contains("no status packet") => Some(e.to_string()),
-            Err(e) => panic!("mission runs on the emulated bus: {e}"),
-        };
-        match (run, lost_time) {
-            (Ok((_, summary)), None) => break summary,
-            (_, Some(why)) if attempts.len() < 2 => attempts.push(why),
-            (_, why) => panic!("three runs in a row lost real time: {attempts:?}, {why:?}"),
-        }
-    };
-    if !attempts.is_empty() {
-        eprintln!("runs that lost real time and were repeated: {attempts:?}");
-    }
+    let _ = std::fs::remove_dir_all(&dxl_out);
+    let mut server = PtyServer::start(std::sync::Arc::new(std::sync::Mutex::new(chain))).unwrap();
+    let run = run_on_dynamixel(
+        &path,
+        &server.path,
+        None,
+        &SimRun {
+            out_dir: Some(dxl_out.clone()),
+            time_limit_s: Some(10.0),
+            ..Default::default()
+        },
+        &mut |_| {},
+    );
+    server.stop();
+    let (_, dxl) = run.expect("mission runs on the emulated bus");
     let sim_out = out_dir("sim");
     let (_, sim) = run_in_sim(
         &path,
@@ -152,7 +131,7 @@ fn issue_7_head_arc_on_the_emulated_bus_matches_the_simulator() {
     );
     assert!(moved > 20.0 * TICK_RAD, "the joints moved ({moved} rad)");
     assert!(
-        worst.0 <= 3.0 * TICK_RAD + 1e-12,
+        worst.0 <= TICK_RAD + 1e-12,
         "joint {} differs by {:.2} ticks at {:.1} s",
         worst.2,
         worst.0 / TICK_RAD,

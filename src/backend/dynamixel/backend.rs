@@ -133,12 +133,24 @@ pub struct DynamixelBackend<P: Port> {
 #[cfg(unix)]
 impl DynamixelBackend<serialport::TTYPort> {
     /// Opens the serial device at the robot file's baud rate and lowers the USB latency timer
-    /// where possible (see [`super::transport::set_low_latency`]).
-    pub fn open(robot: Robot, path: &str, options: DynamixelOptions) -> Result<Self, BackendError> {
-        let port = super::transport::open_tty(path, robot.baud)
-            .map_err(|e| BackendError::Io(e.to_string()))?;
-        let outcome = super::transport::set_low_latency(path);
-        tracing::info!(?outcome, "USB latency timer");
+    /// where possible (see [`super::transport::set_low_latency`]). On a pseudo-terminal the
+    /// deadline margin is raised to at least [`super::transport::PTY_MARGIN_S`]: its peer is a
+    /// program that answers when the OS runs it.
+    pub fn open(
+        robot: Robot,
+        path: &str,
+        mut options: DynamixelOptions,
+    ) -> Result<Self, BackendError> {
+        use super::transport::{is_pseudo_terminal, open_tty, set_low_latency, PTY_MARGIN_S};
+        let port = open_tty(path, robot.baud).map_err(|e| BackendError::Io(e.to_string()))?;
+        if is_pseudo_terminal(path) {
+            let margin_s = options.transport.margin_s.max(PTY_MARGIN_S);
+            options.transport.margin_s = margin_s;
+            tracing::info!(margin_s, "pseudo-terminal: deadline margin");
+        } else {
+            let outcome = set_low_latency(path);
+            tracing::info!(?outcome, "USB latency timer");
+        }
         Self::new(robot, port, options)
     }
 }

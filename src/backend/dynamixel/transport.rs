@@ -59,6 +59,18 @@ pub fn open_tty(path: &str, baud: u32) -> Result<serialport::TTYPort, TransportE
     })
 }
 
+/// Is `path` a pseudo-terminal (Linux: `/dev/pts/N`, after following links)? Its peer is a
+/// program — `serpens emulate`, a bridge to a remote adapter — not a UART.
+pub fn is_pseudo_terminal(path: &str) -> bool {
+    std::fs::canonicalize(path).is_ok_and(|p| p.starts_with("/dev/pts"))
+}
+
+/// The smallest deadline margin (s) on a pseudo-terminal. There is no USB latency timer, but
+/// the peer's answer waits for the OS to run the peer's thread and the kernel's pty workers;
+/// on a machine whose cores are all busy that was measured at up to 60 ms (an emulator thread
+/// in a process sharing two busy cores), against well under 1 ms when idle.
+pub const PTY_MARGIN_S: f64 = 0.25;
+
 /// Timing parameters of the transport.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TransportOptions {
@@ -68,7 +80,8 @@ pub struct TransportOptions {
     /// 500 µs, the factory value (250 × 2 µs); the backend sets 0 and lowers this accordingly.
     pub return_delay_s: f64,
     /// Added to every deadline (s): USB latency, OS scheduling. Default 0.020 (covers the FTDI
-    /// default latency timer of 16 ms; 0.005 is enough with a 1 ms latency timer).
+    /// default latency timer of 16 ms; 0.005 is enough with a 1 ms latency timer). On a
+    /// pseudo-terminal the backend raises it to at least [`PTY_MARGIN_S`].
     pub margin_s: f64,
 }
 

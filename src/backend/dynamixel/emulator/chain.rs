@@ -3,9 +3,12 @@
 //! faults for tests.
 //!
 //! Time: the chain has its own clock ([`EmulatedChain::step`]) that drives motion, the bus
-//! watchdog and timed faults; in-process tests step it by hand, `serpens emulate` steps it with
-//! real time. Status packets carry a delay (Return Delay Time plus any injected delay) that the
-//! port serving the chain applies in real time.
+//! watchdog and timed faults. What advances it is the chain's [`ChainClock`]: by default the
+//! caller (in-process tests step it by hand, `serpens emulate` steps it with real time); with
+//! [`ChainClock::PerGoalWrite`] the host's own control cycles do, so that the servos move one
+//! cycle between a command and the next reading however late the host runs. Status packets
+//! carry a delay (Return Delay Time plus any injected delay) that the port serving the chain
+//! applies in real time.
 
 use crate::backend::dynamixel::codec::{
     encode_fast_sync_status, FastSyncPart, Frame, FrameReader, Instruction, InstructionCode,
@@ -44,6 +47,21 @@ pub enum InjectedFault {
     HardwareError { id: u8, at_s: f64, bits: u8 },
 }
 
+/// What advances the chain clock.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ChainClock {
+    /// Whoever holds the chain calls [`EmulatedChain::step`]: a test by hand, the pty server
+    /// ([`super::PtyServer`]) with the real time elapsed.
+    External,
+    /// Every Sync Write of Goal Position(116) — the command of one control cycle — advances the
+    /// clock by `cycle_s` right after its goals are applied, in steps of at most 1 ms (as the
+    /// pty server's real-time steps); nothing else does. The servos then move exactly one
+    /// cycle between a command and the next reading, as the simulator's do, whatever the
+    /// machine's load does to the host's timing; the bus watchdog sees the host's cycles, not
+    /// its stalls. For comparing a run on the bus with a run on the simulator.
+    PerGoalWrite { cycle_s: f64 },
+}
+
 /// Bytes the chain puts on the bus, `delay_s` after the previous emission (or the instruction).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Emission {
@@ -67,6 +85,7 @@ pub struct EmulatedChain {
     reader: FrameReader,
     faults: Vec<InjectedFault>,
     unplugged: bool,
+    clock: ChainClock,
     pub stats: ChainStats,
 }
 
@@ -85,6 +104,7 @@ impl EmulatedChain {
             reader: FrameReader::new(),
             faults: Vec::new(),
             unplugged: false,
+            clock: ChainClock::External,
             stats: ChainStats::default(),
         }
     }
@@ -120,6 +140,16 @@ impl EmulatedChain {
         let mut chain = Self::for_robot(robot);
         chain.set_joint_positions(robot, joints_rad);
         chain
+    }
+
+    /// The chain with `clock` advancing its time (default [`ChainClock::External`]).
+    pub fn with_clock(mut self, clock: ChainClock) -> Self {
+        self.clock = clock;
+        self
+    }
+
+    pub fn clock(&self) -> ChainClock {
+        self.clock
     }
 
     pub fn time_s(&self) -> f64 {
@@ -192,6 +222,17 @@ impl EmulatedChain {
             } else {
                 i += 1;
             }
+        }
+    }
+
+    /// One control cycle of [`ChainClock::PerGoalWrite`]: `cycle_s` in steps of at most 1 ms.
+    fn advance_cycle(&mut self, cycle_s: f64) {
+        if !(cycle_s.is_finite() && cycle_s > 0.0) {
+            return;
+        }
+        let n = (cycle_s / 1e-3).ceil().clamp(1.0, 1e6) as u32;
+        for _ in 0..n {
+            self.step(cycle_s / f64::from(n));
         }
     }
 
@@ -345,6 +386,11 @@ impl EmulatedChain {
                     if let Some(k) = self.index(id) {
                         // No status for a broadcast write: errors are silent, as on the bus.
                         let _ = self.servos[k].write(*address, bytes);
+                    }
+                }
+                if let ChainClock::PerGoalWrite { cycle_s } = self.clock {
+                    if *address == addr::GOAL_POSITION {
+                        self.advance_cycle(cycle_s);
                     }
                 }
             }

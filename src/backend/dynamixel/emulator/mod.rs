@@ -9,7 +9,7 @@ pub mod chain;
 pub mod port;
 pub mod servo;
 
-pub use chain::{ChainStats, Emission, EmulatedChain, InjectedFault, StatusFault};
+pub use chain::{ChainClock, ChainStats, Emission, EmulatedChain, InjectedFault, StatusFault};
 #[cfg(unix)]
 pub use port::PtyServer;
 pub use port::{lock, EmulatorPort, SharedChain};

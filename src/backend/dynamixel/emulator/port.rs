@@ -8,7 +8,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use super::chain::{Emission, EmulatedChain};
+use super::chain::{ChainClock, Emission, EmulatedChain};
 use crate::backend::dynamixel::transport::Port;
 
 /// A chain shared between a port and the test that steps and inspects it.
@@ -173,7 +173,8 @@ impl Drop for PtyServer {
 }
 
 /// The serving loop: read what the host sent, let the chain answer after its delays, advance
-/// the chain clock by the real time elapsed. The slave end stays open so that the master never
+/// the chain clock by the real time elapsed (unless the chain's [`ChainClock`] is the host's
+/// cycles). The slave end stays open so that the master never
 /// sees a hang-up between clients.
 #[cfg(unix)]
 fn serve(
@@ -198,7 +199,9 @@ fn serve(
         let now = Instant::now();
         let emissions = {
             let mut c = lock(&chain);
-            c.step((now - last).as_secs_f64().min(0.1));
+            if c.clock() == ChainClock::External {
+                c.step((now - last).as_secs_f64().min(0.1));
+            }
             last = now;
             if n > 0 {
                 last_byte = now;
