@@ -1,4 +1,5 @@
-//! The Dynamixel backend against the in-process emulator: start-up, cycles, refusals, faults.
+//! The Dynamixel backend against the in-process emulator: start-up, cycles, refusals, faults
+//! (a non-finite goal and a lost port: `tests/dynamixel_refusals.rs`).
 
 use std::path::Path;
 
@@ -332,16 +333,6 @@ fn the_bus_watchdog_stops_the_servos_when_the_host_goes_silent() {
         s.register("present_position"),
         Some(i64::from(b.joint_to_ticks(1, 1.0)))
     );
-}
-
-#[test]
-fn an_unplugged_adapter_is_a_bus_fault() {
-    let r = robot("snake10_h3.yaml");
-    let (chain, mut b) = setup(&r, EmulatedChain::for_robot(&r));
-    b.enable().unwrap();
-    lock(&chain).unplug();
-    b.read_joints().unwrap_err();
-    assert!(matches!(b.take_faults().as_slice(), [BackendFault::Bus(_)]));
 }
 
 #[test]

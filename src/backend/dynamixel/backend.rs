@@ -16,8 +16,8 @@
 //! [`Backend::read_joints`]: one Sync Read of Indirect Data 1 ~ 10 (224, 10 bytes; 6 without
 //! velocity): Torque Enable, Bus Watchdog, Present Velocity, Present Position of every servo in
 //! one block ([`ReadBlock`]), failed servos read again once. [`Backend::command`]: the base
-//! pitch goals of the mode from [`lift::apply`] replace those joints' goals, goals are clamped
-//! to the joint limits, and one Sync Write of Goal Position (116, 4 bytes) is sent. The host
+//! pitch goals of the mode from [`lift::apply`] replace those joints' goals, a non-finite goal is
+//! refused (see "Fault policy"), goals are clamped to the joint limits, and one Sync Write of Goal Position (116, 4 bytes) is sent. The host
 //! also times itself: a gap between two `command` calls longer than the watchdog is logged
 //! (`tracing::warn!`, with the gap).
 //!
@@ -43,11 +43,16 @@
 //! - A servo whose block reads Torque Enable 0 or an unexpected Bus Watchdog without an alert:
 //!   it was reset (power loss, brown-out, a Reboot from elsewhere), which also reset its
 //!   indirect mapping, so its reading is not a measurement: [`Fault::Servo`] and hold.
-//! - The port disappearing: [`Fault::Bus`] and hold (nothing can be sent anyway).
+//! - A goal that is NaN or ±inf, as commanded or after the lift mapping: [`Fault::Servo`] of
+//!   that joint's servo with the value ([`GoalError::NotFinite`]); nothing is sent that cycle
+//!   (no goal of any joint), and hold. Converting it would send a made-up position.
+//! - A lost port (adapter unplugged, pty closed), whichever read or write notices it:
+//!   [`Fault::Bus`] with the one wording of [`BusError::PortLost`] (what was being sent, to
+//!   which servos), and hold (nothing can be sent anyway).
 
 use super::bus::Bus;
 use super::control_table::{self as ct, addr};
-use super::error::HardwareErrors;
+use super::error::{BusError, GoalError, HardwareErrors};
 use super::transport::{Port, Transport, TransportOptions};
 use super::watchdog::{self, BlockReading, HostSilence, ReadBlock};
 use crate::backend::{lift, Backend, BackendError, Command, Fault, JointReading};
@@ -302,6 +307,32 @@ impl<P: Port> DynamixelBackend<P> {
         }
     }
 
+    /// Holds with a [`GoalError::NotFinite`] servo fault for the first non-finite goal.
+    fn refuse_non_finite(&mut self, goals_rad: &[f64]) -> Result<(), BackendError> {
+        let Some(k) = goals_rad.iter().position(|g| !g.is_finite()) else {
+            return Ok(());
+        };
+        let id = self.robot.servo_ids[k];
+        let e = GoalError::NotFinite {
+            joint: k + 1,
+            id,
+            goal_rad: goals_rad[k],
+        };
+        let fault = self.servo_fault(id, e.to_string());
+        Err(self.hold(vec![fault]))
+    }
+
+    /// The fault of a failed exchange with servo `id` while doing `what`: a lost port is
+    /// [`Fault::Bus`] with the one wording of [`BusError::PortLost`], anything else a fault of
+    /// that servo.
+    fn exchange_fault(&self, id: u8, what: &str, e: BusError) -> Fault {
+        if e.is_port_lost() {
+            Fault::Bus(e.to_string())
+        } else {
+            self.servo_fault(id, format!("{what}: {e}"))
+        }
+    }
+
     fn not_running(&self) -> Option<BackendError> {
         match &self.state {
             State::Running => None,
@@ -315,15 +346,19 @@ impl<P: Port> DynamixelBackend<P> {
     fn hardware_faults(&mut self, alerts: &[u8]) -> Vec<Fault> {
         let mut faults = Vec::new();
         for &id in alerts {
-            let what = match self.bus.read(id, addr::HARDWARE_ERROR_STATUS, 1) {
-                Ok(b) => format!(
-                    "{}; servo shut down (torque off)",
-                    HardwareErrors(b.first().copied().unwrap_or(0))
-                ),
-                Err(e) => format!("alert bit set, Hardware Error Status unreadable: {e}"),
+            let bits = match self.bus.read(id, addr::HARDWARE_ERROR_STATUS, 1) {
+                Ok(b) => HardwareErrors(b.first().copied().unwrap_or(0)),
+                Err(e) => {
+                    let what = "hardware error: alert bit set, Hardware Error Status unreadable";
+                    faults.push(self.exchange_fault(id, what, e));
+                    continue;
+                }
             };
             let _ = self.bus.set_torque(id, false);
-            faults.push(self.servo_fault(id, format!("hardware error: {what}")));
+            faults.push(self.servo_fault(
+                id,
+                format!("hardware error: {bits}; servo shut down (torque off)"),
+            ));
         }
         faults
     }
@@ -348,10 +383,8 @@ impl<P: Port> DynamixelBackend<P> {
             ];
             for (address, data, what) in steps {
                 if let Err(e) = self.bus.write(id, address, &data) {
-                    return Err(self.servo_fault(
-                        id,
-                        format!("bus watchdog recovery failed at `{what}`: {e}"),
-                    ));
+                    let what = format!("bus watchdog recovery failed at `{what}`");
+                    return Err(self.exchange_fault(id, &what, e));
                 }
                 if address == addr::GOAL_POSITION {
                     self.last_goal_ticks[k] = Some(goal);
@@ -413,7 +446,7 @@ impl<P: Port> Backend for DynamixelBackend<P> {
                     ));
                     continue;
                 }
-                Err(e) if e.is_port_gone() => {
+                Err(e) if e.is_port_lost() => {
                     faults.push(Fault::Bus(e.to_string()));
                     break;
                 }
@@ -492,21 +525,23 @@ impl<P: Port> Backend for DynamixelBackend<P> {
                 command.goals_rad.len()
             )));
         }
+        // A non-finite goal is refused before anything is converted or sent, both as commanded
+        // and after the lift mapping has replaced the base pitch goals.
+        self.refuse_non_finite(command.goals_rad)?;
         let mut goals = command.goals_rad.to_vec();
         lift::apply(&self.robot, command.mode, &mut goals);
+        self.refuse_non_finite(&goals)?;
         let mut data = Vec::with_capacity(5 * n);
+        let mut ticks_of = Vec::with_capacity(n);
         for (k, goal) in goals.iter().enumerate() {
             let limit = self.robot.joint_limit_rad(k + 1);
-            let goal = if goal.is_finite() {
-                goal.clamp(-limit, limit)
-            } else {
-                0.0
-            };
             let (lo, hi) = self.limits_ticks[k];
-            let ticks = self.joint_to_ticks(k + 1, goal).clamp(lo, hi);
+            let ticks = self
+                .joint_to_ticks(k + 1, goal.clamp(-limit, limit))
+                .clamp(lo, hi);
             data.push(self.robot.servo_ids[k]);
             data.extend_from_slice(&ticks.to_le_bytes());
-            self.last_goal_ticks[k] = Some(ticks);
+            ticks_of.push(ticks);
         }
         let watchdog_s = self.bus_watchdog_s();
         if let Some(gap_s) = self.silence.command_sent() {
@@ -520,8 +555,10 @@ impl<P: Port> Backend for DynamixelBackend<P> {
             }
         }
         if let Err(e) = self.bus.sync_write(addr::GOAL_POSITION, 4, data) {
-            let fault = Fault::Bus(format!("{e}"));
-            return Err(self.hold(vec![fault]));
+            return Err(self.hold(vec![Fault::Bus(e.to_string())]));
+        }
+        for (last, ticks) in self.last_goal_ticks.iter_mut().zip(ticks_of) {
+            *last = Some(ticks);
         }
         Ok(())
     }

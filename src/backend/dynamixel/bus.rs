@@ -7,8 +7,8 @@
 
 use super::codec::packet::OVERHEAD;
 use super::codec::{FactoryResetOption, Frame, Instruction, InstructionCode, Status, BROADCAST_ID};
-use super::control_table::addr;
-use super::error::{BusError, ServoError};
+use super::control_table::{self as ct, addr};
+use super::error::{BusError, CodecError, ServoError, TransportError};
 use super::transport::{Port, ReceiveError, Transport};
 
 /// Status packet size for `params` parameter bytes (framing + error byte).
@@ -33,18 +33,66 @@ pub struct Bus<P: Port> {
     tx: Vec<u8>,
 }
 
-fn context(id: u8, instruction: InstructionCode, e: ReceiveError) -> BusError {
+fn context(id: u8, instruction: &Instruction, e: ReceiveError) -> BusError {
     match e {
         ReceiveError::Codec(source) => BusError::Codec {
             id,
-            instruction,
+            instruction: instruction.code(),
             source,
         },
-        ReceiveError::Transport(source) => BusError::Transport {
+        ReceiveError::Transport(source) => transport_error(id, instruction, source),
+    }
+}
+
+/// A transport error of an exchange of `instruction` sent to `id`: a lost port names what was
+/// sent and every servo it was for ([`BusError::PortLost`]).
+fn transport_error(id: u8, instruction: &Instruction, source: TransportError) -> BusError {
+    match source {
+        TransportError::PortLost { op, cause } => BusError::PortLost {
+            instruction: instruction.code(),
+            sent: sent_what(instruction),
+            ids: addressed_ids(id, instruction),
+            op,
+            cause,
+        },
+        source => BusError::Transport {
             id,
-            instruction,
+            instruction: instruction.code(),
             source,
         },
+    }
+}
+
+/// The instruction and the register it reads or writes: "Sync Write of goal_position(116)".
+fn sent_what(instruction: &Instruction) -> String {
+    let code = instruction.code();
+    let address = match instruction {
+        Instruction::Read { address, .. }
+        | Instruction::Write { address, .. }
+        | Instruction::RegWrite { address, .. }
+        | Instruction::SyncRead { address, .. }
+        | Instruction::SyncWrite { address, .. }
+        | Instruction::FastSyncRead { address, .. } => *address,
+        _ => return code.to_string(),
+    };
+    match ct::item_at(address) {
+        Some(r) => format!("{code} of {}({address})", r.name),
+        None => format!("{code} at address {address}"),
+    }
+}
+
+/// The servos a packet to `id` is for: `id` itself, the ids listed by a broadcast Sync/Bulk
+/// instruction, or none (a broadcast to every servo).
+fn addressed_ids(id: u8, instruction: &Instruction) -> Vec<u8> {
+    match instruction {
+        Instruction::SyncRead { ids, .. } | Instruction::FastSyncRead { ids, .. } => ids.clone(),
+        Instruction::SyncWrite { length, data, .. } => Instruction::sync_write_items(data, *length)
+            .map(|(id, _)| id)
+            .collect(),
+        Instruction::BulkRead { items } => items.iter().map(|i| i.id).collect(),
+        Instruction::BulkWrite { items } => items.iter().map(|i| i.id).collect(),
+        _ if id == BROADCAST_ID => Vec::new(),
+        _ => vec![id],
     }
 }
 
@@ -89,11 +137,7 @@ impl<P: Port> Bus<P> {
         let r = self.transport.send(&tx);
         let n = tx.len();
         self.tx = tx;
-        r.map_err(|source| BusError::Transport {
-            id,
-            instruction: code,
-            source,
-        })?;
+        r.map_err(|source| transport_error(id, instruction, source))?;
         Ok(n)
     }
 
@@ -130,7 +174,7 @@ impl<P: Port> Bus<P> {
             let frame = self
                 .transport
                 .receive_until(deadline, expected)
-                .map_err(|e| context(id, code, e))?;
+                .map_err(|e| context(id, instruction, e))?;
             // Skip our own echo (RS-485 adapters with echo) and stale packets of other servos.
             if frame.instruction != InstructionCode::Status as u8 || frame.id != id {
                 continue;
@@ -186,14 +230,10 @@ impl<P: Port> Bus<P> {
                 }
                 Err(ReceiveError::Codec(_)) => {}
                 Err(ReceiveError::Transport(e)) => {
-                    if matches!(e, super::error::TransportError::Timeout { .. }) {
+                    if matches!(e, TransportError::Timeout { .. }) {
                         break;
                     }
-                    return Err(context(
-                        BROADCAST_ID,
-                        InstructionCode::Ping,
-                        ReceiveError::Transport(e),
-                    ));
+                    return Err(transport_error(BROADCAST_ID, &Instruction::Ping, e));
                 }
             }
         }
@@ -259,23 +299,35 @@ impl<P: Port> Bus<P> {
             ids.iter().map(|_| None).collect();
         let sent = match self.send(BROADCAST_ID, &instruction) {
             Ok(n) => n,
+            Err(BusError::PortLost {
+                instruction,
+                sent,
+                ids: lost_ids,
+                op,
+                cause,
+            }) => {
+                return ids
+                    .iter()
+                    .map(|_| {
+                        Err(BusError::PortLost {
+                            instruction,
+                            sent: sent.clone(),
+                            ids: lost_ids.clone(),
+                            op,
+                            cause: cause.clone(),
+                        })
+                    })
+                    .collect();
+            }
             Err(e) => {
-                let (gone, msg) = (e.is_port_gone(), e.to_string());
+                let msg = e.to_string();
                 return ids
                     .iter()
                     .map(|&id| {
-                        Err(if gone {
-                            BusError::Transport {
-                                id,
-                                instruction: CODE,
-                                source: super::error::TransportError::PortGone(msg.clone()),
-                            }
-                        } else {
-                            BusError::Unexpected {
-                                id,
-                                instruction: CODE,
-                                detail: format!("not sent: {msg}"),
-                            }
+                        Err(BusError::Unexpected {
+                            id,
+                            instruction: CODE,
+                            detail: format!("not sent: {msg}"),
                         })
                     })
                     .collect();
@@ -301,7 +353,7 @@ impl<P: Port> Bus<P> {
                 }
                 Err(ReceiveError::Codec(source)) => {
                     let id = match source {
-                        super::error::CodecError::BadCrc { id, .. } => id,
+                        CodecError::BadCrc { id, .. } => id,
                         _ => continue,
                     };
                     if let Some(k) = slot(id, &results) {
@@ -313,29 +365,35 @@ impl<P: Port> Bus<P> {
                     }
                 }
                 Err(ReceiveError::Transport(source)) => {
-                    let gone = matches!(source, super::error::TransportError::PortGone(_));
-                    let text = source.to_string();
+                    let baud = self.transport.options().baud;
+                    let timeout = || TransportError::Timeout {
+                        waited_ms: 0.0,
+                        expected_bytes: per,
+                        received_bytes: 0,
+                        baud,
+                    };
+                    // The first servo still missing gets the error itself; the ones after it
+                    // were not waited for separately (a lost port is the same for all).
                     let mut source = Some(source);
                     for (k, &id) in ids.iter().enumerate() {
-                        if results[k].is_none() {
-                            let e = match source.take() {
-                                Some(s) => s,
-                                None if gone => {
-                                    super::error::TransportError::PortGone(text.clone())
-                                }
-                                None => super::error::TransportError::Timeout {
-                                    waited_ms: 0.0,
-                                    expected_bytes: per,
-                                    received_bytes: 0,
-                                    baud: self.transport.options().baud,
-                                },
-                            };
-                            results[k] = Some(Err(BusError::Transport {
-                                id,
-                                instruction: CODE,
-                                source: e,
-                            }));
+                        if results[k].is_some() {
+                            continue;
                         }
+                        let e = match &source {
+                            Some(TransportError::PortLost { op, cause }) => BusError::PortLost {
+                                instruction: CODE,
+                                sent: sent_what(&instruction),
+                                ids: ids.to_vec(),
+                                op: *op,
+                                cause: cause.clone(),
+                            },
+                            _ => transport_error(
+                                id,
+                                &instruction,
+                                source.take().unwrap_or_else(timeout),
+                            ),
+                        };
+                        results[k] = Some(Err(e));
                     }
                 }
             }

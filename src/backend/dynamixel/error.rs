@@ -6,7 +6,9 @@
 //! - [`ServoError`]: the servo answered and reported a problem, in its status error byte
 //!   (e-Manual Protocol 2.0, "Error") or in Hardware Error Status(70) (XM540-W270 e-Manual,
 //!   "Shutdown(63)" bits).
-//! - [`BusError`]: one of the above with the servo id and instruction it concerns.
+//! - [`BusError`]: one of the above with the servo id and instruction it concerns, or a lost
+//!   port with every servo the packet was for.
+//! - [`GoalError`]: a goal the backend refuses to convert and send.
 
 use std::fmt;
 
@@ -57,12 +59,36 @@ pub enum TransportError {
         received_bytes: usize,
         baud: u32,
     },
-    #[error("port gone: {0}")]
-    PortGone(String),
+    /// The port stopped working: the USB adapter was unplugged, the pseudo-terminal closed, the
+    /// device removed. Every call on the port fails from now on.
+    #[error("port lost: {op} failed with `{cause}`")]
+    PortLost { op: PortOp, cause: String },
     #[error("cannot open {port}: {message}")]
     Open { port: String, message: String },
     #[error("port I/O: {0}")]
     Io(#[from] std::io::Error),
+}
+
+/// What the host was doing with the port when it found it lost.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PortOp {
+    ClearInput,
+    Write,
+    Flush,
+    SetTimeout,
+    Read,
+}
+
+impl fmt::Display for PortOp {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            PortOp::ClearInput => "clearing the input",
+            PortOp::Write => "writing",
+            PortOp::Flush => "flushing",
+            PortOp::SetTimeout => "setting the read timeout",
+            PortOp::Read => "reading",
+        })
+    }
 }
 
 /// The bits of Hardware Error Status(70) (XM540-W270 e-Manual, "Shutdown(63)" table).
@@ -159,6 +185,32 @@ pub enum BusError {
         instruction: InstructionCode,
         detail: String,
     },
+    /// The port was lost during an exchange. `sent` says what the packet was (instruction and
+    /// register), `ids` every servo it was for (empty for a broadcast to all servos). The one
+    /// wording of a lost port, whichever call noticed it.
+    #[error(
+        "port lost (adapter unplugged or port closed) during {sent} for {}: {op} failed with \
+         `{cause}`",
+        servo_list(ids)
+    )]
+    PortLost {
+        instruction: InstructionCode,
+        sent: String,
+        ids: Vec<u8>,
+        op: PortOp,
+        cause: String,
+    },
+}
+
+fn servo_list(ids: &[u8]) -> String {
+    match ids {
+        [] => "every servo (broadcast)".into(),
+        [id] => format!("servo {id}"),
+        _ => {
+            let ids: Vec<String> = ids.iter().map(u8::to_string).collect();
+            format!("servos {}", ids.join(", "))
+        }
+    }
 }
 
 impl BusError {
@@ -169,6 +221,9 @@ impl BusError {
             | BusError::Transport { id, .. }
             | BusError::Servo { id, .. }
             | BusError::Unexpected { id, .. } => *id,
+            BusError::PortLost { ids, .. } => {
+                ids.first().copied().unwrap_or(super::codec::BROADCAST_ID)
+            }
         }
     }
 
@@ -194,16 +249,18 @@ impl BusError {
         )
     }
 
-    /// Is the port gone (unplugged adapter, closed pty)?
-    pub fn is_port_gone(&self) -> bool {
-        matches!(
-            self,
-            BusError::Transport {
-                source: TransportError::PortGone(_),
-                ..
-            }
-        )
+    /// Is the port lost (unplugged adapter, closed pty)?
+    pub fn is_port_lost(&self) -> bool {
+        matches!(self, BusError::PortLost { .. })
     }
+}
+
+/// A goal the backend refuses to send.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum GoalError {
+    /// NaN or ±inf: converting it would send a made-up position (a NaN cast to ticks is 0).
+    #[error("goal {goal_rad} rad of joint {joint} (servo {id}) is not finite; nothing was sent")]
+    NotFinite { joint: usize, id: u8, goal_rad: f64 },
 }
 
 #[cfg(test)]

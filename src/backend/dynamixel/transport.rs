@@ -6,6 +6,14 @@
 //! [`serialport::TTYPort`]. Retries are not done here but in [`super::bus`], where it is known
 //! whether an exchange is safe to repeat.
 //!
+//! ## A lost port
+//! An unplugged USB adapter or a closed pseudo-terminal hangs the tty up: from then on a read
+//! polls as hung up (`BrokenPipe`), and a write, a flush or an input clear fails with `EIO`,
+//! which `serialport` passes on as a plain "I/O error" without the errno. So every failing
+//! call on the port other than a timeout asks the port whether it is still there
+//! ([`Port::is_lost`]; on a tty an ioctl, which fails with `EIO` once hung up), and a lost port
+//! is [`TransportError::PortLost`] whichever call noticed it.
+//!
 //! ## Low latency
 //! USB serial adapters (the U2D2 is FTDI-based) hold received bytes for a latency timer, 16 ms by
 //! default, which dominates a status packet's round trip (e-Manual "Baud Rate(8)" note: configure
@@ -19,7 +27,7 @@ use std::time::{Duration, Instant};
 
 use super::codec::crc::crc16;
 use super::codec::packet::{Frame, FrameReader, HEADER, OVERHEAD};
-use super::error::{CodecError, TransportError};
+use super::error::{CodecError, PortOp, TransportError};
 
 /// What the transport needs from a serial port.
 pub trait Port: Read + Write + Send {
@@ -27,6 +35,11 @@ pub trait Port: Read + Write + Send {
     fn set_read_timeout(&mut self, timeout: Duration) -> io::Result<()>;
     /// Drops bytes received but not yet read.
     fn clear_input(&mut self) -> io::Result<()>;
+    /// Is the port gone for good (adapter unplugged, pty closed)? Asked after a call failed
+    /// with an error other than a timeout. Default: no.
+    fn is_lost(&mut self) -> bool {
+        false
+    }
 }
 
 #[cfg(unix)]
@@ -37,6 +50,10 @@ impl Port for serialport::TTYPort {
     fn clear_input(&mut self) -> io::Result<()> {
         serialport::SerialPort::clear(self, serialport::ClearBuffer::Input).map_err(io::Error::from)
     }
+    /// A hung-up tty fails every ioctl with `EIO`.
+    fn is_lost(&mut self) -> bool {
+        serialport::SerialPort::bytes_to_read(self).is_err()
+    }
 }
 
 impl Port for Box<dyn serialport::SerialPort> {
@@ -46,6 +63,9 @@ impl Port for Box<dyn serialport::SerialPort> {
     fn clear_input(&mut self) -> io::Result<()> {
         self.clear(serialport::ClearBuffer::Input)
             .map_err(io::Error::from)
+    }
+    fn is_lost(&mut self) -> bool {
+        self.bytes_to_read().is_err()
     }
 }
 
@@ -186,12 +206,15 @@ impl<P: Port> Transport<P> {
     /// Sends one packet, after dropping any stale bytes (late answers to an earlier exchange).
     pub fn send(&mut self, packet: &[u8]) -> Result<(), TransportError> {
         self.reader.clear();
-        self.port.clear_input().map_err(map_io)?;
+        let r = self.port.clear_input();
+        r.map_err(|e| self.port_error(PortOp::ClearInput, e))?;
         if let Some(log) = self.log.as_mut() {
             log(Direction::Sent, packet);
         }
-        self.port.write_all(packet).map_err(map_io)?;
-        self.port.flush().map_err(map_io)?;
+        let r = self.port.write_all(packet);
+        r.map_err(|e| self.port_error(PortOp::Write, e))?;
+        let r = self.port.flush();
+        r.map_err(|e| self.port_error(PortOp::Flush, e))?;
         self.stats.sent_packets += 1;
         Ok(())
     }
@@ -259,9 +282,8 @@ impl<P: Port> Transport<P> {
 
     /// One read that waits at most `timeout`; returns the number of bytes pushed to the reader.
     fn read_available(&mut self, timeout: Duration) -> Result<usize, ReceiveError> {
-        self.port
-            .set_read_timeout(timeout)
-            .map_err(|e| ReceiveError::Transport(map_io(e)))?;
+        let r = self.port.set_read_timeout(timeout);
+        r.map_err(|e| ReceiveError::Transport(self.port_error(PortOp::SetTimeout, e)))?;
         match self.port.read(&mut self.read_buf) {
             Ok(n) => {
                 self.reader.push(&self.read_buf[..n]);
@@ -277,24 +299,34 @@ impl<P: Port> Transport<P> {
             {
                 Ok(0)
             }
-            Err(e) => Err(ReceiveError::Transport(map_io(e))),
+            Err(e) => Err(ReceiveError::Transport(self.port_error(PortOp::Read, e))),
+        }
+    }
+
+    /// Classifies a failed call on the port: a hang-up, or any error after which the port
+    /// says it is gone ([`Port::is_lost`]), is [`TransportError::PortLost`].
+    fn port_error(&mut self, op: PortOp, e: io::Error) -> TransportError {
+        use io::ErrorKind::*;
+        let hung_up = matches!(
+            e.kind(),
+            BrokenPipe | NotConnected | UnexpectedEof | ConnectionReset | ConnectionAborted
+        ) || matches!(e.raw_os_error(), Some(EIO | ENXIO | ENODEV));
+        if hung_up || self.port.is_lost() {
+            TransportError::PortLost {
+                op,
+                cause: e.to_string(),
+            }
+        } else {
+            TransportError::Io(e)
         }
     }
 }
 
-fn map_io(e: io::Error) -> TransportError {
-    use io::ErrorKind::*;
-    match e.kind() {
-        BrokenPipe | NotConnected | UnexpectedEof | ConnectionReset | ConnectionAborted => {
-            TransportError::PortGone(e.to_string())
-        }
-        _ if matches!(e.raw_os_error(), Some(5) | Some(19)) => {
-            // EIO / ENODEV: the adapter was unplugged or the pty closed.
-            TransportError::PortGone(e.to_string())
-        }
-        _ => TransportError::Io(e),
-    }
-}
+/// Linux errno values of a device that went away: I/O error, no such device or address, no
+/// such device.
+const EIO: i32 = 5;
+const ENXIO: i32 = 6;
+const ENODEV: i32 = 19;
 
 /// The outcome of [`set_low_latency`].
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -426,6 +458,75 @@ mod tests {
             other => panic!("{other:?}"),
         }
         assert_eq!(t.stats().timeouts, 1);
+    }
+
+    /// A port on which every call but the timeout setting fails with `error()`, and that says
+    /// `lost` when asked.
+    struct FailingPort {
+        error: fn() -> io::Error,
+        lost: bool,
+    }
+
+    impl Read for FailingPort {
+        fn read(&mut self, _: &mut [u8]) -> io::Result<usize> {
+            Err((self.error)())
+        }
+    }
+    impl Write for FailingPort {
+        fn write(&mut self, _: &[u8]) -> io::Result<usize> {
+            Err((self.error)())
+        }
+        fn flush(&mut self) -> io::Result<()> {
+            Err((self.error)())
+        }
+    }
+    impl Port for FailingPort {
+        fn set_read_timeout(&mut self, _: Duration) -> io::Result<()> {
+            Ok(())
+        }
+        fn clear_input(&mut self) -> io::Result<()> {
+            Err((self.error)())
+        }
+        fn is_lost(&mut self) -> bool {
+            self.lost
+        }
+    }
+
+    #[test]
+    fn a_failing_call_is_a_lost_port_when_hung_up_or_when_the_port_says_so() {
+        // What serialport returns for EIO on a hung-up tty: no errno, kind Other.
+        let plain_eio = || io::Error::other("I/O error");
+        // (the call's error, what the port says when asked, lost expected)
+        type Case = (fn() -> io::Error, bool, bool);
+        let cases: [Case; 4] = [
+            (plain_eio, true, true),
+            (plain_eio, false, false),
+            (
+                || io::Error::new(io::ErrorKind::BrokenPipe, "Broken pipe"),
+                false,
+                true,
+            ),
+            (|| io::Error::from_raw_os_error(EIO), false, true),
+        ];
+        for (k, (error, lost, expect_lost)) in cases.into_iter().enumerate() {
+            let mut t = Transport::new(FailingPort { error, lost }, options());
+            let sent = t.send(&[1, 2, 3]).unwrap_err();
+            let deadline = t.deadline(3, 11, 1);
+            let received = match t.receive_until(deadline, 11) {
+                Err(ReceiveError::Transport(e)) => e,
+                other => panic!("case {k}: {other:?}"),
+            };
+            for (e, op) in [(sent, PortOp::ClearInput), (received, PortOp::Read)] {
+                match e {
+                    TransportError::PortLost { op: o, cause } if expect_lost => {
+                        assert_eq!(o, op, "case {k}");
+                        assert_eq!(cause, error().to_string(), "case {k}");
+                    }
+                    TransportError::Io(_) if !expect_lost => {}
+                    other => panic!("case {k}, {op}: {other:?}"),
+                }
+            }
+        }
     }
 
     #[test]

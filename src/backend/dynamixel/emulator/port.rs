@@ -114,6 +114,10 @@ impl Port for EmulatorPort {
         self.rx.retain(|(t, _)| *t > now);
         Ok(())
     }
+
+    fn is_lost(&mut self) -> bool {
+        self.gone()
+    }
 }
 
 /// A chain served on a pseudo-terminal by a background thread, in real time.
