@@ -364,8 +364,9 @@ pub fn item_at(address: u16) -> Option<Register> {
 /// Indirect Data k itself, so unmapped entries are plain storage.
 ///
 /// The e-Manual lists the entries in the RAM area, and ROBOTIS confirms that on the X series they
-/// are volatile (DynamixelSDK issue 375: "there is no way to change the indirect address mapping
-/// value from RAM to EEPROM area in the X-series"): power-up and Reboot reset them, so the
+/// are volatile ([DynamixelSDK issue 375](https://github.com/ROBOTIS-GIT/DynamixelSDK/issues/375):
+/// "there is no way to change the indirect address mapping value from RAM to EEPROM area in the
+/// X-series"): power-up and Reboot reset them, so the
 /// backend writes them at every start-up. Whether writing them is locked while torque is on,
 /// like EEPROM, the e-Manual does not say; the emulator is strict (Access Error with torque on,
 /// see [`Register::locked_while_torque_on`]) and the backend only writes them with torque off.

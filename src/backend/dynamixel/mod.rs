@@ -1,4 +1,4 @@
-//! The Dynamixel Protocol 2.0 backend for chains of XM540-W270-R servos (project issue 7).
+//! The Dynamixel Protocol 2.0 backend for chains of XM540-W270-R servos.
 //!
 //! Layers, bottom up (see `docs/dynamixel.md`):
 //! - [`codec`]: the pure packet codec (no I/O).
