@@ -137,7 +137,8 @@ fn lifted_wheels_override_the_base_pitch_goals() {
     let (_, modes) = r.mode_set("s2").unwrap();
     let mode = modes[0].clone();
     assert!(!mode.is_grounded(r.n_h + 2));
-    let goals: Vec<f64> = (0..r.joint_count()).map(|k| 0.01 * k as f64).collect();
+    // Small goals, so that with the lift's changes every step stays within the per-cycle bound.
+    let goals: Vec<f64> = (0..r.joint_count()).map(|k| 0.003 * k as f64).collect();
     b.command(Command {
         goals_rad: &goals,
         mode: &mode,
@@ -543,7 +544,11 @@ fn a_servo_reset_mid_run_is_a_fault_not_a_reading_of_zero() {
 
 #[test]
 fn opt_in_recovery_clears_the_watchdog_and_resyncs_the_goals() {
-    let r = robot("snake10_h3.yaml");
+    let mut r = robot("snake10_h3.yaml");
+    // Goals a whole radian away in one command (the servos must be on their way when they
+    // expire): a speed limit that lets the step bound pass them.
+    r.yaw_speed_rad_s = 20.0;
+    r.pitch_speed_rad_s = 20.0;
     let (chain, mut b) = setup_timed(
         &r,
         DynamixelOptions {

@@ -209,3 +209,41 @@ fn a_closed_pseudo_terminal_is_the_same_port_lost_fault_on_a_read_and_on_a_write
     );
     eprintln!("closed pty:\n  read: {read}\n  write: {write}\n  ping: {ping}");
 }
+
+/// A goal far from the last one is approached at the joint's speed limit: each Sync Write moves
+/// the Goal Position by at most `speed · t_s` (2.0 rad/s × 0.1 s by default), a small step
+/// passes unchanged, and the backend reports what it sent.
+#[test]
+fn a_far_goal_is_approached_at_the_speed_limit() {
+    let r = robot();
+    let n = r.joint_count();
+    let mode = all_grounded(r.n);
+    let (chain, mut b) = setup(&r);
+    b.enable().unwrap();
+    let start = b.read_joints().unwrap().positions_rad;
+    assert_eq!(Backend::sent_goals_rad(&b), Some(start.as_slice()));
+    let mut goals = start.clone();
+    goals[2] = start[2] + 1.0;
+    goals[0] = start[0] + 0.05;
+    let step_rad = 2.0 * 0.1;
+    for i in 1..=7 {
+        command(&mut b, &goals, &mode).unwrap();
+        let want3 = (start[2] + step_rad * i as f64).min(goals[2]);
+        let sent = Backend::sent_goals_rad(&b).unwrap().to_vec();
+        assert!(
+            (sent[2] - want3).abs() < 1e-12,
+            "command {i}: {} vs {want3}",
+            sent[2]
+        );
+        assert_eq!(sent[0], goals[0], "a small step passes");
+        let c = lock(&chain);
+        let reg = |k: usize| c.servo(r.servo_ids[k]).unwrap().register("goal_position");
+        assert_eq!(
+            reg(2),
+            Some(i64::from(b.joint_to_ticks(3, want3))),
+            "command {i}"
+        );
+        assert_eq!(reg(0), Some(i64::from(b.joint_to_ticks(1, goals[0]))));
+    }
+    assert_eq!(n, start.len());
+}

@@ -55,6 +55,7 @@ use super::control_table::{self as ct, addr};
 use super::error::{BusError, GoalError, HardwareErrors};
 use super::transport::{Port, Transport, TransportOptions};
 use super::watchdog::{self, BlockReading, HostSilence, ReadBlock};
+use crate::backend::step_limit::StepLimiter;
 use crate::backend::{lift, Backend, BackendError, Command, Fault, JointReading};
 use crate::robot::Robot;
 
@@ -86,6 +87,10 @@ pub struct DynamixelOptions {
     /// and whether the mission may continue is the operator's call. When on, the next goal the
     /// runtime sends may be up to about two cycles' increments from where the servo stopped.
     pub recover_watchdog: bool,
+    /// The control cycle the goals come at (s): each goal moves by at most its joint's speed
+    /// limit times this from the goal sent before (`backend::step_limit`). Default 0.1, the
+    /// paper's `t_s`; [`DynamixelOptions::for_cycle`] sets it.
+    pub cycle_s: f64,
 }
 
 impl DynamixelOptions {
@@ -94,6 +99,7 @@ impl DynamixelOptions {
     pub fn for_cycle(t_s: f64) -> Self {
         DynamixelOptions {
             bus_watchdog_s: watchdog::watchdog_for_cycle_s(t_s),
+            cycle_s: t_s,
             ..DynamixelOptions::default()
         }
     }
@@ -108,6 +114,7 @@ impl Default for DynamixelOptions {
             read_retries: 1,
             transport: TransportOptions::default(),
             recover_watchdog: false,
+            cycle_s: 0.1,
         }
     }
 }
@@ -130,6 +137,8 @@ pub struct DynamixelBackend<P: Port> {
     /// Min/Max Position Limit of each joint (ticks), from the joint limits.
     limits_ticks: Vec<(i32, i32)>,
     last_goal_ticks: Vec<Option<i32>>,
+    /// The per-cycle bound on each goal's change, from the posture found at start-up.
+    limiter: Option<StepLimiter>,
     block: ReadBlock,
     silence: HostSilence,
     watchdog_recoveries: u64,
@@ -206,6 +215,7 @@ impl<P: Port> DynamixelBackend<P> {
             faults: Vec::new(),
             limits_ticks,
             last_goal_ticks: vec![None; n],
+            limiter: None,
             block: ReadBlock {
                 with_velocity: options.read_velocity,
             },
@@ -410,6 +420,14 @@ impl<P: Port> Backend for DynamixelBackend<P> {
         self.bus.transport_mut().options_mut().return_delay_s = delay_s;
         self.arm_and_check()?;
         self.silence.take_longest_s();
+        // The step bound starts from the goals start-up set: every servo's present position.
+        let start: Option<Vec<f64>> = self
+            .last_goal_ticks
+            .iter()
+            .enumerate()
+            .map(|(k, t)| t.map(|t| self.ticks_to_joint(k + 1, t)))
+            .collect();
+        self.limiter = start.map(|s| StepLimiter::new(&self.robot, &s));
         self.state = State::Running;
         Ok(())
     }
@@ -531,6 +549,19 @@ impl<P: Port> Backend for DynamixelBackend<P> {
         let mut goals = command.goals_rad.to_vec();
         lift::apply(&self.robot, command.mode, &mut goals);
         self.refuse_non_finite(&goals)?;
+        let Some(limiter) = self.limiter.as_mut() else {
+            return Err(config(
+                "no starting posture for the per-cycle step bound (enable first)".into(),
+            ));
+        };
+        // Clamp to the joint limits first, so the bound is measured against what is sent.
+        for (k, goal) in goals.iter_mut().enumerate() {
+            let limit = self.robot.joint_limit_rad(k + 1);
+            *goal = goal.clamp(-limit, limit);
+        }
+        let mut bounded = goals.clone();
+        limiter.limit(&mut bounded, self.options.cycle_s);
+        let goals = bounded;
         let mut data = Vec::with_capacity(5 * n);
         let mut ticks_of = Vec::with_capacity(n);
         for (k, goal) in goals.iter().enumerate() {
@@ -565,6 +596,10 @@ impl<P: Port> Backend for DynamixelBackend<P> {
 
     fn advance(&mut self, _dt_s: f64) -> Result<(), BackendError> {
         Ok(())
+    }
+
+    fn sent_goals_rad(&self) -> Option<&[f64]> {
+        self.limiter.as_ref().map(StepLimiter::last_rad)
     }
 
     fn take_faults(&mut self) -> Vec<Fault> {
