@@ -22,15 +22,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "A {}x{} rank {}, B {}x{} rank {}",
         a.nrows(),
         a.ncols(),
-        numerical_rank(&a),
+        numerical_rank(&a)?,
         b.nrows(),
         b.ncols(),
-        numerical_rank(&b)
+        numerical_rank(&b)?
     );
     println!(
         "V2 = {:.4}, V3 = {:.4e}",
-        gram_det_columns(&a),
-        gram_det_rows(&b)
+        gram_det_columns(&a)?,
+        gram_det_rows(&b)?
     );
     Ok(())
 }

@@ -9,7 +9,9 @@ use thiserror::Error;
 
 use crate::control::joint_input::{JointInput, ModelState, Target};
 use crate::control::ControlParams;
-use crate::kinematics::rank::{gram_det_columns, gram_det_rows, Conditioning, Singularity};
+use crate::kinematics::rank::{
+    gram_det_columns, gram_det_rows, Conditioning, RankError, Singularity,
+};
 use crate::kinematics::{head_pose_for_base, Chain, Geometry, Mode, ModelPhase, ModelRows};
 use crate::math::MatX;
 use crate::robot::{Robot, RobotError};
@@ -43,6 +45,8 @@ pub enum InspectError {
     Robot(#[from] RobotError),
     #[error("{0}")]
     BadArgument(String),
+    #[error("the model matrices at this configuration: {0}")]
+    Model(#[from] RankError),
 }
 
 /// One wheel in the report.
@@ -129,7 +133,7 @@ pub fn inspect(robot: &Robot, req: &Request) -> Result<ModelReport, InspectError
     }
     let chain = Chain::new(&g, &head_pose, &psi_full);
     let (a, b) = ModelRows::of(&chain).matrices(&mode, phase);
-    let cond = Conditioning::of(&a, &b);
+    let cond = Conditioning::of(&a, &b)?;
     let wheels = (1..=g.n)
         .map(|i| WheelReport {
             center: chain.wheel_center(i).to_array(),
@@ -188,8 +192,8 @@ pub fn inspect(robot: &Robot, req: &Request) -> Result<ModelReport, InspectError
         singular_values_a: cond.singular_values_a,
         singular_values_b: cond.singular_values_b,
         near_singularity: cond.near,
-        v2: gram_det_columns(&a),
-        v3: gram_det_rows(&b),
+        v2: gram_det_columns(&a)?,
+        v3: gram_det_rows(&b)?,
         a: rows_of(&a),
         b: rows_of(&b),
         head_pose,

@@ -10,7 +10,7 @@
 //!   come from the SVDs of `A` and `B`, [`Factored`]). Both are contractions
 //!   `Σ W ∘ ∂M/∂ψ_j` with fixed weights `W`, which [`RowGradient`] evaluates **analytically**
 //!   from the joint axes, without forming any `∂M/∂ψ_j` (default, [`EtaMethod::Analytic`]).
-//! - [`EtaMethod::FiniteDifference`] keeps the former reference: central differences of the
+//! - [`EtaMethod::FiniteDifference`] is a reference: central differences of the
 //!   analytic rows with step `fd_step_rad` (2·(n+n_h+1) forward kinematics per `η`).
 //! - The tests compare η, by either method, with an independent central difference of the scalar
 //!   `V`.
@@ -266,8 +266,8 @@ mod tests {
         let mut full = vec![0.0; g.joint_count()];
         g.expand_model(psi, &mut full);
         params.w_v[0] * v1(&full, params)
-            + params.w_v[1] * gram_det_columns(&a)
-            + params.w_v[2] * gram_det_rows(&b)
+            + params.w_v[1] * gram_det_columns(&a).unwrap()
+            + params.w_v[2] * gram_det_rows(&b).unwrap()
     }
 
     #[test]

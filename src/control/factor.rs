@@ -25,7 +25,9 @@ use crate::math::{MatX, VecX};
 
 /// Two rows count as orthogonal when `|x_i·x_j| ≤ ORTHOGONALITY_TOL·‖x_i‖‖x_j‖`.
 pub const ORTHOGONALITY_TOL: f64 = 1e-15;
-/// Sweeps after which the iteration stops even if not converged (it converges in 5–10).
+/// The default sweep budget: the iteration stops after this many sweeps and reports that it did
+/// not converge ([`Factored::converged`]). It converges in 7–11 sweeps from a cold start and in
+/// 3–6 from a warm one.
 pub const MAX_SWEEPS: usize = 40;
 
 /// The SVD of one matrix `M` (`rows × cols`) and what the controller derives from it.
@@ -48,11 +50,37 @@ pub struct Factored {
     tol: f64,
     /// Sweeps used by the last factorisation.
     pub sweeps: usize,
+    /// The last factorisation ended with a sweep that rotated no pair.
+    converged: bool,
+    /// Sweep budget; 0 means [`MAX_SWEEPS`].
+    max_sweeps: usize,
 }
 
 impl Factored {
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// Sets the sweep budget (at least 1; [`MAX_SWEEPS`] by default).
+    pub fn set_max_sweeps(&mut self, sweeps: usize) {
+        self.max_sweeps = sweeps.max(1);
+    }
+
+    /// The sweep budget.
+    pub fn max_sweeps(&self) -> usize {
+        if self.max_sweeps == 0 {
+            MAX_SWEEPS
+        } else {
+            self.max_sweeps
+        }
+    }
+
+    /// Whether the last factorisation converged within the sweep budget: its last sweep found
+    /// every pair of rows orthogonal. When false the singular values and vectors are those of
+    /// the last sweep, not accurate to working precision, and every derived quantity with them.
+    /// False before the first factorisation.
+    pub fn converged(&self) -> bool {
+        self.converged
     }
 
     fn k(&self) -> usize {
@@ -109,7 +137,8 @@ impl Factored {
             }
         }
         self.sweeps = 0;
-        for sweep in 1..=MAX_SWEEPS {
+        self.converged = false;
+        for sweep in 1..=self.max_sweeps() {
             self.sweeps = sweep;
             for i in 0..k {
                 let row = &self.x[i * len..(i + 1) * len];
@@ -122,6 +151,7 @@ impl Factored {
                 }
             }
             if !rotated {
+                self.converged = true;
                 break;
             }
         }
@@ -327,14 +357,14 @@ mod tests {
             let x = VecX::from_fn(m.nrows(), |i, _| (1.0 + i as f64).cos());
             let mut out = VecX::zeros(m.ncols());
             f.pinv_mul(&x, &mut out);
-            assert!((&out - pinv(&m) * &x).norm() < 1e-10 * (1.0 + out.norm()));
+            assert!((&out - pinv(&m).unwrap() * &x).norm() < 1e-10 * (1.0 + out.norm()));
             let y = VecX::from_fn(m.ncols(), |i, _| (0.5 + i as f64).sin());
             f.kernel_projection(&y, &mut out);
-            let expected = &y - pinv(&m) * (&m * &y);
+            let expected = &y - pinv(&m).unwrap() * (&m * &y);
             assert!((&out - expected).norm() < 1e-10);
             // Relative agreement, or both at rounding level of the scale Π σ_max² (rank-deficient).
             let scale = theirs[0].powi(2 * theirs.len() as i32);
-            let (g_rows, g_cols) = (gram_det_rows(&m), gram_det_columns(&m));
+            let (g_rows, g_cols) = (gram_det_rows(&m).unwrap(), gram_det_columns(&m).unwrap());
             assert!((f.gram_det(true) - g_rows).abs() <= 1e-10 * g_rows.abs() + 1e-14 * scale);
             assert!((f.gram_det(false) - g_cols).abs() <= 1e-10 * g_cols.abs() + 1e-14 * scale);
         }
@@ -398,6 +428,50 @@ mod tests {
         warm.refactor(&sample(12, 18, 0.5));
         cold.factor(&sample(12, 18, 0.5));
         assert_eq!(warm.sweeps, cold.sweeps);
+    }
+
+    #[test]
+    fn a_budget_too_small_to_converge_is_reported() {
+        let m = sample(14, 18, 0.2);
+        let mut f = Factored::new();
+        assert!(!f.converged(), "nothing factored yet");
+        f.factor(&m);
+        assert!(f.converged());
+        let needed = f.sweeps;
+        assert!(
+            needed > 2,
+            "a cold start needs several sweeps, took {needed}"
+        );
+        // One sweep fewer than needed: the last sweep still rotated, so it is not converged
+        // (the confirming sweep is missing).
+        f.set_max_sweeps(needed - 1);
+        f.factor(&m);
+        assert_eq!(f.sweeps, needed - 1);
+        assert!(!f.converged());
+        // Two sweeps leave the rows measurably non-orthogonal, and the flag says so.
+        f.set_max_sweeps(2);
+        f.factor(&m);
+        assert!(!f.converged());
+        let (k, len) = (f.k(), f.len());
+        let worst = (0..k)
+            .flat_map(|i| (i + 1..k).map(move |j| (i, j)))
+            .map(|(i, j)| {
+                let (xi, xj) = (&f.x[i * len..(i + 1) * len], &f.x[j * len..(j + 1) * len]);
+                dot(xi, xj).abs() / (dot(xi, xi) * dot(xj, xj)).sqrt()
+            })
+            .fold(0.0, f64::max);
+        assert!(worst > 1e3 * ORTHOGONALITY_TOL, "worst relative dot {worst:e}");
+        // Exactly the sweeps needed is enough, and a warm start from the unconverged state
+        // converges within the default budget.
+        f.set_max_sweeps(needed);
+        f.factor(&m);
+        assert!(f.converged());
+        f.set_max_sweeps(1);
+        f.factor(&m);
+        assert!(!f.converged());
+        f.set_max_sweeps(MAX_SWEEPS);
+        f.refactor(&m);
+        assert!(f.converged());
     }
 
     #[test]

@@ -5,6 +5,13 @@
 //! the SVD pseudo-inverse with the rank tolerance of [`crate::kinematics::rank`], from one SVD of
 //! each matrix per step ([`Factored`]). Phase 1 controls
 //! `w = p_h` (Eq. 3), phase 2 `w = [p_h; p~_t]` (Eq. 7).
+//!
+//! ## When an SVD does not converge
+//! If the SVD of `A_p` or `B_p` has not converged within its sweep budget
+//! ([`Factored::converged`]), the step falls back to what the input constraint does: the input is
+//! zero, [`StepOutput::limited`] is set (so the selection excludes the candidate, Eq. 22) and
+//! [`StepOutput::fault`] names the matrix. The other outputs are computed from the unconverged
+//! factorisation and are reported as they are.
 
 use crate::control::evaluation::{Evaluation, Evaluator, Terms};
 use crate::control::factor::Factored;
@@ -39,6 +46,36 @@ pub struct ModelState {
     pub psi: Vec<f64>,
 }
 
+/// Which model matrix of a step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ModelMatrix {
+    /// `A_p` (`A_σ` or `A~_σ`).
+    A,
+    /// `B_p` (`B_σ` or `B~_σ`).
+    B,
+}
+
+impl std::fmt::Display for ModelMatrix {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            ModelMatrix::A => "A_p",
+            ModelMatrix::B => "B_p",
+        })
+    }
+}
+
+/// A numerical failure of one control step (see the module docs for the fallback).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum StepFault {
+    #[error("the SVD of {matrix} ({rows}x{cols}) did not converge in {sweeps} Jacobi sweeps")]
+    SvdNotConverged {
+        matrix: ModelMatrix,
+        rows: usize,
+        cols: usize,
+        sweeps: usize,
+    },
+}
+
 /// Everything one control step computes.
 #[derive(Debug, Clone)]
 pub struct StepOutput {
@@ -50,8 +87,10 @@ pub struct StepOutput {
     pub u: VecX,
     /// `‖u_c + u_ker‖` before the constraint.
     pub u_norm: f64,
-    /// The input constraint tripped.
+    /// The input constraint tripped, or the step failed numerically (`fault`): `u` is zero.
     pub limited: bool,
+    /// The step's SVD did not converge; the input is zero (see the module docs).
+    pub fault: Option<StepFault>,
     /// `V` and its terms at this posture and mode.
     pub terms: Terms,
     /// `η`.
@@ -71,6 +110,7 @@ impl StepOutput {
             u: VecX::zeros(dof),
             u_norm: 0.0,
             limited: false,
+            fault: None,
             terms: Terms::default(),
             eta: VecX::zeros(dof),
             w: vec![0.0; w_len],
@@ -211,6 +251,26 @@ impl JointInput {
         }
     }
 
+    /// Sets the sweep budget of both SVDs ([`Factored::set_max_sweeps`]).
+    pub fn set_max_sweeps(&mut self, sweeps: usize) {
+        self.fa.set_max_sweeps(sweeps);
+        self.fb.set_max_sweeps(sweeps);
+    }
+
+    /// The SVD failure of the last [`JointInput::build`], if any (`A_p` checked first).
+    pub fn fault(&self) -> Option<StepFault> {
+        let (a, b) = self.matrices();
+        [(ModelMatrix::A, &self.fa, a), (ModelMatrix::B, &self.fb, b)]
+            .into_iter()
+            .find(|(_, f, _)| !f.converged())
+            .map(|(matrix, f, m)| StepFault::SvdNotConverged {
+                matrix,
+                rows: m.nrows(),
+                cols: m.ncols(),
+                sweeps: f.sweeps,
+            })
+    }
+
     /// While on, each build starts its SVDs from the previous build's rotations
     /// ([`Factored::refactor`]): for the steps of one prediction, whose postures differ little,
     /// this halves the cost. Results then depend on the previous build at rounding level, so the
@@ -300,6 +360,7 @@ impl JointInput {
         out: &mut StepOutput,
     ) {
         self.build(state, mode, phase);
+        out.fault = self.fault();
         let dof = self.geometry.model_dof();
         controlled_variable_into(&self.chain, phase, &mut out.w);
         let w_len = out.w.len();
@@ -324,8 +385,8 @@ impl JointInput {
         out.u.copy_from(&out.u_c);
         out.u += &out.u_ker;
         out.u_norm = out.u.norm();
-        // A NaN norm (a degenerate model) counts as excessive too.
-        out.limited = out.u_norm.is_nan() || out.u_norm > params.u_lim;
+        // A NaN norm (a degenerate model) counts as excessive too, and so does a failed SVD.
+        out.limited = out.fault.is_some() || out.u_norm.is_nan() || out.u_norm > params.u_lim;
         if out.limited {
             out.u.fill(0.0);
         }
@@ -372,10 +433,81 @@ mod tests {
         let out = ji.step(&state, &mode, ModelPhase::HeadPose, &target, &params);
         assert!((out.u_c.norm() - 0.21405).abs() < 1e-5);
         assert!(!out.limited);
-        // The model reproduces the commanded head rate (A full column rank, B full row rank).
+        assert_eq!(out.fault, None);
+        // The head moving at ṗ_d while the joints move at u keeps the wheel constraints of the
+        // mode, measured on the forward kinematics by central differences (not through the
+        // rows): no grounded wheel slips sideways, wheel n_h+1 stays on the floor and the first
+        // base link stays level.
+        let h = 1e-5;
+        let moved = |sign: f64| {
+            let mut head = p;
+            for (x, r) in head.iter_mut().zip(&target.w_rate) {
+                *x += sign * h * r;
+            }
+            let psi: Vec<f64> = (0..state.psi.len())
+                .map(|j| state.psi[j] + sign * h * out.u[j])
+                .collect();
+            Chain::from_model(&g, &head, &psi)
+        };
+        let (here, ahead, behind) = (moved(0.0), moved(1.0), moved(-1.0));
+        let velocity =
+            |wheel: usize| (ahead.wheel_center(wheel) - behind.wheel_center(wheel)) * (0.5 / h);
+        for wheel in mode.grounded_wheels() {
+            let lateral = here.wheel_axle(wheel).dot(velocity(wheel));
+            assert!(
+                lateral.abs() < 1e-8,
+                "wheel {wheel} slips at {lateral:e} m/s"
+            );
+        }
+        assert!(velocity(g.n_h + 1).z.abs() < 1e-8);
+        let base = g.base_frame();
+        let spin = (ahead.rotation(base) - behind.rotation(base))
+            * here.rotation(base).transpose()
+            * (0.5 / h);
+        // ω× = Ṙ Rᵀ: ω_x = (ω×)[2][1], ω_y = (ω×)[0][2] (glam: column-major, col(c)[r]).
+        let (omega_x, omega_y) = (spin.col(1)[2], spin.col(2)[0]);
+        assert!(
+            omega_x.abs() < 1e-8 && omega_y.abs() < 1e-8,
+            "{omega_x:e} {omega_y:e}"
+        );
+        // And the step's prediction of ẇ is that head rate.
         for (a, b) in out.w_rate.iter().zip(&target.w_rate) {
             assert!((a - b).abs() < 1e-9);
         }
+    }
+
+    #[test]
+    fn an_svd_that_does_not_converge_stops_the_input() {
+        let (g, p, psi) = check_value_posture();
+        let mut ji = JointInput::new(&g);
+        let params = ControlParams::default();
+        let state = ModelState { head_pose: p, psi };
+        let mode: Mode = "LLGGGLGGLLGGLLG".parse().unwrap();
+        let target = Target {
+            w: p.to_vec(),
+            w_rate: vec![0.02, 0.0, 0.01, 0.0, 0.0, 0.05],
+        };
+        let normal = ji.step(&state, &mode, ModelPhase::HeadPose, &target, &params);
+        assert_eq!(normal.fault, None);
+        assert!(!normal.limited && normal.u.norm() > 0.1);
+        ji.set_max_sweeps(1);
+        let out = ji.step(&state, &mode, ModelPhase::HeadPose, &target, &params);
+        assert_eq!(
+            out.fault,
+            Some(StepFault::SvdNotConverged {
+                matrix: ModelMatrix::A,
+                rows: 11,
+                cols: 6,
+                sweeps: 1
+            })
+        );
+        assert!(out.limited);
+        assert_eq!(out.u.norm(), 0.0);
+        // The budget restored, the same step is the normal one again.
+        ji.set_max_sweeps(crate::control::factor::MAX_SWEEPS);
+        let again = ji.step(&state, &mode, ModelPhase::HeadPose, &target, &params);
+        assert_eq!(again.fault, None);
+        assert_eq!(again.u, normal.u);
     }
 
     #[test]
@@ -401,35 +533,72 @@ mod tests {
     }
 
     #[test]
-    fn closed_loop_converges_with_kp() {
-        // Eq. (17): with K_p > 0 on a fixed mode, w → w_d.
+    fn closed_loop_through_the_plant_converges_with_kp() {
+        // Eq. (17): with K_p > 0 on a fixed mode, w → w_d. The loop is closed through the
+        // simulator's plant, not the model: the joints move at u, the plant moves the head by
+        // what its grounded wheels allow (its own rows from the forward kinematics, RK2, then
+        // settling on the floor), and the controller sees the plant's head pose. The mode is the
+        // plant's grounded set (base pitch joints at 0: every base wheel on the floor).
+        use crate::backend::sim::plant::{Plant, PlantParams};
+        use crate::backend::sim::servo::ServoBank;
         let (g, p, psi) = check_value_posture();
-        let mut ji = JointInput::new(&g);
+        let mut full = vec![0.0; g.joint_count()];
+        g.expand_model(&psi, &mut full);
+        let servos = ServoBank::new(&full, vec![3.0; g.joint_count()], 10.0, 0.0, 0.0, 0);
+        let plant_params = PlantParams {
+            step_s: 0.01,
+            track_width_m: 0.1,
+            ground_tolerance_m: 0.002,
+            slip_ratio: 0.0,
+        };
+        let mut plant = Plant::new(&g, p, servos, plant_params);
+        let mode = Mode::from_grounded(plant.grounded().to_vec());
+        assert_eq!(mode.to_string(), "LLGGGGGGGGGGGGG");
         let params = ControlParams {
             k_p: vec![1.0],
             k_v: 0.0,
             ..Default::default()
         };
-        let mode: Mode = "LLGGGLGGLLGGLLG".parse().unwrap();
-        let mut goal = p;
+        let mut goal = plant.head_pose();
         goal[0] += 0.03;
         goal[2] += 0.02;
         goal[5] += 0.1;
         let target = Target::hold(&goal);
-        let mut state = ModelState { head_pose: p, psi };
+        let mut ji = JointInput::new(&g);
+        let substeps = (params.t_s / plant_params.step_s).round() as usize;
+        let error = |plant: &Plant| {
+            tracking_error(&goal, &plant.head_pose())
+                .iter()
+                .map(|e| e * e)
+                .sum::<f64>()
+                .sqrt()
+        };
+        let first = error(&plant);
+        let mut max_slip = 0.0_f64;
         for _ in 0..80 {
+            let state = ModelState {
+                head_pose: plant.head_pose(),
+                psi: g.model_part(plant.servos().actual()),
+            };
             let out = ji.step(&state, &mode, ModelPhase::HeadPose, &target, &params);
             assert!(!out.limited);
-            integrate(&mut state, &out, params.t_s);
+            let mut rate = vec![0.0; g.joint_count()];
+            g.expand_model(out.u.as_slice(), &mut rate);
+            for _ in 0..substeps {
+                for (j, r) in rate.iter().enumerate() {
+                    let q = plant.servos().actual()[j];
+                    plant.servos_mut().set_goal(j, q + r * plant_params.step_s);
+                }
+                plant.step();
+                max_slip = max_slip.max(plant.slip_m_s());
+            }
+            assert_eq!(plant.grounded(), mode.grounded());
         }
-        // Re-derive the head pose from the joints that moved through the model: the estimate
-        // integrates A⁺Bu, so compare it with the goal.
-        let err: f64 = tracking_error(&goal, &state.head_pose)
-            .iter()
-            .map(|e| e * e)
-            .sum::<f64>()
-            .sqrt();
-        assert!(err < 1e-3, "error {err}");
+        let err = error(&plant);
+        assert!(err < 1e-3 * first, "error {first} → {err}");
+        // The input is held over t_s while the wheels' rows change with the posture: the
+        // grounded wheels slip a little (below 1 mm/s here), not at the speed of the motion.
+        assert!(max_slip < 2e-3, "lateral slip up to {max_slip} m/s");
     }
 
     #[test]

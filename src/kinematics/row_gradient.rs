@@ -20,6 +20,7 @@
 
 use crate::kinematics::chain::Chain;
 use crate::kinematics::mode::{Mode, ModelPhase};
+use crate::kinematics::rows::tail_yaw_planar_sq;
 use crate::math::{DVec3, MatX};
 
 /// The direction a row projects a Jacobian column on.
@@ -210,7 +211,7 @@ impl RowGradient {
                 let frame = 2 * chain.geometry().n;
                 let x = chain.rotation(frame).x_axis;
                 let q = DVec3::new(x.x, x.y, 0.0);
-                let q_sq = q.length_squared().max(1e-300);
+                let q_sq = tail_yaw_planar_sq(x);
                 let c = DVec3::Z - x.z / q_sq * q;
                 let mut omega = head_angular;
                 for k in 1..frame {

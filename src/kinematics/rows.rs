@@ -15,6 +15,21 @@ use crate::kinematics::chain::{Chain, Geometry};
 use crate::kinematics::mode::{Mode, ModelPhase};
 use crate::math::{DVec3, MatX};
 
+/// Floor of the tail-yaw denominator `x_x² + x_y²` (`x`: the x axis of frame 2n, a unit vector).
+///
+/// `Y_t` is undefined when the tail link points straight up or down (`x_x² + x_y² = 0`), and the
+/// rate `Ẏ_t = (x_x ẋ_y − x_y ẋ_x)/(x_x² + x_y²)` and its derivative (`row_gradient.rs`, which
+/// divides by the square of the denominator) grow without bound as it gets there. The floor
+/// keeps both finite: it is reached only within 1e-6 rad of vertical, where the row's entries
+/// are then of order `|x_x, x_y|/1e-12 ≤ 1e6` and the gradient's of order 1e12 (a tail that
+/// steep is far outside the two-point phase, where the tail lies on the floor).
+pub const TAIL_YAW_MIN_PLANAR_SQ: f64 = 1e-12;
+
+/// `x_x² + x_y²` of the x axis `x` of frame 2n, floored at [`TAIL_YAW_MIN_PLANAR_SQ`].
+pub fn tail_yaw_planar_sq(x: DVec3) -> f64 {
+    (x.x * x.x + x.y * x.y).max(TAIL_YAW_MIN_PLANAR_SQ)
+}
+
 /// The rows of the model for all wheels at one configuration.
 #[derive(Debug, Clone)]
 pub struct ModelRows {
@@ -88,7 +103,7 @@ impl ModelRows {
         self.put_row(Target::Tail(1), &head, &joints, |v| v.y);
         // Ẏ_t = (x_x ẋ_y − x_y ẋ_x) / (x_x² + x_y²) with ẋ = ω × x, x = x axis of frame 2n.
         let x = chain.rotation(tail_frame).x_axis;
-        let planar_sq = (x.x * x.x + x.y * x.y).max(1e-300);
+        let planar_sq = tail_yaw_planar_sq(x);
         chain.angular_jacobian(tail_frame, &mut head, &mut joints);
         self.put_row(Target::Tail(2), &head, &joints, |w| {
             let xd = w.cross(x);

@@ -29,14 +29,14 @@ fn conventions_check_value_phase_1() {
     let (a, b) = rows.matrices(&mode, ModelPhase::HeadPose);
     assert_eq!(a.shape(), (11, 6));
     assert_eq!(b.shape(), (11, 18));
-    assert_eq!(numerical_rank(&a), 6);
-    assert_eq!(numerical_rank(&b), 11);
-    let v2 = gram_det_columns(&a);
-    let v3 = gram_det_rows(&b);
+    assert_eq!(numerical_rank(&a).unwrap(), 6);
+    assert_eq!(numerical_rank(&b).unwrap(), 11);
+    let v2 = gram_det_columns(&a).unwrap();
+    let v3 = gram_det_rows(&b).unwrap();
     assert!(rel_close(v2, 20.007, 5e-5), "V2 = {v2}");
     assert!(rel_close(v3, 9.103e-12, 1e-4), "V3 = {v3}");
     let pdot = VecX::from_column_slice(&[0.02, 0.0, 0.01, 0.0, 0.0, 0.05]);
-    let u = pinv(&b) * (&a * pdot);
+    let u = pinv(&b).unwrap() * (&a * pdot);
     assert!(rel_close(u.norm(), 0.21405, 5e-5), "|u| = {}", u.norm());
 }
 
@@ -49,14 +49,14 @@ fn conventions_check_value_phase_2() {
     let (a, b) = rows.matrices(&mode, ModelPhase::TwoPoint);
     assert_eq!(a.shape(), (12, 9));
     assert_eq!(b.shape(), (12, 18));
-    assert_eq!(numerical_rank(&a), 9);
-    assert_eq!(numerical_rank(&b), 12);
-    let v2 = gram_det_columns(&a);
-    let v3 = gram_det_rows(&b);
+    assert_eq!(numerical_rank(&a).unwrap(), 9);
+    assert_eq!(numerical_rank(&b).unwrap(), 12);
+    let v2 = gram_det_columns(&a).unwrap();
+    let v3 = gram_det_rows(&b).unwrap();
     assert!(rel_close(v2, 9.2141, 5e-5), "V2 = {v2}");
     assert!(rel_close(v3, 1.2164e-10, 5e-4), "V3 = {v3}");
     let wdot = VecX::from_column_slice(&[0.02, 0.0, 0.01, 0.0, 0.0, 0.05, 0.0, -0.03, 0.0]);
-    let u = pinv(&b) * (&a * wdot);
+    let u = pinv(&b).unwrap() * (&a * wdot);
     assert!(rel_close(u.norm(), 0.85785, 5e-5), "|u| = {}", u.norm());
     let t = chain.tail_pose();
     assert!(
@@ -205,7 +205,7 @@ fn null_space_of_b_keeps_grounded_wheels_from_side_slip() {
         g.model_dof(),
         (0..g.model_dof()).map(|_| rng.uniform(-1.0, 1.0)),
     );
-    let proj = MatX::identity(g.model_dof(), g.model_dof()) - pinv(&b) * &b;
+    let proj = MatX::identity(g.model_dof(), g.model_dof()) - pinv(&b).unwrap() * &b;
     let dpsi = proj * eta;
     assert!(dpsi.norm() > 0.1, "the null space is not empty");
     let h = 1e-6;
@@ -249,4 +249,46 @@ fn head_pose_for_base_places_second_robot() {
         .to_cols_array()
         .iter()
         .all(|v| v.abs() < 1e-12));
+}
+
+#[test]
+fn tail_yaw_rows_stay_bounded_with_the_tail_link_vertical() {
+    // Pitch joint 2n−2 at π/2 turns frame 2n's x axis straight down: Y_t is undefined there,
+    // and x_x² + x_y² ≈ 4e-33 would scale the yaw row by 1e32 without the floor.
+    let g = Geometry::of(&paper_robot());
+    let mut psi = vec![0.0; g.joint_count()];
+    psi[2 * g.n - 3] = std::f64::consts::FRAC_PI_2;
+    let chain = Chain::new(&g, &[0.0, 0.0, 0.3, 0.0, 0.0, 0.0], &psi);
+    let x = chain.rotation(2 * g.n).x_axis;
+    assert!(x.x.hypot(x.y) < 1e-15, "{x:?}");
+    let rows = ModelRows::of(&chain);
+    let (j1, j2) = (rows.tail_j1.row(2), rows.tail_j2.row(2));
+    let largest = j1
+        .iter()
+        .chain(j2.iter())
+        .fold(0.0_f64, |m, v| m.max(v.abs()));
+    assert!(
+        largest.is_finite() && largest <= 1e6,
+        "yaw row entry {largest:e}"
+    );
+    // The gradient of the yaw row (it divides by the square of the denominator).
+    let mode: Mode = "LLGLLGGLGLGLGLL".parse().unwrap();
+    let ((ra, ca), (rb, cb)) = rows.phase_shape(&mode, ModelPhase::TwoPoint);
+    let w_a = MatX::zeros(ra, ca);
+    let w_b = MatX::from_fn(rb, cb, |r, _| if r == rb - 1 { 1.0 } else { 0.0 });
+    let mut out = vec![0.0; g.model_dof()];
+    RowGradient::new(&g).compute(&chain, &mode, ModelPhase::TwoPoint, &w_a, &w_b, &mut out);
+    let largest = out.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    assert!(
+        largest.is_finite() && largest <= 1e14,
+        "gradient entry {largest:e}"
+    );
+    // A planar part of 1e-160: its square underflows, and a floor of that order would give an
+    // infinite 1/q_sq².
+    use crate::kinematics::rows::{tail_yaw_planar_sq, TAIL_YAW_MIN_PLANAR_SQ};
+    for x in [DVec3::Z, DVec3::new(1e-160, 0.0, 1.0)] {
+        let q_sq = tail_yaw_planar_sq(x);
+        assert_eq!(q_sq, TAIL_YAW_MIN_PLANAR_SQ);
+        assert!((1.0 / (q_sq * q_sq)).is_finite());
+    }
 }
