@@ -460,7 +460,10 @@ mod tests {
                 dot(xi, xj).abs() / (dot(xi, xi) * dot(xj, xj)).sqrt()
             })
             .fold(0.0, f64::max);
-        assert!(worst > 1e3 * ORTHOGONALITY_TOL, "worst relative dot {worst:e}");
+        assert!(
+            worst > 1e3 * ORTHOGONALITY_TOL,
+            "worst relative dot {worst:e}"
+        );
         // Exactly the sweeps needed is enough, and a warm start from the unconverged state
         // converges within the default budget.
         f.set_max_sweeps(needed);
