@@ -1,16 +1,18 @@
-//! Properties of the prediction loop of mode selection: it does not allocate (issue: "keep the
-//! evaluation of candidates allocation-free in the loop"), both η methods predict alike, and the
-//! warm-started SVDs need the sweeps the docs quote.
+//! Properties of the prediction loop of mode selection: it does not allocate, sequentially or on
+//! the rayon workers of the parallel path; both η methods predict alike; and the warm-started
+//! SVDs need the sweeps the docs quote.
 //!
 //! A counting global allocator wraps the system allocator for this test binary only; it is the
 //! one place in the project that needs `unsafe` (the `GlobalAlloc` trait is unsafe to
-//! implement), and it only forwards to `System`.
+//! implement), and it only forwards to `System`. It counts every allocation, and separately
+//! those made on rayon worker threads, where the parallel path runs its predictions.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Mutex, MutexGuard, PoisonError};
 
 use serpens::control::joint_input::{controlled_variable, JointInput, Target};
-use serpens::control::selection::Predictor;
+use serpens::control::selection::{ModeSelector, Predictor};
 use serpens::control::{ControlParams, EtaMethod};
 use serpens::kinematics::mode::enumerate;
 use serpens::kinematics::{Geometry, ModelPhase};
@@ -20,18 +22,28 @@ use serpens::robot::Robot;
 struct Counting;
 
 static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+/// Allocations on rayon worker threads (of any pool).
+static WORKER_ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+fn count() {
+    ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+    // A read of a const-initialised thread-local: it does not allocate itself.
+    if rayon::current_thread_index().is_some() {
+        WORKER_ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+    }
+}
 
 // SAFETY: every call forwards to the system allocator with the caller's arguments unchanged.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count();
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count();
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -39,8 +51,17 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
+/// The counters are global: the tests of this binary run one at a time so that one test's
+/// allocations do not land in another's window.
+static SERIAL: Mutex<()> = Mutex::new(());
+
+fn serial() -> MutexGuard<'static, ()> {
+    SERIAL.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
 #[test]
 fn predicting_candidates_does_not_allocate_once_warm() {
+    let _serial = serial();
     let robot = Robot::load(std::path::Path::new("missions/robots/paper_snake15.yaml"))
         .expect("paper robot");
     let g = Geometry::of(&robot);
@@ -82,7 +103,72 @@ fn predicting_candidates_does_not_allocate_once_warm() {
 }
 
 #[test]
+fn parallel_selection_does_not_allocate_on_the_workers_once_reserved() {
+    let _serial = serial();
+    let robot = Robot::load(std::path::Path::new("missions/robots/paper_snake15.yaml"))
+        .expect("paper robot");
+    let g = Geometry::of(&robot);
+    let start = bench_posture(&g);
+    let parallel = ControlParams {
+        parallel: true,
+        ..Default::default()
+    };
+    let sequential = ControlParams {
+        parallel: false,
+        ..Default::default()
+    };
+    for (phase, w_len) in [(ModelPhase::HeadPose, 6), (ModelPhase::TwoPoint, 9)] {
+        let modes: Vec<_> = enumerate(g.n, g.n_h, robot.n_c, phase)
+            .into_iter()
+            .step_by(7)
+            .collect();
+        let mut ji = JointInput::new(&g);
+        ji.build(&start, &modes[0], phase);
+        let w = controlled_variable(ji.chain(), phase);
+        assert_eq!(w.len(), w_len);
+        let mut rate = vec![0.0; w_len];
+        rate[0] = 0.02;
+        rate[5] = 0.05;
+        let targets = [Target { w, w_rate: rate }];
+        // A fresh selector's workers grow their buffers during the selection: the counter sees
+        // the workers' predictions.
+        let mut fresh = ModeSelector::new(&g);
+        let before = WORKER_ALLOCATIONS.load(Ordering::Relaxed);
+        let reference = fresh.select(&modes, &start, phase, &targets, &parallel);
+        let grown = WORKER_ALLOCATIONS.load(Ordering::Relaxed) - before;
+        assert!(grown > 0, "{phase:?}: no allocation seen on the workers");
+
+        let mut selector = ModeSelector::new(&g);
+        selector.reserve(&modes, &start, phase, &parallel);
+        let mut steps = 0;
+        for _ in 0..3 {
+            let before = WORKER_ALLOCATIONS.load(Ordering::Relaxed);
+            let s = selector.select(&modes, &start, phase, &targets, &parallel);
+            let allocated = WORKER_ALLOCATIONS.load(Ordering::Relaxed) - before;
+            assert_eq!(
+                allocated,
+                0,
+                "{phase:?}: {allocated} allocations on the workers in {} predictions",
+                modes.len()
+            );
+            assert_eq!(s, reference, "{phase:?}: the result depends on the worker");
+            steps += s.as_ref().map_or(0, |s| {
+                s.scores.iter().map(|c| c.admissible_steps).sum::<usize>()
+            });
+        }
+        assert!(
+            steps > 3 * modes.len() * 5,
+            "{phase:?}: only {steps} prediction steps"
+        );
+        // And the same result as the sequential path.
+        let s = selector.select(&modes, &start, phase, &targets, &sequential);
+        assert_eq!(s, reference, "{phase:?}: parallel and sequential differ");
+    }
+}
+
+#[test]
 fn predictions_with_analytic_and_finite_difference_eta_agree() {
+    let _serial = serial();
     // The two η methods give the same prediction to well within the selection's resolution.
     let robot = Robot::load(std::path::Path::new("missions/robots/paper_snake15.yaml"))
         .expect("paper robot");
@@ -114,6 +200,7 @@ fn predictions_with_analytic_and_finite_difference_eta_agree() {
 
 #[test]
 fn warm_started_svds_of_a_prediction_need_about_half_the_sweeps() {
+    let _serial = serial();
     // The sweep counts docs/performance.md and docs/control.md quote: B_p factored cold at a
     // candidate's first step, then warm-started along its predicted closed loop.
     use serpens::control::factor::Factored;

@@ -9,13 +9,22 @@
 //! A candidate whose input becomes excessive (Eq. 22) at some prediction step is excluded; its
 //! prediction stops there. If every candidate is excluded, the choice is made among those that
 //! stayed admissible for the most prediction steps ("the modes which remain the last"), by `J`
-//! evaluated at the last admissible predicted posture. Non-finite scores rank lowest; ties go to
-//! the earlier candidate, so a fixed candidate order gives a deterministic choice.
+//! evaluated at the last admissible predicted posture. Non-finite scores rank lowest (so does a
+//! final posture whose SVD did not converge, scored NaN; a step whose SVD did not converge counts
+//! as excessive input, see [`crate::control::joint_input`]); ties go to the earlier candidate, so a fixed candidate order gives a deterministic choice.
 //!
 //! Candidates are independent, so they are evaluated in parallel (rayon) when
-//! [`ControlParams::parallel`] is set. Each worker owns a [`Predictor`], whose buffers are reused
-//! from candidate to candidate: the prediction loop does not allocate (a test counts).
-//! The targets of the period are sampled once per selection by the caller, not per candidate.
+//! [`ControlParams::parallel`] is set. The selector keeps one [`Predictor`] for the sequential
+//! path and one per rayon worker thread, whose buffers are reused from candidate to candidate and
+//! from selection to selection. Once they have grown to every matrix shape of the candidates
+//! (after the first selections, or at once with [`ModeSelector::reserve`]), the prediction loop
+//! does not allocate on either path (`tests/control_allocation.rs` counts). What a selection
+//! still allocates is its result: the predictions, the scores and their modes, one each per
+//! candidate. Every candidate's first step starts its SVDs cold, so the result does not depend on
+//! which predictor evaluated it. The targets of the period are sampled once per selection by the
+//! caller, not per candidate.
+
+use std::sync::{Mutex, PoisonError};
 
 use rayon::prelude::*;
 
@@ -112,7 +121,11 @@ impl Predictor {
         self.joint_input.set_warm_start(admissible_steps > 0);
         self.joint_input.build(&self.state, mode, phase);
         self.joint_input.set_warm_start(false);
-        let j = self.joint_input.terms(&self.state, params).v;
+        // A final posture whose SVD did not converge has no reliable V: it ranks lowest.
+        let j = match self.joint_input.fault() {
+            Some(_) => f64::NAN,
+            None => self.joint_input.terms(&self.state, params).v,
+        };
         Prediction {
             j,
             admissible_steps,
@@ -159,11 +172,22 @@ pub fn choose(scores: &[CandidateScore]) -> Option<usize> {
     best
 }
 
-/// Evaluates candidates and keeps a workspace for the sequential path.
-#[derive(Debug, Clone)]
+/// Evaluates candidates, with one [`Predictor`] for the sequential path and one per rayon
+/// worker thread for the parallel path, kept from selection to selection.
+#[derive(Debug)]
 pub struct ModeSelector {
     geometry: Geometry,
     predictor: Predictor,
+    /// The parallel path's predictors, `workers[i]` used by rayon worker `i` (a lock that is
+    /// never contended: each worker takes its own).
+    workers: Vec<Mutex<Predictor>>,
+}
+
+impl Clone for ModeSelector {
+    /// A selector with the same geometry and fresh buffers.
+    fn clone(&self) -> Self {
+        ModeSelector::new(&self.geometry)
+    }
 }
 
 impl ModeSelector {
@@ -171,6 +195,43 @@ impl ModeSelector {
         ModeSelector {
             geometry: geometry.clone(),
             predictor: Predictor::new(geometry),
+            workers: Vec::new(),
+        }
+    }
+
+    /// One predictor per thread of the current rayon pool.
+    fn ensure_workers(&mut self) {
+        let threads = rayon::current_num_threads().max(1);
+        while self.workers.len() < threads {
+            self.workers
+                .push(Mutex::new(Predictor::new(&self.geometry)));
+        }
+    }
+
+    /// Grows the buffers of every predictor (the sequential one and each worker's) to the
+    /// matrix shapes of `candidates`, so that later selections among them do not allocate in
+    /// the prediction loop whichever worker predicts which candidate. Runs one prediction per
+    /// shape and predictor, holding the start.
+    pub fn reserve(
+        &mut self,
+        candidates: &[Mode],
+        start: &ModelState,
+        phase: ModelPhase,
+        params: &ControlParams,
+    ) {
+        self.ensure_workers();
+        let mut seen: Vec<usize> = Vec::new();
+        let hold = [Target::hold(&[])];
+        for mode in candidates {
+            if seen.contains(&mode.n_sigma()) {
+                continue;
+            }
+            seen.push(mode.n_sigma());
+            self.predictor.predict(start, mode, phase, &hold, params);
+            for w in &self.workers {
+                let mut p = w.lock().unwrap_or_else(PoisonError::into_inner);
+                p.predict(start, mode, phase, &hold, params);
+            }
         }
     }
 
@@ -186,13 +247,15 @@ impl ModeSelector {
         params: &ControlParams,
     ) -> Option<Selection> {
         let predictions: Vec<Prediction> = if params.parallel && candidates.len() > 1 {
-            let geometry = &self.geometry;
+            self.ensure_workers();
+            let workers = &self.workers;
             candidates
                 .par_iter()
-                .map_init(
-                    || Predictor::new(geometry),
-                    |p, mode| p.predict(start, mode, phase, targets, params),
-                )
+                .map(|mode| {
+                    let i = rayon::current_thread_index().unwrap_or(0) % workers.len();
+                    let mut p = workers[i].lock().unwrap_or_else(PoisonError::into_inner);
+                    p.predict(start, mode, phase, targets, params)
+                })
                 .collect()
         } else {
             candidates
@@ -254,27 +317,75 @@ mod tests {
         assert_eq!(choose(&[]), None);
     }
 
+    /// Phase-1 candidates, all admissible (conditions (i)–(iv), `n_c = 2`).
+    const PHASE_1: [&str; 4] = [
+        "LLGGGLGGLLGGLLG",
+        "LLGGLGLGLGLGLGG",
+        "LLGLGGLGGLGGLGG",
+        "LLGGGGGGGGGGGGG",
+    ];
+
+    fn modes(strings: &[&str]) -> Vec<Mode> {
+        strings.iter().map(|s| s.parse().unwrap()).collect()
+    }
+
+    /// `V` of Eq. (23)–(30) at the check posture, computed directly: `V1` from the thresholds,
+    /// `V2 = det(AᵀA)` and `V3 = det(BBᵀ)` from the Gram matrices by LU (nalgebra), not through
+    /// the Jacobi SVD or the evaluator the controller uses.
+    fn v_by_definition(state: &ModelState, mode: &Mode, params: &ControlParams) -> f64 {
+        let (g, _, _) = check_value_posture();
+        let mut psi = vec![0.0; g.joint_count()];
+        g.expand_model(&state.psi, &mut psi);
+        let v1: f64 = -psi
+            .iter()
+            .enumerate()
+            .map(|(k, q)| {
+                let c = if k % 2 == 0 {
+                    params.c_yaw_rad
+                } else {
+                    params.c_pitch_rad
+                };
+                if c < q.abs() {
+                    (q.abs() - c).powi(2)
+                } else {
+                    0.0
+                }
+            })
+            .sum::<f64>();
+        let chain = crate::kinematics::Chain::new(&g, &state.head_pose, &psi);
+        let (a, b) = crate::kinematics::ModelRows::of(&chain).matrices(mode, ModelPhase::HeadPose);
+        let v2 = (a.transpose() * &a).determinant();
+        let v3 = (&b * b.transpose()).determinant();
+        params.w_v[0] * v1 + params.w_v[1] * v2 + params.w_v[2] * v3
+    }
+
+    fn argmax(v: &[f64]) -> usize {
+        (0..v.len()).fold(0, |b, i| if v[i] > v[b] { i } else { b })
+    }
+
     #[test]
-    fn selection_picks_the_better_of_a_hand_made_pair() {
-        // Two admissible phase-1 modes at the check posture, head still: the prediction keeps the
-        // posture almost unchanged, so J orders them like V at the start. Build the pair so that
-        // one has a much larger V3 and check the selector finds it, in both orders and both paths.
+    fn selection_picks_the_candidate_of_largest_j() {
+        // k_v = 0 and a target held at the start: u = 0 at every prediction step, so the
+        // predicted posture is the start and J is V there, which `v_by_definition` gives.
         let (g, p, psi) = check_value_posture();
         let start = ModelState { head_pose: p, psi };
-        let params = ControlParams::default();
-        let pair: Vec<Mode> = ["LLGGGLGGLLGGLLG", "LLGGLGLGLGLGLGG"]
+        let params = ControlParams {
+            k_v: 0.0,
+            ..Default::default()
+        };
+        let set = modes(&PHASE_1);
+        let expected: Vec<f64> = set
             .iter()
-            .map(|s| s.parse().unwrap())
+            .map(|m| v_by_definition(&start, m, &params))
             .collect();
+        let best = argmax(&expected);
+        let mut sorted = expected.clone();
+        sorted.sort_by(|a, b| b.total_cmp(a));
+        assert!(
+            sorted[0] - sorted[1] > 1e-3 * sorted[0].abs(),
+            "{expected:?}"
+        );
         let targets = [Target::hold(&p)];
-        let mut direct = Vec::new();
-        let mut ji = JointInput::new(&g);
-        for m in &pair {
-            ji.build(&start, m, ModelPhase::HeadPose);
-            direct.push(ji.terms(&start, &params).v);
-        }
-        assert!((direct[0] - direct[1]).abs() > 1e-3 * direct[0].abs().max(direct[1].abs()));
-        let better = if direct[0] > direct[1] { 0 } else { 1 };
         for parallel in [false, true] {
             let params = ControlParams {
                 parallel,
@@ -282,45 +393,94 @@ mod tests {
             };
             let mut sel = ModeSelector::new(&g);
             let s = sel
-                .select(&pair, &start, ModelPhase::HeadPose, &targets, &params)
+                .select(&set, &start, ModelPhase::HeadPose, &targets, &params)
                 .unwrap();
-            assert_eq!(s.mode, pair[better]);
-            let rev: Vec<Mode> = pair.iter().rev().cloned().collect();
+            assert_eq!(s.index, best);
+            assert_eq!(s.mode, set[best]);
+            for (c, v) in s.scores.iter().zip(&expected) {
+                assert!(!c.excluded);
+                assert!(
+                    (c.j - v).abs() < 1e-7 * v.abs(),
+                    "{}: J {} vs V {v}",
+                    c.mode,
+                    c.j
+                );
+            }
+            let rev: Vec<Mode> = set.iter().rev().cloned().collect();
             let s = sel
                 .select(&rev, &start, ModelPhase::HeadPose, &targets, &params)
                 .unwrap();
-            assert_eq!(s.mode, pair[better]);
-            // With the head still, u_ker only raises V, so J ≥ V at the start.
-            assert!(s.scores.iter().all(|c| !c.excluded));
-            assert!(s.scores[0].j >= direct[1 - better].min(direct[better]) - 1e-9);
+            assert_eq!(s.index, set.len() - 1 - best);
+            assert_eq!(s.mode, set[best]);
         }
     }
 
     #[test]
     fn a_mode_that_trips_the_limit_is_excluded() {
+        // One prediction step (t_σ = t_s), k_v = 0: the first input of each candidate is
+        // u = B⁺A ṗ_d, whose norm the test computes with nalgebra's pseudo-inverse. u_lim between
+        // the smallest norm and the next leaves exactly one admissible candidate.
         let (g, p, psi) = check_value_posture();
         let start = ModelState { head_pose: p, psi };
-        // A fast head target: with a small u_lim every mode trips at once, so the earliest
-        // candidate among those lasting longest (0 steps) wins.
-        let params = ControlParams {
-            u_lim: 0.05,
-            ..Default::default()
-        };
         let fast = Target {
             w: p.to_vec(),
             w_rate: vec![0.05, 0.0, 0.02, 0.0, 0.0, 0.1],
         };
-        let targets = [fast];
-        let pair: Vec<Mode> = ["LLGGGLGGLLGGLLG", "LLGGLGLGLGLGLGG"]
+        let set = modes(&PHASE_1);
+        let chain = crate::kinematics::Chain::from_model(&g, &p, &start.psi);
+        let rows = crate::kinematics::ModelRows::of(&chain);
+        let pdot = crate::math::VecX::from_column_slice(&fast.w_rate);
+        let norms: Vec<f64> = set
             .iter()
-            .map(|s| s.parse().unwrap())
+            .map(|m| {
+                let (a, b) = rows.matrices(m, ModelPhase::HeadPose);
+                (crate::kinematics::rank::pinv(&b).unwrap() * (a * &pdot)).norm()
+            })
             .collect();
-        let s = ModeSelector::new(&g)
-            .select(&pair, &start, ModelPhase::HeadPose, &targets, &params)
-            .unwrap();
-        assert!(s
-            .scores
+        let survivor = (0..set.len()).fold(0, |b, i| if norms[i] < norms[b] { i } else { b });
+        let mut sorted = norms.clone();
+        sorted.sort_by(f64::total_cmp);
+        assert!(sorted[1] > 1.02 * sorted[0], "{norms:?}");
+        let base = ControlParams {
+            k_v: 0.0,
+            t_sigma_s: 0.1,
+            u_lim: 0.5 * (sorted[0] + sorted[1]),
+            ..Default::default()
+        };
+        assert_eq!(base.cycles_per_selection(), 1);
+        let v_start: Vec<f64> = set
             .iter()
-            .all(|c| c.excluded && c.admissible_steps == 0));
+            .map(|m| v_by_definition(&start, m, &base))
+            .collect();
+        let targets = [fast];
+        // Without the exclusion rule another candidate would win on V.
+        assert_ne!(argmax(&v_start), survivor, "{v_start:?}");
+        for parallel in [false, true] {
+            let params = ControlParams {
+                parallel,
+                ..base.clone()
+            };
+            let s = ModeSelector::new(&g)
+                .select(&set, &start, ModelPhase::HeadPose, &targets, &params)
+                .unwrap();
+            assert_eq!(s.index, survivor, "{:?}", s.scores);
+            for (i, c) in s.scores.iter().enumerate() {
+                assert_eq!(c.excluded, i != survivor, "{}", c.mode);
+                assert_eq!(c.admissible_steps, usize::from(i == survivor));
+            }
+            // Every candidate trips: all last 0 steps, and J is V at the start.
+            let params = ControlParams {
+                u_lim: 0.5 * sorted[0],
+                ..params
+            };
+            let s = ModeSelector::new(&g)
+                .select(&set, &start, ModelPhase::HeadPose, &targets, &params)
+                .unwrap();
+            assert!(s
+                .scores
+                .iter()
+                .all(|c| c.excluded && c.admissible_steps == 0));
+            assert_eq!(s.index, argmax(&v_start));
+        }
     }
 }
