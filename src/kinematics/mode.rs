@@ -361,10 +361,47 @@ mod tests {
         assert_eq!(ModelPhase::TwoPoint.max_grounded(15, 2), 12);
     }
 
+    /// Conditions (i)–(v) of Sec. 4.2 written out for a pattern of `n` wheels (`true` =
+    /// grounded, index 0 = wheel 1), independently of [`Mode::check`]: (i) at most `n_c`
+    /// adjacent pairs of lifted wheels among the base wheels `n_h+1..n`; (ii)
+    /// `3 ≤ n_σ ≤ n_σmax` with `n_σmax` of Table 1 (`n + n_h − 2` or `n + n_h − 5`); (iii) wheels
+    /// `1..n_h` lifted; (iv) wheel `n_h+1` grounded; (v) in phase 2, wheel `n` lifted.
+    fn admissible_as_written(g: &[bool], n_h: usize, n_c: usize, phase: ModelPhase) -> bool {
+        let n = g.len();
+        let wheel = |i: usize| g[i - 1];
+        let lifted_pairs = (n_h + 1..n).filter(|&i| !wheel(i) && !wheel(i + 1)).count();
+        let n_sigma = g.iter().filter(|&&x| x).count();
+        let n_sigma_max = match phase {
+            ModelPhase::HeadPose => n + n_h - 2,
+            ModelPhase::TwoPoint => n + n_h - 5,
+        };
+        lifted_pairs <= n_c
+            && (3..=n_sigma_max).contains(&n_sigma)
+            && (1..=n_h).all(|i| !wheel(i))
+            && wheel(n_h + 1)
+            && (phase == ModelPhase::HeadPose || !wheel(n))
+    }
+
     #[test]
-    fn paper_robot_counts() {
-        assert_eq!(enumerate(15, 2, 2, ModelPhase::HeadPose).len(), 2015);
-        assert_eq!(enumerate(15, 2, 2, ModelPhase::TwoPoint).len(), 894);
+    fn enumeration_is_the_brute_force_over_all_patterns() {
+        // Every one of the 2^n patterns: the paper robot (n_c = 2, the project's setting) and
+        // smaller ones, one (n_c = 3) where the bounds of (ii) decide as well.
+        for (n, n_h, n_c) in [(15, 2, 2), (8, 2, 1), (10, 3, 0), (6, 1, 3)] {
+            for phase in [ModelPhase::HeadPose, ModelPhase::TwoPoint] {
+                let brute: Vec<Vec<bool>> = (0u32..(1 << n))
+                    .map(|bits| (0..n).map(|i| bits & (1 << (n - 1 - i)) == 0).collect())
+                    .filter(|g: &Vec<bool>| admissible_as_written(g, n_h, n_c, phase))
+                    .collect();
+                let listed: Vec<Vec<bool>> = enumerate(n, n_h, n_c, phase)
+                    .into_iter()
+                    .map(|m| m.grounded)
+                    .collect();
+                // (6 wheels, n_h = 1 have n_σmax = 2 in phase 2: no admissible mode at all.)
+                assert_eq!(brute.is_empty(), (n, phase) == (6, ModelPhase::TwoPoint));
+                assert_eq!(listed.len(), brute.len(), "{n} wheels, phase {phase:?}");
+                assert_eq!(listed, brute, "{n} wheels, phase {phase:?}");
+            }
+        }
     }
 
     #[test]
