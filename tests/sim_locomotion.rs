@@ -4,13 +4,13 @@
 //!
 //! The joint angles come from the controller's shape fitting (`serpens::control::shape`):
 //! [`Profile::Serpenoid`] `κ_y(s) = −αω sin(ωs + β)` on a planar [`Curve`], Eq. (10) through
-//! [`Curve::joint_angles`] and [`ShapeFit::advance`], which moves `s_h` at a speed.
+//! [`Curve::joint_angles`] with `s_h` moving at a speed, as the mission runtime does.
 
 use std::path::Path;
 
 use serpens::backend::sim::{Posture, SimBackend, SimParams};
 use serpens::backend::{Backend, Command, SimTruth};
-use serpens::control::{Curve, Profile, ShapeFit};
+use serpens::control::{Curve, Profile};
 use serpens::kinematics::Mode;
 use serpens::robot::Robot;
 
@@ -40,17 +40,15 @@ fn serpenoid(robot: &Robot, s_h: f64) -> Vec<f64> {
     psi
 }
 
-/// Runs shape fitting with [`ShapeFit::advance`]: `s_h` from 0 at `speed` for `seconds`.
+/// Runs shape fitting: `s_h` from 0 at `speed` for `seconds`, the goals of each cycle those of
+/// the curve at the cycle's end.
 fn run_serpenoid(sim: &mut SimBackend, robot: &Robot, speed_m_s: f64, seconds: f64) -> SimTruth {
     let mode = Mode::all_grounded(robot.n);
-    let mut fit = ShapeFit {
-        curve: serpenoid_curve(),
-        s_h_m: 0.0,
-        speed_m_s,
-    };
+    let curve = serpenoid_curve();
     let mut goals = vec![0.0; robot.joint_count()];
-    for _ in 0..(seconds / 0.1).round() as usize {
-        fit.advance(0.1, robot.link_length_m, &mut goals);
+    for k in 1..=(seconds / 0.1).round() as usize {
+        let s_h_m = speed_m_s * 0.1 * k as f64;
+        curve.joint_angles(s_h_m, robot.link_length_m, goals.len(), &mut goals);
         sim.read_joints().unwrap();
         sim.command(Command {
             goals_rad: &goals,

@@ -24,4 +24,4 @@ pub use estimator::{EstimateSource, Estimator};
 pub use joint_input::{JointInput, ModelState, StepOutput, Target};
 pub use params::{ControlParams, EtaMethod};
 pub use selection::{ModeSelector, Selection};
-pub use shape::{Curve, Profile, ShapeFit};
+pub use shape::{Curve, Profile};

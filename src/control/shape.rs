@@ -21,8 +21,6 @@
 //! tail by a chosen curve, so that decreasing `s_h` makes the body follow its own path tail first
 //! ("the body shape is propagated backwards", Sec. 3).
 
-use crate::math::{DMat3, DVec3};
-
 /// A curvature profile `κ(s)` (1/m).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
@@ -234,67 +232,6 @@ impl Curve {
             beyond: Some((start, Box::new(beyond_tail))),
         }
     }
-
-    /// Integrates the backbone curve (Eq. 9) from `s0` (frame `c0`, `[e_r e_p e_y]` as the
-    /// columns of `frame0`) to `s1` with RK4 steps of at most `ds_m`, returning the points.
-    pub fn backbone(
-        &self,
-        s0: f64,
-        s1: f64,
-        c0: DVec3,
-        frame0: DMat3,
-        ds_m: f64,
-    ) -> Vec<(f64, DVec3, DMat3)> {
-        let steps = (((s1 - s0).abs() / ds_m).ceil() as usize).max(1);
-        let h = (s1 - s0) / steps as f64;
-        let deriv = |s: f64, f: &DMat3| {
-            let (ky, kp) = self.curvature(s);
-            let (er, ep, ey) = (f.x_axis, f.y_axis, f.z_axis);
-            // Eq. (9): c' = e_r, e_r' = κ_y e_p − κ_p e_y, e_p' = −κ_y e_r, e_y' = κ_p e_r.
-            (er, DMat3::from_cols(ky * ep - kp * ey, -ky * er, kp * er))
-        };
-        let mut out = Vec::with_capacity(steps + 1);
-        let (mut c, mut f, mut s) = (c0, frame0, s0);
-        out.push((s, c, f));
-        for _ in 0..steps {
-            let (dc1, df1) = deriv(s, &f);
-            let (dc2, df2) = deriv(s + h / 2.0, &(f + df1 * (h / 2.0)));
-            let (dc3, df3) = deriv(s + h / 2.0, &(f + df2 * (h / 2.0)));
-            let (dc4, df4) = deriv(s + h, &(f + df3 * h));
-            c += (dc1 + 2.0 * dc2 + 2.0 * dc3 + dc4) * (h / 6.0);
-            f += (df1 + df2 * 2.0 + df3 * 2.0 + df4) * (h / 6.0);
-            s += h;
-            out.push((s, c, f));
-        }
-        out
-    }
-}
-
-/// Shape fitting in motion: the head position `s_h` advances at `speed_m_s` along a curve.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ShapeFit {
-    pub curve: Curve,
-    pub s_h_m: f64,
-    pub speed_m_s: f64,
-}
-
-impl ShapeFit {
-    /// Advances `s_h` by `speed · dt` and writes the new joint goals (Eq. 10); returns the
-    /// joint velocities implied over the step, `(ψ(s_h + v·dt) − ψ(s_h)) / dt`.
-    pub fn advance(&mut self, dt_s: f64, link_length_m: f64, goals: &mut [f64]) -> Vec<f64> {
-        let joints = goals.len();
-        let mut before = vec![0.0; joints];
-        self.curve
-            .joint_angles(self.s_h_m, link_length_m, joints, &mut before);
-        self.s_h_m += self.speed_m_s * dt_s;
-        self.curve
-            .joint_angles(self.s_h_m, link_length_m, joints, goals);
-        goals
-            .iter()
-            .zip(&before)
-            .map(|(a, b)| (a - b) / dt_s)
-            .collect()
-    }
 }
 
 #[cfg(test)]
@@ -346,20 +283,15 @@ mod tests {
                 bias_per_m: 0.8,
             }),
         ] {
-            let mut fit = ShapeFit {
-                curve,
-                s_h_m: 0.0,
-                speed_m_s: -0.05,
-            };
+            // The joint angles do not change as the head advances along the curve.
+            let mut first = vec![0.0; 29];
+            curve.joint_angles(0.0, L, 29, &mut first);
             let mut goals = vec![0.0; 29];
-            fit.advance(0.1, L, &mut goals);
-            let first = goals.clone();
-            for _ in 0..20 {
-                let rates = fit.advance(0.1, L, &mut goals);
-                assert!(rates.iter().all(|r| r.abs() < 1e-12));
-            }
-            for (a, b) in goals.iter().zip(&first) {
-                assert!((a - b).abs() < 1e-12);
+            for step in 1..=20 {
+                curve.joint_angles(-0.005 * step as f64, L, 29, &mut goals);
+                for (a, b) in goals.iter().zip(&first) {
+                    assert!((a - b).abs() < 1e-12);
+                }
             }
         }
     }
@@ -383,28 +315,5 @@ mod tests {
             assert!((out[k - 1] - psi[k + 1]).abs() < 1e-12, "joint {k}");
         }
         assert!(out[27].abs() < 1e-12 && out[28].abs() < 1e-12);
-    }
-
-    #[test]
-    fn backbone_of_constant_curvature_is_a_circle() {
-        let k = 2.0;
-        let curve = Curve::planar(Profile::Segments {
-            start_m: 0.0,
-            segments: vec![(10.0, k)],
-        });
-        let pts = curve.backbone(
-            0.0,
-            std::f64::consts::PI / k,
-            DVec3::ZERO,
-            DMat3::IDENTITY,
-            0.01,
-        );
-        let (_, end, frame) = pts.last().unwrap();
-        // Half a circle of radius 1/k: ends at (0, 2/k) heading backwards.
-        assert!(
-            (end.x).abs() < 1e-8 && (end.y - 2.0 / k).abs() < 1e-8,
-            "{end:?}"
-        );
-        assert!((frame.x_axis + DVec3::X).length() < 1e-8);
     }
 }
