@@ -451,6 +451,10 @@ pub fn run(
                 _ => {}
             }
         }
+        if let Some(e) = estimator.take_fault() {
+            events.push(format!("fault: estimator: {e}"));
+            outcome.get_or_insert(("aborted".into(), format!("estimator: {e}")));
+        }
         prev_psi_model = Some(psi_model.clone());
         let tail_est = estimator.tail_pose(&psi_model);
         let truth = backend.sim_truth();
@@ -753,6 +757,12 @@ pub fn run(
                         }
                         if tick.step.limited {
                             stats.limit_trips += 1;
+                        }
+                        // The step already held still (u = 0); a factorisation that did not
+                        // converge stops the mission as a fault of this tick.
+                        if let Some(f) = tick.step.fault {
+                            events.push(format!("fault: controller: {f}"));
+                            outcome.get_or_insert(("aborted".into(), format!("controller: {f}")));
                         }
                         stats.min_v2 = stats.min_v2.min(tick.step.terms.v2);
                         stats.min_v3 = stats.min_v3.min(tick.step.terms.v3);
