@@ -1,4 +1,4 @@
-//! Phase-1 tracking in the plant (issue 4): the real [`Controller`] on one fixed mode of Table 3
+//! Phase-1 tracking in the plant: the real [`Controller`] on one fixed mode of Table 3
 //! (`s1`, first mode) drives the simulator through a runtime-like loop, and the **true** head
 //! (moved only by the plant's wheel constraints) is compared with the target, and the head
 //! estimate (integrated through the model, Sec. 6) with the truth.
@@ -48,7 +48,7 @@ const MOVE_M: f64 = 0.05;
 const YAW_RAD: f64 = 0.15;
 /// The open floor's base wave (yaw bends up to 0.6 rad) scaled to bends of at most 0.24 rad:
 /// the shared lift mapping is exact for a straight base only, and on the full wave lifting the
-/// mode's base wheels leaves the base hanging on wheels 3 and 15 (reported to the lead). With
+/// mode's base wheels leaves the base hanging on wheels 3 and 15 (a known limit of the lift mapping). With
 /// bends of 0.25 rad the other wheels stay within the 2 mm ground tolerance (`docs/simulator.md`).
 const BASE_WAVE_SCALE: f64 = 0.4;
 const QUANTUM_RAD: f64 = std::f64::consts::TAU / 4096.0;
@@ -221,7 +221,7 @@ fn report(name: &str, r: &Tracking) {
 }
 
 #[test]
-fn issue_4_true_head_tracks_a_min_jerk_move_on_a_fixed_mode() {
+fn true_head_tracks_a_min_jerk_move_on_a_fixed_mode() {
     let ideal = run(SimParams::default());
     report("default plant", &ideal);
     // Position: 4 × Σ_{k=1..6} k·l·Δ/2; yaw: 4 × 3 yaw joints of the head part × Δ/2.
@@ -249,7 +249,7 @@ fn issue_4_true_head_tracks_a_min_jerk_move_on_a_fixed_mode() {
 }
 
 #[test]
-fn issue_4_slip_and_servo_lag_make_the_head_stray_measurably_more() {
+fn slip_and_servo_lag_make_the_head_stray_measurably_more() {
     let ideal = run(SimParams::default());
     let slip = run(SimParams {
         slip_ratio: 0.05,

@@ -1,4 +1,4 @@
-//! The simulated backend (issue 4): a kinematic plant of the wheeled snake robot on a flat
+//! The simulated backend: a kinematic plant of the wheeled snake robot on a flat
 //! floor, servos, and a world with walls and a self-closing door. Documented in
 //! `docs/simulator.md`; the world file in `docs/world-file.md`.
 //!
