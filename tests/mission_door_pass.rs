@@ -119,15 +119,7 @@ pub fn assert_passed_cleanly(summary: &Summary, t: &Telemetry) {
     );
     // No servo goal jumps, and the mission's own goals do not either: lowering the raised head
     // on entering `release` is a ramp, not a step.
-    let robot =
-        serpens::robot::Robot::load(&common::root().join("missions/robots/paper_snake15.yaml"))
-            .expect("robot");
-    common::assert_servo_steps_bounded(t, &robot);
-    let r = common::commanded_step_ratio(t, &robot);
-    assert!(
-        r <= 1.0 + 1e-9,
-        "a joint goal stepped {r:.3}× its per-cycle bound"
-    );
+    common::assert_no_joint_jumps(t, "missions/robots/paper_snake15.yaml");
 }
 
 #[test]

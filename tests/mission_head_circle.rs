@@ -24,15 +24,7 @@ fn head_circle_tracks_the_circle_in_the_plant() {
 
     // The true head (the plant's, moved only through the wheel constraints) follows the target.
     let t = Telemetry::read(&out.join("telemetry.jsonl")).expect("telemetry reads");
-    let robot =
-        serpens::robot::Robot::load(&common::root().join("missions/robots/paper_snake15.yaml"))
-            .expect("robot");
-    common::assert_servo_steps_bounded(&t, &robot);
-    let r = common::commanded_step_ratio(&t, &robot);
-    assert!(
-        r <= 1.0 + 1e-9,
-        "a joint goal stepped {r:.3}× its per-cycle bound"
-    );
+    common::assert_no_joint_jumps(&t, "missions/robots/paper_snake15.yaml");
     let mut worst = 0.0_f64;
     let mut travelled = 0.0_f64;
     let mut prev: Option<[f64; 3]> = None;

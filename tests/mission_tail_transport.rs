@@ -19,15 +19,7 @@ fn tail_reaches_its_target_while_the_head_holds() {
     assert_eq!(summary.outcome, "passed", "{}", summary.reason);
     assert_eq!(summary.limit_trips, 0);
     let t = Telemetry::read(&out.join("telemetry.jsonl")).expect("telemetry reads");
-    let robot =
-        serpens::robot::Robot::load(&common::root().join("missions/robots/paper_snake15.yaml"))
-            .expect("robot");
-    common::assert_servo_steps_bounded(&t, &robot);
-    let r = common::commanded_step_ratio(&t, &robot);
-    assert!(
-        r <= 1.0 + 1e-9,
-        "a joint goal stepped {r:.3}× its per-cycle bound"
-    );
+    common::assert_no_joint_jumps(&t, "missions/robots/paper_snake15.yaml");
     let moving: Vec<_> = t.ticks.iter().filter(|k| k.phase == "move_tail").collect();
     let first = moving.first().and_then(|k| k.truth.clone()).expect("truth");
     let last = moving.last().expect("ticks");

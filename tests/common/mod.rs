@@ -66,6 +66,18 @@ pub fn assert_servo_steps_bounded(
     );
 }
 
+/// Asserts that neither the servo goals nor the controller's own goals of a run stepped beyond
+/// the per-cycle bound of the robot file `robot` (a path below the repository root).
+pub fn assert_no_joint_jumps(t: &serpens::telemetry::Telemetry, robot: &str) {
+    let robot = serpens::robot::Robot::load(&root().join(robot)).expect("robot");
+    assert_servo_steps_bounded(t, &robot);
+    let r = commanded_step_ratio(t, &robot);
+    assert!(
+        r <= 1.0 + 1e-9,
+        "a joint goal stepped {r:.3}× its per-cycle bound"
+    );
+}
+
 /// The largest change of a controller goal (`joints_commanded`, before the lift mapping and the
 /// step bound) between consecutive ticks, over the same bound.
 pub fn commanded_step_ratio(
