@@ -100,8 +100,17 @@ fn released_door_closes_and_rests_on_a_body_in_the_doorway() {
         SimParams::default(),
     )
     .unwrap();
-    assert_eq!(sim.sim_truth().unwrap().collisions, 0);
-    sim.set_door_angle(60f64.to_radians());
+    // Placed through the closed leaf, the body overlaps it: collisions at t = 0 only.
+    let at_start = sim.sim_truth().unwrap().collisions;
+    assert!(sim
+        .sim_truth()
+        .unwrap()
+        .collision_log
+        .iter()
+        .all(|c| c.time_s == 0.0 && c.with == Obstacle::Wall("door leaf".into())));
+    // Opened beyond the body (60° would put the leaf into it, a set-up collision), the leaf
+    // closes onto it.
+    sim.set_door_angle(70f64.to_radians());
     hold(&mut sim, 4.0);
     let t = sim.sim_truth().unwrap();
     let angle = t.door_angle_rad.unwrap();
@@ -109,7 +118,7 @@ fn released_door_closes_and_rests_on_a_body_in_the_doorway() {
     // Leaf tip over the body: 0.47·cos θ = 0.25 − 0.045 − 0.01.
     let expected = ((0.25 - 0.045 - 0.01) / 0.47f64).acos();
     assert!((angle - expected).abs() < 1e-3, "{angle} vs {expected}");
-    assert_eq!(t.collisions, 0, "contact is not a collision");
+    assert_eq!(t.collisions, at_start, "contact is not a collision");
     assert!(!t.passed);
 }
 

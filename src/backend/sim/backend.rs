@@ -289,10 +289,12 @@ impl SimBackend {
             self.robot.body_radius_m,
             &mut self.capsules,
         );
+        let leaf = self.door.as_ref().map(|d| d.leaf(d.angle_rad()).top_view());
         self.tracker.check(
             t,
             &self.capsules,
             &self.world.walls,
+            leaf.as_ref(),
             &mut self.collision_log,
         );
         let grounded = self.plant.grounded().iter().filter(|g| **g).count();

@@ -1,6 +1,11 @@
-//! Collisions: link capsules against walls (top view; the walls' ends are the door's jambs)
-//! and against each other (3D, non-adjacent links only). Contacts of the door leaf with the body
-//! are handled by `door.rs` and are not collisions.
+//! Collisions: link capsules against walls (top view; the walls' ends are the door's jambs),
+//! against the door leaf (top view) and against each other (3D, non-adjacent links only). The
+//! leaf resting on the body or pushed by it (`door.rs`) touches it without overlap and is not a
+//! collision; the leaf overlaps a link only where `door.rs` found no clear angle within a step.
+//!
+//! Two capsules overlap when their clearance is below `−OVERLAP_TOLERANCE_M`: capsules that just
+//! touch (a straight robot whose links are exactly twice the body radius long, the leaf resting
+//! on a link) compute a clearance of ±1e-16 m from rounding and are not in collision.
 //!
 //! Collisions are *recorded*, never faults: the mission decides. A record is made at the onset
 //! of each (link, obstacle) overlap; an overlap that persists is not recorded again until it
@@ -10,11 +15,19 @@ use super::capsule::Capsule;
 use super::world::Wall;
 use crate::kinematics::Chain;
 
+/// Depth (m) an overlap must exceed to be a collision: 1 nm, far above the rounding of a
+/// capsule clearance (≈1e-16 m for coordinates of about a metre) and far below any overlap
+/// that matters (the body radius is centimetres).
+pub const OVERLAP_TOLERANCE_M: f64 = 1e-9;
+
+/// The obstacle name under which an overlap with the door leaf is recorded (as a wall).
+pub const LEAF_OBSTACLE: &str = "door leaf";
+
 /// What a link collided with.
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Obstacle {
-    /// A wall (or its end, a jamb), by name.
+    /// A wall (or its end, a jamb), by name; the door leaf is the wall [`LEAF_OBSTACLE`].
     Wall(String),
     /// Another link of the robot (1-based link number).
     Link(usize),
@@ -56,6 +69,8 @@ pub fn link_capsules(chain: &Chain, radius_m: f64, out: &mut Vec<Capsule>) {
 pub struct CollisionTracker {
     /// `active_walls[link−1][wall]`.
     active_walls: Vec<Vec<bool>>,
+    /// `active_leaf[link−1]`.
+    active_leaf: Vec<bool>,
     /// `active_self[i][j]` for links i < j (0-based), flattened `i·links + j`.
     active_self: Vec<bool>,
     links: usize,
@@ -68,6 +83,7 @@ impl CollisionTracker {
     pub fn new(links: usize, walls: usize) -> Self {
         CollisionTracker {
             active_walls: vec![vec![false; walls]; links],
+            active_leaf: vec![false; links],
             active_self: vec![false; links * links],
             links,
             closest_wall: None,
@@ -80,12 +96,14 @@ impl CollisionTracker {
         self.closest_wall
     }
 
-    /// Checks every pair and appends onsets to `log`.
+    /// Checks every pair (and every link against the door leaf's top-view capsule `leaf`, if
+    /// any) and appends onsets to `log`.
     pub fn check(
         &mut self,
         time_s: f64,
         links: &[Capsule],
         walls: &[Wall],
+        leaf: Option<&Capsule>,
         log: &mut Vec<CollisionRecord>,
     ) {
         for (i, link) in links.iter().enumerate() {
@@ -95,7 +113,7 @@ impl CollisionTracker {
                 if self.closest_wall.is_none_or(|(m, _, _)| c < m) {
                     self.closest_wall = Some((c, i + 1, w));
                 }
-                let hit = c < 0.0;
+                let hit = c < -OVERLAP_TOLERANCE_M;
                 if hit && !self.active_walls[i][w] {
                     log.push(CollisionRecord {
                         time_s,
@@ -106,11 +124,22 @@ impl CollisionTracker {
                 }
                 self.active_walls[i][w] = hit;
             }
+            let c = leaf.map_or(f64::INFINITY, |l| l.clearance(&top));
+            let hit = c < -OVERLAP_TOLERANCE_M;
+            if hit && !self.active_leaf[i] {
+                log.push(CollisionRecord {
+                    time_s,
+                    link: i + 1,
+                    with: Obstacle::Wall(LEAF_OBSTACLE.into()),
+                    depth_m: -c,
+                });
+            }
+            self.active_leaf[i] = hit;
         }
         for i in 0..links.len() {
             for j in i + 2..links.len() {
                 let c = links[i].clearance(&links[j]);
-                let hit = c < 0.0;
+                let hit = c < -OVERLAP_TOLERANCE_M;
                 let slot = i * self.links + j;
                 if hit && !self.active_self[slot] {
                     log.push(CollisionRecord {
@@ -152,8 +181,8 @@ mod tests {
         let links = vec![cap(0.5, 0.0, 0.2, 0.0), cap(0.2, 0.0, -0.1, 0.0)];
         let mut t = CollisionTracker::new(2, 1);
         let mut log = Vec::new();
-        t.check(0.0, &links, std::slice::from_ref(&wall), &mut log);
-        t.check(0.1, &links, std::slice::from_ref(&wall), &mut log);
+        t.check(0.0, &links, std::slice::from_ref(&wall), None, &mut log);
+        t.check(0.1, &links, std::slice::from_ref(&wall), None, &mut log);
         assert_eq!(log.len(), 1);
         assert_eq!(log[0].link, 2);
         assert_eq!(log[0].with, Obstacle::Wall("w".into()));
@@ -169,8 +198,58 @@ mod tests {
         ];
         let mut t = CollisionTracker::new(3, 0);
         let mut log = Vec::new();
-        t.check(0.0, &links, &[], &mut log);
+        t.check(0.0, &links, &[], None, &mut log);
         assert_eq!(log.len(), 1);
         assert_eq!((log[0].link, log[0].with.clone()), (1, Obstacle::Link(3)));
+    }
+
+    #[test]
+    fn touching_links_are_not_a_collision_a_millimetre_of_overlap_is() {
+        // Three collinear links of twice the body radius (0.09 m, r = 0.045 m, as in
+        // `snake10_h3`): links 1 and 3 touch end to end, with a clearance of ±1e-17 m from
+        // rounding at these coordinates.
+        let (x0, l) = (0.37, 0.09);
+        let straight = |shift: f64| {
+            vec![
+                cap(x0, 0.1, x0 + l, 0.1),
+                cap(x0 + l, 0.1, x0 + 2.0 * l, 0.1),
+                cap(x0 + 2.0 * l - shift, 0.1, x0 + 3.0 * l - shift, 0.1),
+            ]
+        };
+        let mut log = Vec::new();
+        CollisionTracker::new(3, 0).check(0.0, &straight(0.0), &[], None, &mut log);
+        assert!(log.is_empty(), "{log:?}");
+        // Link 3 moved 1 mm back onto link 1: a collision of 1 mm.
+        CollisionTracker::new(3, 0).check(0.0, &straight(0.001), &[], None, &mut log);
+        assert_eq!(log.len(), 1);
+        assert_eq!((log[0].link, log[0].with.clone()), (1, Obstacle::Link(3)));
+        assert!((log[0].depth_m - 0.001).abs() < 1e-12, "{}", log[0].depth_m);
+    }
+
+    #[test]
+    fn an_overlap_with_the_leaf_is_recorded_once() {
+        let leaf = Capsule {
+            a: DVec3::new(0.0, 0.0, 0.0),
+            b: DVec3::new(0.0, 0.47, 0.0),
+            radius_m: 0.01,
+        };
+        // Link 1 5 mm into the leaf, link 2 touching it, link 3 clear of it.
+        let links = [
+            cap(0.05, 0.2, 0.3, 0.2),
+            cap(0.055, 0.4, 0.3, 0.4),
+            cap(-0.1, 0.3, -0.3, 0.3),
+        ];
+        let mut t = CollisionTracker::new(3, 0);
+        let mut log = Vec::new();
+        t.check(0.0, &links, &[], Some(&leaf), &mut log);
+        t.check(0.1, &links, &[], Some(&leaf), &mut log);
+        let leaf_hits: Vec<_> = log
+            .iter()
+            .filter(|c| c.with == Obstacle::Wall(LEAF_OBSTACLE.into()))
+            .map(|c| (c.link, c.depth_m))
+            .collect();
+        assert_eq!(leaf_hits.len(), 1, "{log:?}");
+        assert_eq!(leaf_hits[0].0, 1);
+        assert!((leaf_hits[0].1 - 0.005).abs() < 1e-12);
     }
 }

@@ -13,13 +13,27 @@
 //! The frame is an inelastic stop: at θ = 0 the door stays closed (a latch-free door that does
 //! not bounce). The opening stop at `max_opening_rad` is inelastic too.
 //!
-//! **Body contact.** The leaf cannot pass through the robot's links (capsules of
-//! `body_radius_m`, top view). When the spring would close the leaf into the body, the door
-//! comes to rest on it (θ is found by bisection at the touching angle, θ̇ = 0); when the body
-//! moves into the leaf, the leaf is pushed to the nearest angle that clears the body. This is
-//! the *intended* contact of phase 3 (Fig. 4(c)), not a collision. The forces of the door on
-//! the robot are **not** modelled (as in the paper, Sec. 6): the robot's motion never depends
-//! on the door.
+//! **Body contact.** The leaf is a solid: it cannot pass through the robot's links (capsules of
+//! `body_radius_m`, top view) and moves continuously. For each link within its reach the angles
+//! at which the leaf would overlap it form one interval `[a, b]` (the link is convex and does not
+//! hold the hinge). A link lies on one side of the leaf and stays there: on the *closing side*
+//! (`b ≤ θ`, between the leaf and the closed position) it holds the leaf at `θ ≥ b`, on the
+//! *opening side* (`a ≥ θ`) at `θ ≤ a`. The spring and the hook give the free angle θ_f; the
+//! leaf goes to θ_f clamped to what its links allow, so it comes to rest on a link the spring
+//! closes it onto (θ̇ = 0) and is pushed by a link that moves into it, in the direction the
+//! link moves. This is the *intended* contact of phase 3 (Fig. 4(c)), not a collision.
+//!
+//! **Collision through the leaf.** A push is physical only if the link could cause it within the
+//! step: the leaf turns at `v_n/s` where `v_n` is the link's speed normal to the leaf at the
+//! contact and `s` the contact's distance from the hinge, so a step's change is at most
+//! [`push_bound_rad`] (the largest displacement of the link's surface over the step, divided by
+//! the least distance of the contact from the hinge) plus the free motion of spring and hook that
+//! way. Where a link would need more (it jumped across the leaf), where links on both sides
+//! squeeze the leaf, where a link pushes the leaf past a stop, or where a link covers the hinge,
+//! no clear angle exists within the step: the leaf stays where it was (it never jumps) and
+//! [`DoorStep::leaf_blocked`] is set; the overlap is recorded as a collision (`contact.rs`). The
+//! forces of the door on the robot are **not** modelled (as in the paper, Sec. 6): the robot's
+//! motion never depends on the door.
 //!
 //! **Hook.** The hook engages when its tip comes within `capture_distance_m` of the knob. While
 //! engaged, the hook's polar angle about the hinge (plus the offset it had when it engaged)
@@ -31,7 +45,7 @@
 //! - it moves toward closing faster than the spring closes the door, so that the knob is left
 //!   more than `capture_distance_m` behind along the arc (*separated*).
 
-use super::capsule::Capsule;
+use super::capsule::{flat, point_segment_distance, Capsule};
 use super::world::DoorParams;
 use crate::math::DVec3;
 
@@ -66,13 +80,56 @@ pub struct Door {
     rate_rad_s: f64,
     grip: Option<Grip>,
     contact: bool,
+    /// The side of the leaf each link (by index in `body`) lies on; `None` while out of reach.
+    sides: Vec<Option<Side>>,
+    /// The body of the previous step (top view), for the push bound.
+    prev_body: Vec<Capsule>,
+}
+
+/// The side of the leaf a link lies on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Side {
+    /// Between the leaf and its closed position (smaller angles): the link holds the leaf open.
+    Closing,
+    /// Beyond the leaf (larger angles): the link holds the leaf closed.
+    Opening,
 }
 
 /// Clearance (m) below which the leaf counts as resting on the body.
 pub const CONTACT_CLEARANCE_M: f64 = 1e-3;
 
-/// Search step (rad) for the nearest clear angle when the body has moved into the leaf.
-const SEARCH_STEP_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
+/// Angular resolution (rad) of the leaf's contact angles: the bisection finds them far closer
+/// (≈1e-14 rad), so a push within this of the bound is still within it.
+const ANGLE_RESOLUTION_RAD: f64 = 1e-9;
+
+/// The largest angle (rad) a link can turn the leaf by within one step, moving from `before` to
+/// `after` (top-view capsules; `hinge` the leaf's hinge, `leaf_radius_m` half its thickness).
+///
+/// At a contact at distance `s` from the hinge along the leaf, the leaf turns at `v_n/s` (the
+/// leaf's surface there moves normal to the leaf at `θ̇·s`, and a sustained contact moves with
+/// the link). Every point of a rigid link's surface moves by at most
+/// `δ = max(|Δa|, |Δb|) + r·|Δû|` (its axis interpolates its ends' motion, the surface adds the
+/// turn `Δû` of its direction at radius `r`). The link's axis is within `r + r_leaf` of the
+/// contact, so `s ≥ d − r − r_leaf` with `d` its distance from the hinge, which changes by at
+/// most `δ` within the step: `Δθ ≤ δ / (max(d_before, d_after) − δ − r − r_leaf)`. Infinite when
+/// that distance is not positive (a link at the hinge).
+pub fn push_bound_rad(hinge: DVec3, leaf_radius_m: f64, before: &Capsule, after: &Capsule) -> f64 {
+    let (a0, b0, a1, b1) = (flat(before.a), flat(before.b), flat(after.a), flat(after.b));
+    let dir = |a: DVec3, b: DVec3| (b - a).try_normalize().unwrap_or(DVec3::ZERO);
+    let turn = (dir(a1, b1) - dir(a0, b0)).length();
+    let delta = a0.distance(a1).max(b0.distance(b1)) + after.radius_m * turn;
+    if delta == 0.0 {
+        return 0.0;
+    }
+    let h = flat(hinge);
+    let d = point_segment_distance(h, a0, b0).max(point_segment_distance(h, a1, b1));
+    let s = d - delta - after.radius_m - leaf_radius_m;
+    if s > 0.0 {
+        delta / s
+    } else {
+        f64::INFINITY
+    }
+}
 
 impl Door {
     pub fn new(params: DoorParams) -> Door {
@@ -82,6 +139,8 @@ impl Door {
             rate_rad_s: 0.0,
             grip: None,
             contact: false,
+            sides: Vec::new(),
+            prev_body: Vec::new(),
         }
     }
 
@@ -103,6 +162,7 @@ impl Door {
         self.angle_rad = angle_rad.clamp(0.0, self.params.max_opening_rad);
         self.rate_rad_s = 0.0;
         self.grip = None;
+        self.sides.clear();
     }
 
     /// Is the door closed (θ = 0 on the stop, to 1e-9 rad)?
@@ -161,7 +221,8 @@ impl Door {
     /// One step of `dt_s`: spring, hook, then body contact. `body` holds the top-view link
     /// capsules, `hook_tip` the hook tip in the world.
     pub fn step(&mut self, dt_s: f64, hook_tip: DVec3, body: &[Capsule]) -> DoorStep {
-        let p = &self.params;
+        let p = self.params.clone();
+        let p = &p;
         let mut out = DoorStep::default();
         let prev = self.angle_rad;
         // Spring and damper (semi-implicit Euler), inelastic stops.
@@ -204,21 +265,12 @@ impl Door {
             }
         }
         // Body contact.
-        let mut contact = false;
-        if !body.is_empty() && self.clearance(theta, body) < 0.0 {
-            contact = true;
-            if theta < prev && self.clearance(prev, body) >= 0.0 {
-                theta = self.bisect(theta, prev, body);
-            } else if let Some(t) = self.nearest_clear(theta, body) {
-                theta = t;
-            } else {
-                out.leaf_blocked = true;
-            }
+        let clamped = self.body_contact(prev, theta, body, &mut out);
+        if clamped != theta {
+            theta = clamped;
             rate = 0.0;
         }
-        if !body.is_empty() && self.clearance(theta, body) < CONTACT_CLEARANCE_M {
-            contact = true;
-        }
+        let contact = !body.is_empty() && self.clearance(theta, body) < CONTACT_CLEARANCE_M;
         self.angle_rad = theta;
         self.rate_rad_s = rate;
         self.contact = contact;
@@ -235,36 +287,132 @@ impl Door {
         out
     }
 
-    /// The boundary between a penetrating angle `bad` and a clear angle `good`, on the clear
-    /// side (48 halvings: far below a micro-radian).
-    fn bisect(&self, mut bad: f64, mut good: f64, body: &[Capsule]) -> f64 {
+    /// The free angle `theta_free` (spring and hook, from `prev`) limited by the links of
+    /// `body`: each holds the leaf on its side. Sets `out.leaf_blocked` (and keeps the leaf at
+    /// `prev`) where no clear angle exists within the step.
+    fn body_contact(
+        &mut self,
+        prev: f64,
+        theta_free: f64,
+        body: &[Capsule],
+        out: &mut DoorStep,
+    ) -> f64 {
+        if self.sides.len() != body.len() {
+            self.sides.clear();
+            self.sides.resize(body.len(), None);
+        }
+        let have_prev = self.prev_body.len() == body.len();
+        let hinge = self.params.frame.hinge;
+        let leaf_radius_m = 0.5 * self.params.thickness_m;
+        let (mut lo, mut hi) = (0.0, self.params.max_opening_rad);
+        let up = (theta_free - prev).max(0.0) + ANGLE_RESOLUTION_RAD;
+        let down = (prev - theta_free).max(0.0) + ANGLE_RESOLUTION_RAD;
+        let mut blocked = false;
+        for (i, link) in body.iter().enumerate() {
+            let Some((a, b)) = self.blocked_interval(link) else {
+                self.sides[i] = None;
+                continue;
+            };
+            if !(a.is_finite() && b.is_finite()) {
+                // The link covers the hinge: the leaf overlaps it at every angle.
+                blocked = true;
+                continue;
+            }
+            let side = self.sides[i].unwrap_or(if b <= prev {
+                Side::Closing
+            } else if a >= prev || 0.5 * (a + b) >= prev {
+                Side::Opening
+            } else {
+                Side::Closing
+            });
+            self.sides[i] = Some(side);
+            let bound = if have_prev {
+                push_bound_rad(hinge, leaf_radius_m, &self.prev_body[i], link)
+            } else {
+                0.0
+            };
+            match side {
+                Side::Closing if b - prev <= up + bound => lo = f64::max(lo, b),
+                Side::Opening if prev - a <= down + bound => hi = f64::min(hi, a),
+                _ => blocked = true,
+            }
+        }
+        let theta = if blocked || lo > hi {
+            out.leaf_blocked = true;
+            prev
+        } else {
+            theta_free.clamp(lo, hi)
+        };
+        // A link the leaf is clear of lies on the side it is on now (a link still overlapping
+        // keeps the side it came from).
+        for (i, link) in body.iter().enumerate() {
+            if let Some((a, b)) = self.blocked_interval(link).filter(|(a, _)| a.is_finite()) {
+                if b <= theta {
+                    self.sides[i] = Some(Side::Closing);
+                } else if a >= theta {
+                    self.sides[i] = Some(Side::Opening);
+                }
+            }
+        }
+        self.prev_body.clear();
+        self.prev_body.extend_from_slice(body);
+        theta
+    }
+
+    /// The angles `[a, b]` (rad, opening sense, within π of the middle of the opening range) at
+    /// which the leaf overlaps `link`, to the clear side of each end by less than a
+    /// micro-radian; `None` if the leaf cannot reach it, `(−∞, ∞)` if the link covers the
+    /// hinge.
+    ///
+    /// The leaf at θ overlaps the link when its axis meets `K`, the link's axis grown by both
+    /// radii, within the leaf's width of the hinge: when the ray from the hinge at θ meets the
+    /// convex set `K ∩ disk(hinge, width)`. Seen from the hinge (outside `K`) a convex set fills
+    /// one interval of directions narrower than π, which holds the direction `φ` of the link's
+    /// point nearest the hinge; both ends are found by bisection within `φ ± π`.
+    fn blocked_interval(&self, link: &Capsule) -> Option<(f64, f64)> {
+        let h = flat(self.params.frame.hinge);
+        let (a, b) = (flat(link.a), flat(link.b));
+        let reach = link.radius_m + 0.5 * self.params.thickness_m;
+        let d = point_segment_distance(h, a, b);
+        if d >= self.params.width_m + reach {
+            return None;
+        }
+        if d <= reach {
+            return Some((f64::NEG_INFINITY, f64::INFINITY));
+        }
+        let ab = b - a;
+        let t = if ab.length_squared() > 0.0 {
+            ((h - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let (mut phi, _) = self.polar(a + t * ab);
+        let middle = 0.5 * self.params.max_opening_rad;
+        let tau = std::f64::consts::TAU;
+        while phi > middle + std::f64::consts::PI {
+            phi -= tau;
+        }
+        while phi <= middle - std::f64::consts::PI {
+            phi += tau;
+        }
+        let pi = std::f64::consts::PI;
+        let lower = self.boundary(phi, phi - pi, link);
+        let upper = self.boundary(phi, phi + pi, link);
+        Some((lower, upper))
+    }
+
+    /// The boundary between an overlapping angle `bad` and a clear angle `good` of the leaf
+    /// against one link, on the clear side (48 halvings of at most π: ≈1e-14 rad).
+    fn boundary(&self, mut bad: f64, mut good: f64, link: &Capsule) -> f64 {
         for _ in 0..48 {
             let mid = 0.5 * (bad + good);
-            if self.clearance(mid, body) >= 0.0 {
+            if self.leaf(mid).clearance(link) >= 0.0 {
                 good = mid;
             } else {
                 bad = mid;
             }
         }
         good
-    }
-
-    /// The clear angle nearest to the penetrating angle `theta` (upward first on ties).
-    fn nearest_clear(&self, theta: f64, body: &[Capsule]) -> Option<f64> {
-        let max = self.params.max_opening_rad;
-        let steps = (max / SEARCH_STEP_RAD).ceil() as usize + 1;
-        for i in 1..=steps {
-            let delta = i as f64 * SEARCH_STEP_RAD;
-            let up = (theta + delta).min(max);
-            if self.clearance(up, body) >= 0.0 {
-                return Some(self.bisect(theta, up, body));
-            }
-            let down = (theta - delta).max(0.0);
-            if self.clearance(down, body) >= 0.0 {
-                return Some(self.bisect(theta, down, body));
-            }
-        }
-        None
     }
 }
 
@@ -341,6 +489,158 @@ mod tests {
             assert!(d.contact());
         }
         assert!(d.angle_rad() < before);
+    }
+
+    /// A disk (a link of zero length, body radius) at polar angle `phi_rad` (opening sense)
+    /// and distance `rho_m` from the hinge.
+    fn disk(d: &Door, phi_rad: f64, rho_m: f64) -> Capsule {
+        let f = &d.params().frame;
+        let p = f.hinge + rho_m * (phi_rad.cos() * f.along - phi_rad.sin() * f.inside);
+        Capsule {
+            a: p,
+            b: p,
+            radius_m: 0.045,
+        }
+    }
+
+    /// Independent geometry of the leaf at θ against a disk: (clearance in m, the side of the
+    /// leaf the disk's centre is on: +1 beyond it, −1 between it and the frame).
+    fn leaf_vs_disk(d: &Door, theta: f64, c: &Capsule) -> (f64, f64) {
+        let p = d.params();
+        let f = &p.frame;
+        let dir = theta.cos() * f.along - theta.sin() * f.inside;
+        let out = -theta.sin() * f.along - theta.cos() * f.inside;
+        let rel = c.a - f.hinge;
+        let s = rel.dot(dir).clamp(0.0, p.width_m);
+        let dist = (rel - s * dir).length();
+        (
+            dist - c.radius_m - 0.5 * p.thickness_m,
+            rel.dot(out).signum(),
+        )
+    }
+
+    /// The physical bound of one step's change of the door angle (docs/simulator.md): the
+    /// free door's largest speed (the spring's `(F_c ρ_k + k θ_max)/c` from rest, or the hook's
+    /// limit) times the step, plus what a disk moving by `delta_m` at `rho_m` from the hinge can
+    /// push: `delta/(rho − delta − r − r_leaf)`.
+    fn step_bound(d: &Door, dt_s: f64, delta_m: f64, rho_m: f64) -> f64 {
+        let p = d.params();
+        let spring = (p.closing_force_n * p.knob_distance_m
+            + p.stiffness_n_m_per_rad * p.max_opening_rad)
+            / p.damping_n_m_s_per_rad;
+        let free = spring.max(p.max_angular_speed_rad_s);
+        dt_s * free + delta_m / (rho_m - delta_m - 0.045 - 0.5 * p.thickness_m)
+    }
+
+    /// Sweeps a disk at 0.35 m from the hinge from `from_deg` to `to_deg` at `rate_rad_s`,
+    /// checking every step: the leaf clear of it, on the side it started, within the bound.
+    /// Returns the last polar angle of the disk.
+    fn sweep(d: &mut Door, from_deg: f64, to_deg: f64, rate_rad_s: f64) -> f64 {
+        let rho = 0.35;
+        let (from, to) = (from_deg.to_radians(), to_deg.to_radians());
+        let dt = 0.01;
+        let side = leaf_vs_disk(d, d.angle_rad(), &disk(d, from, rho)).1;
+        let n = (((to - from).abs() / (rate_rad_s * dt)).ceil() as usize).max(1);
+        let mut phi = from;
+        for k in 0..=n {
+            let next = from + (to - from) * k as f64 / n as f64;
+            let delta = (disk(d, next, rho).a - disk(d, phi, rho).a).length();
+            phi = next;
+            let before = d.angle_rad();
+            let s = d.step(dt, FAR, &[disk(d, phi, rho)]);
+            let (clear, now) = leaf_vs_disk(d, d.angle_rad(), &disk(d, phi, rho));
+            assert!(!s.leaf_blocked, "blocked at {:.2}°", phi.to_degrees());
+            assert!(
+                clear >= -1e-9,
+                "overlap {clear} at {:.2}°",
+                phi.to_degrees()
+            );
+            assert_eq!(
+                now,
+                side,
+                "the leaf passed the disk at {:.2}°",
+                phi.to_degrees()
+            );
+            let change = (d.angle_rad() - before).abs();
+            assert!(
+                change <= step_bound(d, dt, delta, rho),
+                "step of {change} rad at {:.2}°",
+                phi.to_degrees()
+            );
+        }
+        phi
+    }
+
+    #[test]
+    fn a_body_sweeping_in_from_the_inside_pushes_the_leaf_open_continuously() {
+        let mut d = door();
+        d.set_angle(45f64.to_radians());
+        // The spring closes the leaf onto a disk at 20°, then the disk turns open at 1 rad/s.
+        let phi = sweep(&mut d, 20.0, 20.0, 1.0);
+        let at_rest = disk(&d, phi, 0.35);
+        run(&mut d, 2.0, FAR, &[at_rest]);
+        let rest = d.angle_rad();
+        let phi = sweep(&mut d, 20.0, 60.0, 1.0);
+        // Held open by the disk: the leaf's axis passes the disk's centre at r + r_leaf.
+        let touching = phi + (0.055f64 / 0.35).asin();
+        assert!(
+            (d.angle_rad() - touching).abs() < 1e-6,
+            "{} vs {touching}",
+            d.angle_rad()
+        );
+        assert!(d.angle_rad() > rest && d.contact());
+    }
+
+    #[test]
+    fn a_body_sweeping_in_from_the_outside_pushes_the_leaf_closed_continuously() {
+        let mut d = door();
+        d.set_angle(60f64.to_radians());
+        // From 80° toward closing at 3 rad/s, faster than the spring closes the leaf
+        // (≤ 1.22 rad/s): the disk catches up with it and pushes it shut ahead of it.
+        let phi = sweep(&mut d, 80.0, 25.0, 3.0);
+        let touching = phi - (0.055f64 / 0.35).asin();
+        assert!(
+            (d.angle_rad() - touching).abs() < 1e-6,
+            "{} vs {touching}",
+            d.angle_rad()
+        );
+        assert!(d.contact());
+    }
+
+    #[test]
+    fn a_body_that_would_need_a_jump_blocks_the_leaf_instead() {
+        // The leaf is set (scenario set-up) onto a disk at rest: no motion of the body can
+        // push it clear, so clearing it would be a jump. It stays, and the step reports the
+        // leaf blocked (a collision in the simulator).
+        let mut d = door();
+        let still = disk(&d, 40f64.to_radians(), 0.35);
+        run(&mut d, 0.1, FAR, &[still]);
+        d.set_angle(38f64.to_radians());
+        for _ in 0..10 {
+            let s = d.step(0.01, FAR, &[still]);
+            assert!(s.leaf_blocked);
+            assert_eq!(d.angle_rad(), 38f64.to_radians());
+        }
+
+        // Squeezed: the leaf rests on a disk at 20°; a second disk comes from 60° toward
+        // closing. The leaf cannot pass either: blocked, never below the first disk's contact
+        // or beyond the second.
+        let mut d = door();
+        d.set_angle(45f64.to_radians());
+        let inner = disk(&d, 20f64.to_radians(), 0.35);
+        run(&mut d, 2.0, FAR, &[inner]);
+        let rest = d.angle_rad();
+        let mut blocked = false;
+        // The outer disk's contact angle reaches the leaf at 38.1°; it stops at 34°, still
+        // beyond the leaf.
+        for k in 0..=26 {
+            let outer = disk(&d, (60.0 - k as f64).to_radians(), 0.35);
+            let s = d.step(0.01, FAR, &[inner, outer]);
+            blocked |= s.leaf_blocked;
+            assert_eq!(d.angle_rad(), rest, "the leaf moved through a disk");
+            assert_eq!(leaf_vs_disk(&d, d.angle_rad(), &outer).1, 1.0);
+        }
+        assert!(blocked);
     }
 
     /// Hook tip on the knob's arc at door angle θ (the knob itself).
