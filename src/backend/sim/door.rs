@@ -23,17 +23,15 @@
 //! closes it onto (θ̇ = 0) and is pushed by a link that moves into it, in the direction the
 //! link moves. This is the *intended* contact of phase 3 (Fig. 4(c)), not a collision.
 //!
-//! **Collision through the leaf.** A push is physical only if the link could cause it within the
-//! step: the leaf turns at `v_n/s` where `v_n` is the link's speed normal to the leaf at the
-//! contact and `s` the contact's distance from the hinge, so a step's change is at most
-//! [`push_bound_rad`] (the largest displacement of the link's surface over the step, divided by
-//! the least distance of the contact from the hinge) plus the free motion of spring and hook that
-//! way. Where a link would need more (it jumped across the leaf), where links on both sides
-//! squeeze the leaf, where a link pushes the leaf past a stop, or where a link covers the hinge,
-//! no clear angle exists within the step: the leaf stays where it was (it never jumps) and
-//! [`DoorStep::leaf_blocked`] is set; the overlap is recorded as a collision (`contact.rs`). The
-//! forces of the door on the robot are **not** modelled (as in the paper, Sec. 6): the robot's
-//! motion never depends on the door.
+//! **Collision through the leaf.** A link pushes the leaf only by moving into it. Where no clear
+//! angle exists that way within the step — a link that has come out beyond the leaf on the other
+//! side (it crossed it), a link at rest that the leaf was set into, links on both sides
+//! squeezing the leaf, a link pushing it past a stop, a link covering the hinge — the leaf stays
+//! where it was (it never jumps) and [`DoorStep::leaf_blocked`] is set; the overlap is recorded
+//! as a collision (`contact.rs`). How far a step can turn the leaf is bounded by the body's
+//! motion (docs/simulator.md, "Physical bound of a step"; checked by the tests). The forces of
+//! the door on the robot are **not** modelled (as in the paper, Sec. 6): the robot's motion
+//! never depends on the door.
 //!
 //! **Hook.** The hook engages when its tip comes within `capture_distance_m` of the knob. While
 //! engaged, the hook's polar angle about the hinge (plus the offset it had when it engaged)
@@ -99,37 +97,9 @@ enum Side {
 pub const CONTACT_CLEARANCE_M: f64 = 1e-3;
 
 /// Angular resolution (rad) of the leaf's contact angles: the bisection finds them far closer
-/// (≈1e-14 rad), so a push within this of the bound is still within it.
+/// (≈1e-14 rad), so a link at rest whose contact angle is within this of the leaf's does not
+/// push it.
 const ANGLE_RESOLUTION_RAD: f64 = 1e-9;
-
-/// The largest angle (rad) a link can turn the leaf by within one step, moving from `before` to
-/// `after` (top-view capsules; `hinge` the leaf's hinge, `leaf_radius_m` half its thickness).
-///
-/// At a contact at distance `s` from the hinge along the leaf, the leaf turns at `v_n/s` (the
-/// leaf's surface there moves normal to the leaf at `θ̇·s`, and a sustained contact moves with
-/// the link). Every point of a rigid link's surface moves by at most
-/// `δ = max(|Δa|, |Δb|) + r·|Δû|` (its axis interpolates its ends' motion, the surface adds the
-/// turn `Δû` of its direction at radius `r`). The link's axis is within `r + r_leaf` of the
-/// contact, so `s ≥ d − r − r_leaf` with `d` its distance from the hinge, which changes by at
-/// most `δ` within the step: `Δθ ≤ δ / (max(d_before, d_after) − δ − r − r_leaf)`. Infinite when
-/// that distance is not positive (a link at the hinge).
-pub fn push_bound_rad(hinge: DVec3, leaf_radius_m: f64, before: &Capsule, after: &Capsule) -> f64 {
-    let (a0, b0, a1, b1) = (flat(before.a), flat(before.b), flat(after.a), flat(after.b));
-    let dir = |a: DVec3, b: DVec3| (b - a).try_normalize().unwrap_or(DVec3::ZERO);
-    let turn = (dir(a1, b1) - dir(a0, b0)).length();
-    let delta = a0.distance(a1).max(b0.distance(b1)) + after.radius_m * turn;
-    if delta == 0.0 {
-        return 0.0;
-    }
-    let h = flat(hinge);
-    let d = point_segment_distance(h, a0, b0).max(point_segment_distance(h, a1, b1));
-    let s = d - delta - after.radius_m - leaf_radius_m;
-    if s > 0.0 {
-        delta / s
-    } else {
-        f64::INFINITY
-    }
-}
 
 impl Door {
     pub fn new(params: DoorParams) -> Door {
@@ -302,8 +272,6 @@ impl Door {
             self.sides.resize(body.len(), None);
         }
         let have_prev = self.prev_body.len() == body.len();
-        let hinge = self.params.frame.hinge;
-        let leaf_radius_m = 0.5 * self.params.thickness_m;
         let (mut lo, mut hi) = (0.0, self.params.max_opening_rad);
         let up = (theta_free - prev).max(0.0) + ANGLE_RESOLUTION_RAD;
         let down = (prev - theta_free).max(0.0) + ANGLE_RESOLUTION_RAD;
@@ -326,14 +294,12 @@ impl Door {
                 Side::Closing
             });
             self.sides[i] = Some(side);
-            let bound = if have_prev {
-                push_bound_rad(hinge, leaf_radius_m, &self.prev_body[i], link)
-            } else {
-                0.0
-            };
+            // A link pushes the leaf only by moving into it; one that has come out beyond it
+            // on the other side has crossed it (clearing it would be a jump).
+            let moved = have_prev && self.prev_body[i] != *link;
             match side {
-                Side::Closing if b - prev <= up + bound => lo = f64::max(lo, b),
-                Side::Opening if prev - a <= down + bound => hi = f64::min(hi, a),
+                Side::Closing if b - prev <= up || (moved && a <= prev) => lo = f64::max(lo, b),
+                Side::Opening if prev - a <= down || (moved && b >= prev) => hi = f64::min(hi, a),
                 _ => blocked = true,
             }
         }
