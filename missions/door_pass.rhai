@@ -85,12 +85,14 @@ m.phase(#{
     ],
 });
 
-// Phase 3: lower the head (the door comes to rest on the body), then push through by shape
-// fitting of the body's own shape, extended beyond the tail by an undulating curve.
+// Phase 3: lower the head (the door comes to rest on the body) while the body already backs
+// along its own shape, tail first, so that the lowered head part, which reaches further forward,
+// stays off the leaf's outside face; then push through by shape fitting of the body's own
+// shape, extended beyond the tail by an undulating curve.
 m.phase(#{
     name: "release",
     controller: "shape_fit",
-    targets: #{ curve: #{ own_shape: #{} }, speed_m_s: 0.0 },
+    targets: #{ curve: #{ own_shape: #{} }, speed_m_s: -0.12 },
     transitions: [#{ timeout_s: 2.0, next: "push" }],
 });
 m.phase(#{

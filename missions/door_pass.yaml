@@ -81,12 +81,15 @@ phases:
         reason: "lost the knob before the tail reached the doorway"
       - { when: 'state.hook != "engaged"', next: release }
       - { timeout_s: 23.0, next: release }
-  # Phase 3: lower the head (the hook lets go, the door swings onto the body)…
+  # Phase 3: lower the head (the hook lets go, the door swings onto the tail arm in the
+  # doorway) while the body already backs along its own shape, tail first: lowered, the head
+  # part reaches further forward than raised, and backing away keeps it off the leaf's outside
+  # face (standing still, it would squeeze the leaf against the tail arm)…
   - name: release
     controller: shape_fit
     targets:
       curve: { own_shape: {} }
-      speed_m_s: 0.0
+      speed_m_s: -0.12
     transitions:
       - { timeout_s: 2.0, next: push }
   # …and push through: the body's own shape propagated backwards, tail first (Sec. 3).

@@ -66,11 +66,13 @@ phases:
     transitions:
       - { button: next, next: release }
       - { button: stop, next: abort, reason: "operator stop" }
+  # Lower the head while backing along the body's own shape (as in door_pass.yaml: the lowered
+  # head part must not come forward onto the leaf's outside face).
   - name: release
     controller: shape_fit
     targets:
       curve: { own_shape: {} }
-      speed_m_s: 0.0
+      speed_m_s: -0.12
     transitions:
       - { button: next, next: push }
       - { button: stop, next: abort, reason: "operator stop" }
