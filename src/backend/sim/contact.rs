@@ -206,16 +206,24 @@ mod tests {
     #[test]
     fn touching_links_are_not_a_collision_a_millimetre_of_overlap_is() {
         // Three collinear links of twice the body radius (0.09 m, r = 0.045 m, as in
-        // `snake10_h3`): links 1 and 3 touch end to end, with a clearance of ±1e-17 m from
-        // rounding at these coordinates.
-        let (x0, l) = (0.37, 0.09);
-        let straight = |shift: f64| {
+        // `snake10_h3`): links 1 and 3 touch end to end. Placed where rounding makes their
+        // clearance negative (about −1e-17 m), as on the straight robot.
+        let l = 0.09;
+        let straight_at = |x0: f64, shift: f64| {
             vec![
                 cap(x0, 0.1, x0 + l, 0.1),
                 cap(x0 + l, 0.1, x0 + 2.0 * l, 0.1),
                 cap(x0 + 2.0 * l - shift, 0.1, x0 + 3.0 * l - shift, 0.1),
             ]
         };
+        let x0 = (0..1000)
+            .map(|i| i as f64 * 0.01)
+            .find(|&x0| {
+                let c = straight_at(x0, 0.0);
+                c[0].clearance(&c[2]) < 0.0
+            })
+            .expect("a placement where rounding gives a negative clearance");
+        let straight = |shift: f64| straight_at(x0, shift);
         let mut log = Vec::new();
         CollisionTracker::new(3, 0).check(0.0, &straight(0.0), &[], None, &mut log);
         assert!(log.is_empty(), "{log:?}");
