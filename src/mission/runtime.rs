@@ -860,6 +860,9 @@ pub fn run(
             &mut events,
             phase.controller.name(),
         )?;
+        if let Some(reason) = writer.as_mut().and_then(TelemetryWriter::take_unreadable) {
+            outcome.get_or_insert(("aborted".into(), format!("telemetry: {reason}")));
+        }
         last = step_out.or(last);
         if a.model_phase.is_none() {
             last = None;

@@ -18,7 +18,7 @@ start:
   # the gap that opens between the leaf and the latch jamb.
   frame: door
   base_xy_m: [0.42, -0.66]
-  base_yaw: { deg: 90 }
+  base_yaw: { deg: 82 }
   joints: [0, -0.3, 0, -0.3, 0, 0.75, 0, 0, 0, 0, 0, 0, 0, 0,
            { deg: 60 }, 0, { deg: 60 }, 0, { deg: 60 }, 0,
            0, 0, 0, 0, 0, 0, 0, 0, 0]
