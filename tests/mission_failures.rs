@@ -335,3 +335,44 @@ fn a_backend_fault_is_written_as_an_event_of_its_tick() {
         let _ = std::fs::remove_dir_all(&out);
     }
 }
+
+/// Whatever a test mission asks (it may fail or abort), no servo goal of its run steps beyond
+/// the per-cycle bound: every mission of `tests/missions/` that loads, run for at most 20 s.
+#[test]
+fn no_test_mission_makes_a_servo_jump() {
+    let mut ran = 0;
+    for entry in std::fs::read_dir(missions()).expect("tests/missions") {
+        let path = entry.expect("entry").path();
+        let ext = path.extension().and_then(|e| e.to_str());
+        if !matches!(ext, Some("yaml" | "rhai")) {
+            continue;
+        }
+        let Ok(mission) = serpens::mission::Mission::load(&path) else {
+            continue; // a file that is there to be refused by `check`
+        };
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let out = out_dir(&format!("steps-{name}"));
+        let opts = SimRun {
+            out_dir: Some(out.clone()),
+            time_limit_s: Some(20.0),
+            ..Default::default()
+        };
+        if run_in_sim(&path, &opts, &mut |_| {}).is_err() {
+            continue; // needs what this test does not give (an operator file, natives)
+        }
+        let t = Telemetry::read(&out.join("telemetry.jsonl")).expect("telemetry reads");
+        let _ = std::fs::remove_dir_all(&out);
+        if t.ticks
+            .iter()
+            .filter(|k| !k.servo_goals_rad.is_empty())
+            .count()
+            < 2
+        {
+            continue; // ended before its second command
+        }
+        let robot = serpens::robot::Robot::load(&mission.robot_path).expect("robot");
+        common::assert_servo_steps_bounded(&t, &robot);
+        ran += 1;
+    }
+    assert!(ran >= 8, "only {ran} test missions ran");
+}

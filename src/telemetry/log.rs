@@ -81,11 +81,17 @@ impl TelemetryWriter {
             };
             let reason = format!("the tick at {} s holds a non-finite number ({e})", t.t);
             let mut events = t.events.clone();
-            events.push(format!("fault: telemetry: {reason}; its values are left out"));
+            events.push(format!(
+                "fault: telemetry: {reason}; its values are left out"
+            ));
             let reduced = TickRecord {
                 t: if t.t.is_finite() { t.t } else { 0.0 },
                 phase: t.phase.clone(),
-                phase_t: if t.phase_t.is_finite() { t.phase_t } else { 0.0 },
+                phase_t: if t.phase_t.is_finite() {
+                    t.phase_t
+                } else {
+                    0.0
+                },
                 controller: t.controller.clone(),
                 mode: t.mode.clone(),
                 hook: t.hook.clone(),
@@ -225,7 +231,11 @@ mod tests {
         assert_eq!((kept.t, kept.phase.as_str()), (0.2, "p"));
         assert!(kept.u.is_empty());
         assert_eq!(kept.events[0], "enter phase p");
-        assert!(kept.events[1].starts_with("fault: telemetry: "), "{:?}", kept.events);
+        assert!(
+            kept.events[1].starts_with("fault: telemetry: "),
+            "{:?}",
+            kept.events
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
 
