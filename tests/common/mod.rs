@@ -66,31 +66,36 @@ pub fn assert_servo_steps_bounded(
     );
 }
 
-/// Asserts that neither the servo goals nor the controller's own goals of a run stepped beyond
-/// the per-cycle bound of the robot file `robot` (a path below the repository root).
+/// Asserts that no servo goal of a run stepped beyond the per-cycle bound of the robot file
+/// `robot` (a path below the repository root), and that no phase's entry made the controller's
+/// own goals jump (the blend-in). A phase's own targets may still move faster than the joints
+/// can follow (a shape-fitting curve passing a sharp bend); the step bound cuts those.
 pub fn assert_no_joint_jumps(t: &serpens::telemetry::Telemetry, robot: &str) {
     let robot = serpens::robot::Robot::load(&root().join(robot)).expect("robot");
     assert_servo_steps_bounded(t, &robot);
-    let r = commanded_step_ratio(t, &robot);
+    let r = entry_step_ratio(t, &robot);
     assert!(
         r <= 1.0 + 1e-9,
-        "a joint goal stepped {r:.3}× its per-cycle bound"
+        "a phase entry stepped a joint goal {r:.3}× its per-cycle bound"
     );
 }
 
 /// The largest change of a controller goal (`joints_commanded`, before the lift mapping and the
-/// step bound) between consecutive ticks, over the same bound.
-pub fn commanded_step_ratio(
-    t: &serpens::telemetry::Telemetry,
-    robot: &serpens::robot::Robot,
-) -> f64 {
+/// step bound) into the first two ticks of each phase, over the same bound.
+pub fn entry_step_ratio(t: &serpens::telemetry::Telemetry, robot: &serpens::robot::Robot) -> f64 {
     let t_s = t.header.t_s;
+    let ticks = &t.ticks;
     let mut worst = 0.0_f64;
-    for w in t.ticks.windows(2) {
-        for (k, (a, b)) in w[1]
+    for i in 1..ticks.len() {
+        let entry = ticks[i].phase != ticks[i - 1].phase
+            || (i >= 2 && ticks[i - 1].phase != ticks[i - 2].phase);
+        if !entry {
+            continue;
+        }
+        for (k, (a, b)) in ticks[i]
             .joints_commanded
             .iter()
-            .zip(&w[0].joints_commanded)
+            .zip(&ticks[i - 1].joints_commanded)
             .enumerate()
         {
             let bound = robot.joint_speed_limit_rad_s(k + 1) * t_s;
