@@ -30,8 +30,11 @@ fn hold(sim: &mut SimBackend, n: usize, seconds: f64) {
 
 #[test]
 fn a_straight_robot_at_rest_whose_links_are_twice_its_radius_does_not_collide_with_itself() {
-    // snake10_h3: links of 0.09 m, body radius 0.045 m: links k and k+2 touch end to end.
-    let r = robot("snake10_h3.yaml");
+    // snake10_h3's links of 0.09 m with a body radius of 0.045 m: links k and k+2 touch end to
+    // end. A robot file with that radius is refused (a straight body would touch itself), so the
+    // plant's contact tolerance is tested at it by setting the radius directly.
+    let mut r = robot("snake10_h3.yaml");
+    r.body_radius_m = 0.5 * r.link_length_m;
     assert_eq!(r.link_length_m, 2.0 * r.body_radius_m);
     let mut sim = SimBackend::new(&r, None, None, SimParams::default()).expect("sim");
     hold(&mut sim, r.n, 2.0);
