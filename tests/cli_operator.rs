@@ -142,6 +142,9 @@ mod terminal {
     /// standard input and output.
     struct Terminal {
         master: TTYPort,
+        /// Held open for the terminal's life: once the last slave descriptor closes (the child
+        /// exits), Linux discards what the master has not read yet and reads fail.
+        _slave: TTYPort,
         slave_path: String,
         output: Arc<Mutex<Vec<u8>>>,
         stop: Arc<AtomicBool>,
@@ -153,7 +156,6 @@ mod terminal {
         fn open(kitty: bool) -> Terminal {
             let (master, slave) = TTYPort::pair().expect("a pseudo-terminal");
             let slave_path = slave.name().expect("the slave's path");
-            drop(slave);
             // `pair` leaves it raw; a fresh terminal is cooked.
             let s = Command::new("stty")
                 .args(["-F", &slave_path, "sane"])
@@ -190,6 +192,7 @@ mod terminal {
             };
             Terminal {
                 master,
+                _slave: slave,
                 slave_path,
                 output,
                 stop,
