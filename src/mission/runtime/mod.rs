@@ -1,0 +1,274 @@
+//! The runtime: ticks a validated [`Mission`] on a [`Backend`] at the control cycle `t_s`.
+//!
+//! Each control cycle, in this order (one way, as the project's design fixes it):
+//! 1. read the backend (measured joints, hook state, faults);
+//! 2. update the estimate: the head pose through the model of the mode in force (Sec. 6);
+//! 3. run the phase's `on_tick` hook and evaluate its transitions in order (phase change:
+//!    `on_exit`, then `on_enter` of the next phase);
+//! 4. sample the targets (for mode selection also the targets over the coming `t_σ`);
+//! 5. controller step: mode selection every `t_σ`, joint input (Eq. 12–14, 22), or shape
+//!    fitting, joint interpolation, hold;
+//! 6. command the backend (position goals, integrated from the input: `goal += u·t_s`, clamped
+//!    to the joint limits; the wheel mode) and let `t_s` pass;
+//! 7. write the telemetry line (flushed, so a crash loses nothing already written).
+//!
+//! An abort (a transition to `abort`, a script error, a backend fault, the time limit, the
+//! operator's source asking for it) runs the
+//! phase's `on_abort` hook, stops the backend safely (it holds its posture) and writes the
+//! summary. Time is the simulator's in simulation (no sleeping) and a monotonic clock in real
+//! time, where a cycle that overruns `t_s` is logged as missed.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use thiserror::Error;
+
+use crate::backend::{Backend, BackendError};
+use crate::control::shape::{Curve as ShapeCurve, Profile};
+use crate::control::EstimateSource;
+use crate::kinematics::Chain;
+use crate::mission::script::NativeFunctions;
+use crate::mission::spec::{Curve, FramePose, Mission};
+use crate::mission::OperatorSource;
+use crate::robot::Robot;
+use crate::telemetry::record::{RobotInfo, Summary, WorldInfo};
+use crate::telemetry::TelemetryError;
+
+mod abort;
+mod outcome;
+mod phase;
+mod record;
+mod runner;
+mod stats;
+
+use runner::Runner;
+
+/// Where the robot starts: the pose of its first base link and its joint angles.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StartPosture {
+    pub base_x_m: f64,
+    pub base_y_m: f64,
+    pub base_yaw_rad: f64,
+    /// All `2n−1` joint angles (rad).
+    pub joints_rad: Vec<f64>,
+}
+
+/// Everything a run needs besides the mission and the backend.
+#[derive(Debug)]
+pub struct RunSetup {
+    /// World poses of the frames the world file names (e.g. `door`); empty on hardware.
+    pub world_frames: BTreeMap<String, FramePose>,
+    /// The world for telemetry and the report.
+    pub world_info: WorldInfo,
+    /// The initial posture, the origin of the estimate.
+    pub start: StartPosture,
+    /// Operator input, sampled once per cycle: a scripted operator (`OperatorScript`, tests) or
+    /// a live one (`SharedOperator`); none: no input.
+    pub operator: Option<Box<dyn OperatorSource>>,
+    /// Where to write telemetry (JSON lines); none: no file.
+    pub telemetry_path: Option<PathBuf>,
+    /// Pace ticks by a monotonic clock (hardware, or `--realtime` in simulation).
+    pub realtime: bool,
+    /// The run is stopped (outcome `failed`) after this much mission time (s).
+    pub time_limit_s: f64,
+    /// Which joint motion drives the head estimate.
+    pub estimate_source: EstimateSource,
+    /// Native Rust functions the mission's scripts may call (empty: none).
+    pub functions: NativeFunctions,
+}
+
+/// A run that could not go on.
+#[derive(Debug, Error)]
+pub enum RuntimeError {
+    #[error("mission {mission}: {message}")]
+    Setup { mission: String, message: String },
+    #[error(transparent)]
+    Telemetry(#[from] TelemetryError),
+}
+
+/// Progress the runtime reports as it goes (phase changes, the end).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Progress {
+    PhaseEntered { name: String, t_s: f64 },
+    Event { t_s: f64, message: String },
+}
+
+/// Converts a mission curve to the controller's backbone curve (Eq. 9), with the body's own
+/// shape taken from the joints at phase entry (head at `s = 0`).
+pub fn shape_curve(curve: &Curve, entry_joints: &[f64], link_length_m: f64) -> ShapeCurve {
+    match curve {
+        Curve::Serpenoid {
+            amplitude_per_m,
+            spatial_frequency_rad_m,
+            phase_rad,
+            bias_per_m,
+            pitch,
+        } => {
+            // κ(s) = a·sin(ωs + β) + κ₀ = −αω·sin(ωs + β) + κ₀ with α = −a/ω.
+            let w = *spatial_frequency_rad_m;
+            let alpha = if w.abs() > 0.0 {
+                -amplitude_per_m / w
+            } else {
+                0.0
+            };
+            let p = Profile::Serpenoid {
+                amplitude_rad: alpha,
+                spatial_frequency_rad_m: w,
+                phase_rad: *phase_rad,
+                bias_per_m: *bias_per_m,
+            };
+            if *pitch {
+                ShapeCurve {
+                    yaw: Profile::Zero,
+                    pitch: p,
+                    beyond: None,
+                }
+            } else {
+                ShapeCurve::planar(p)
+            }
+        }
+        Curve::Segments {
+            start_s_m,
+            segments,
+        } => {
+            // The first segment continues before its start and the last beyond its end
+            // (docs/missions.md): pad both ends with a long segment of the same curvature.
+            const PAD_M: f64 = 1.0e3;
+            let padded = |pick: fn(&crate::mission::spec::CurveSegment) -> f64| {
+                let mut v = Vec::with_capacity(segments.len() + 2);
+                if let Some(first) = segments.first() {
+                    v.push((PAD_M, pick(first)));
+                }
+                v.extend(segments.iter().map(|g| (g.length_m, pick(g))));
+                if let Some(last) = segments.last() {
+                    v.push((PAD_M, pick(last)));
+                }
+                v
+            };
+            let start = if segments.is_empty() {
+                *start_s_m
+            } else {
+                start_s_m - PAD_M
+            };
+            ShapeCurve {
+                yaw: Profile::Segments {
+                    start_m: start,
+                    segments: padded(|g| g.kappa_yaw_per_m),
+                },
+                pitch: Profile::Segments {
+                    start_m: start,
+                    segments: padded(|g| g.kappa_pitch_per_m),
+                },
+                beyond: None,
+            }
+        }
+        Curve::OwnShape { extend } => {
+            let beyond = extend
+                .as_deref()
+                .map(|c| shape_curve(c, entry_joints, link_length_m))
+                .unwrap_or_else(|| ShapeCurve::planar(Profile::Zero));
+            // The body's own *planar* shape (its yaw joints): the pitch joints are those of a
+            // body lying on the floor, so entering shape fitting lowers a raised head (and lets
+            // go of what its hook held) instead of carrying the raised head's bend backwards.
+            let planar: Vec<f64> = entry_joints
+                .iter()
+                .enumerate()
+                .map(|(k0, p)| if k0 % 2 == 0 { *p } else { 0.0 })
+                .collect();
+            ShapeCurve::own_shape(&planar, link_length_m, 0.0, beyond)
+        }
+    }
+}
+
+pub(crate) fn robot_info(robot: &Robot, mission: &Mission) -> RobotInfo {
+    let joints = robot.joint_count();
+    RobotInfo {
+        name: robot.name.clone(),
+        n: robot.n,
+        n_h: robot.n_h,
+        link_length_m: robot.link_length_m,
+        wheel_radius_m: robot.wheel_radius_m,
+        body_radius_m: robot.body_radius_m,
+        joint_limits_rad: (1..=joints).map(|k| robot.joint_limit_rad(k)).collect(),
+        joint_thresholds_rad: (1..=joints)
+            .map(|k| crate::control::evaluation::threshold(k, &mission.params))
+            .collect(),
+    }
+}
+
+/// Points of the body: head tip, every joint, tail tip.
+pub fn body_points(chain: &Chain) -> Vec<[f64; 3]> {
+    let g = chain.geometry();
+    let mut pts = vec![chain.head_tip().to_array()];
+    pts.extend((1..=g.joint_count()).map(|k| chain.joint_position(k).to_array()));
+    pts.push(chain.tail_tip().to_array());
+    pts
+}
+
+/// Runs a mission to its end and returns the summary. Telemetry written so far stays readable
+/// whatever happens.
+///
+/// ```
+/// use serpens::backend::sim::{SimBackend, SimParams};
+/// use serpens::mission::runtime::{run, RunSetup, StartPosture};
+/// use serpens::mission::Mission;
+/// use serpens::robot::Robot;
+///
+/// // A one-phase mission: hold the posture for 0.3 s.
+/// let dir = std::env::temp_dir().join(format!("serpens-doc-run-{}", std::process::id()));
+/// std::fs::create_dir_all(&dir)?;
+/// let path = dir.join("hold.yaml");
+/// std::fs::write(&path, format!(
+///     "name: hold\nrobot: {}/missions/robots/paper_snake15.yaml\nphases:\n  \
+///      - {{ name: wait, controller: hold, transitions: [{{ timeout_s: 0.3, next: done }}] }}\n",
+///     env!("CARGO_MANIFEST_DIR")))?;
+/// let mission = Mission::load(&path)?;
+/// let robot = Robot::load(&mission.robot_path)?;
+/// let mut backend = SimBackend::new(&robot, None, None, SimParams::default())?;
+/// let setup = RunSetup {
+///     world_frames: Default::default(),
+///     world_info: Default::default(),
+///     start: StartPosture {
+///         base_x_m: 0.0,
+///         base_y_m: 0.0,
+///         base_yaw_rad: 0.0,
+///         joints_rad: vec![0.0; robot.joint_count()],
+///     },
+///     operator: None,
+///     telemetry_path: None,
+///     realtime: false,
+///     time_limit_s: 10.0,
+///     estimate_source: Default::default(),
+///     functions: Default::default(),
+/// };
+/// let summary = run(&mission, &robot, &mut backend, setup, &mut |_| {})?;
+/// assert_eq!(summary.outcome, "passed");
+/// assert!((summary.duration_s - 0.3).abs() < 1e-9);
+/// # std::fs::remove_dir_all(&dir).ok();
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn run(
+    mission: &Mission,
+    robot: &Robot,
+    backend: &mut dyn Backend,
+    setup: RunSetup,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<Summary, RuntimeError> {
+    let mut runner = Runner::new(mission, robot, backend, setup, progress)?;
+    while !runner.ended() {
+        runner.cycle()?;
+    }
+    runner.finish()
+}
+
+/// How long the default `on_abort` takes to lower a raised head (s).
+pub const LOWER_HEAD_S: f64 = 2.0;
+
+impl From<BackendError> for RuntimeError {
+    fn from(e: BackendError) -> Self {
+        RuntimeError::Setup {
+            mission: String::new(),
+            message: e.to_string(),
+        }
+    }
+}

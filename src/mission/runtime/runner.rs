@@ -1,0 +1,776 @@
+//! The [`Runner`]: the state of a run between control cycles, and each cycle as its steps in
+//! the order the data flows: read the backend → estimate → transitions → targets → controller
+//! → command → record.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::time::{Duration, Instant};
+
+use crate::backend::{Backend, BackendError, Command, SimTruth};
+use crate::control::estimator::Estimator;
+use crate::control::joint_input::{ModelState, StepOutput, Target};
+use crate::control::{ControlParams, Controller, EstimateSource};
+use crate::kinematics::{head_pose_for_base, Geometry, Mode, ModelPhase};
+use crate::mission::spec::{ControllerSpec, FramePose, Mission, Outcome, TrajectoryKind};
+use crate::mission::trajectory::TargetSample;
+use crate::mission::{ScriptHost, ScriptLimits, Slot, StateView};
+use crate::robot::Robot;
+use crate::telemetry::record::{
+    Header, PhaseSummary, ScoreRecord, SelectionRecord, Summary, TargetRecord,
+};
+
+use super::abort::{lower_head, Lowering};
+use super::outcome::{outcome_str, EndReason};
+use super::phase::ActivePhase;
+use super::record::{TickInputs, TickRecorder};
+use super::stats::Stats;
+use super::{robot_info, Progress, RunSetup, RuntimeError};
+
+/// What the backend measured this cycle.
+pub(super) struct Sensed {
+    /// All joints (rad), the lift mapping's first-link tilt taken out.
+    pub psi: Vec<f64>,
+    /// The model part of `psi`.
+    pub psi_model: Vec<f64>,
+    /// The estimated tail pose `[x, y, Y]` (m, rad).
+    pub tail_est: [f64; 3],
+    pub truth: Option<SimTruth>,
+}
+
+/// What the controller step decided this cycle.
+struct Control {
+    mode: Mode,
+    step: Option<StepOutput>,
+    selection: Option<SelectionRecord>,
+    target: TargetRecord,
+}
+
+/// A run between its control cycles.
+pub(super) struct Runner<'a> {
+    pub(super) mission: &'a Mission,
+    pub(super) robot: &'a Robot,
+    pub(super) backend: &'a mut dyn Backend,
+    pub(super) setup: RunSetup,
+    pub(super) progress: &'a mut dyn FnMut(&Progress),
+    pub(super) g: Geometry,
+    pub(super) params: ControlParams,
+    pub(super) frames: BTreeMap<String, FramePose>,
+    /// The frames as the scripts see them: `[x, y, z, yaw]` (m, rad).
+    frame_poses: BTreeMap<String, [f64; 4]>,
+    pub(super) host: ScriptHost,
+    recorder: TickRecorder,
+    pub(super) estimator: Estimator,
+    pub(super) controller: Controller,
+    all_grounded: Mode,
+    /// The joint limits (rad).
+    limits: Vec<f64>,
+    /// The position goals (rad).
+    pub(super) goals: Vec<f64>,
+    /// The joints read last (rad), for a tick record when a read fails.
+    last_psi: Vec<f64>,
+    stats: Stats,
+    pub(super) phases_done: Vec<PhaseSummary>,
+    /// The last step of the joint input, while a model phase is in force.
+    last: Option<StepOutput>,
+    last_mode: Mode,
+    /// The first-link tilt the lift mapping added for the last command (rad).
+    last_tilt_rad: f64,
+    held_before: BTreeSet<String>,
+    prev_psi_model: Option<Vec<f64>>,
+    /// Mission time (s).
+    pub(super) t: f64,
+    clock: Instant,
+    pub(super) events: Vec<String>,
+    pub(super) end: Option<EndReason>,
+    pub(super) active: Option<ActivePhase>,
+    pub(super) pending_phase: Option<usize>,
+    tick_index: u64,
+}
+
+impl<'a> Runner<'a> {
+    /// Checks the setup, creates the telemetry file and enables the backend.
+    pub(super) fn new(
+        mission: &'a Mission,
+        robot: &'a Robot,
+        backend: &'a mut dyn Backend,
+        setup: RunSetup,
+        progress: &'a mut dyn FnMut(&Progress),
+    ) -> Result<Self, RuntimeError> {
+        let setup_err = |message: String| RuntimeError::Setup {
+            mission: mission.name.clone(),
+            message,
+        };
+        let g = Geometry::of(robot);
+        let params = mission.params.clone();
+        params.validate().map_err(|e| setup_err(e.to_string()))?;
+        let frames = mission
+            .resolve_frames(&setup.world_frames)
+            .map_err(|f| setup_err(format!("the world has no frame `{f}`")))?;
+        if setup.start.joints_rad.len() != g.joint_count() {
+            return Err(setup_err(format!(
+                "the start posture has {} joints, the robot {}",
+                setup.start.joints_rad.len(),
+                g.joint_count()
+            )));
+        }
+        let frame_poses = frames
+            .iter()
+            .map(|(k, f)| (k.clone(), [f.x_m, f.y_m, f.z_m, f.yaw_rad]))
+            .collect();
+        let host = ScriptHost::with_functions(mission, ScriptLimits::default(), &setup.functions)
+            .map_err(|errs| {
+            let messages: Vec<String> = errs.iter().map(|e| e.message()).collect();
+            setup_err(messages.join("; "))
+        })?;
+        let header = Header {
+            schema_version: crate::telemetry::record::SCHEMA_VERSION,
+            mission: mission.name.clone(),
+            backend: backend.name().to_string(),
+            robot: robot_info(robot, mission),
+            world: setup.world_info.clone(),
+            t_s: params.t_s,
+            w_v: params.w_v,
+            phases: mission.phases.iter().map(|p| p.name.clone()).collect(),
+        };
+        let recorder = TickRecorder::create(setup.telemetry_path.as_deref(), &header)?;
+        backend
+            .enable()
+            .map_err(|e| setup_err(format!("backend {}: {e}", backend.name())))?;
+
+        let start = &setup.start;
+        let head0 = head_pose_for_base(
+            &g,
+            start.base_x_m,
+            start.base_y_m,
+            start.base_yaw_rad,
+            &start.joints_rad,
+        );
+        let estimator = Estimator::new(&g, head0, setup.estimate_source);
+        let controller = Controller::new(&g, params.clone());
+        let all_grounded = Mode::all_grounded(g.n);
+        let limits = (1..=g.joint_count())
+            .map(|k| robot.joint_limit_rad(k))
+            .collect();
+        Ok(Runner {
+            mission,
+            robot,
+            goals: start.joints_rad.clone(),
+            last_psi: start.joints_rad.clone(),
+            backend,
+            progress,
+            g,
+            params,
+            frames,
+            frame_poses,
+            host,
+            recorder,
+            estimator,
+            controller,
+            last_mode: all_grounded.clone(),
+            all_grounded,
+            limits,
+            stats: Stats::new(),
+            phases_done: Vec::new(),
+            last: None,
+            last_tilt_rad: 0.0,
+            held_before: BTreeSet::new(),
+            prev_psi_model: None,
+            t: 0.0,
+            clock: Instant::now(),
+            events: Vec::new(),
+            end: None,
+            active: None,
+            pending_phase: Some(0),
+            tick_index: 0,
+            setup,
+        })
+    }
+
+    /// Whether the run has ended.
+    pub(super) fn ended(&self) -> bool {
+        self.end.is_some()
+    }
+
+    /// One control cycle. A step that ends the run sets [`Runner::end`] and cuts the cycle
+    /// short where the run cannot go on.
+    pub(super) fn cycle(&mut self) -> Result<(), RuntimeError> {
+        let Some(psi) = self.read_backend()? else {
+            return Ok(());
+        };
+        let sensed = self.estimate(psi);
+        let mut state = self.state_view(&sensed);
+        self.transitions(&sensed, &mut state);
+        for m in self.host.take_log() {
+            self.events.push(format!("log: {m}"));
+        }
+        if self.t >= self.setup.time_limit_s && self.end.is_none() {
+            self.end = Some(EndReason::TimeLimit {
+                limit_s: self.setup.time_limit_s,
+            });
+        }
+        if self.end.is_some() || self.active.is_none() {
+            self.record_idle(&state, &sensed.psi, sensed.truth.as_ref())?;
+            self.end.get_or_insert(EndReason::Stopped);
+            return Ok(());
+        }
+        let Some(sample) = self.targets(&state) else {
+            return Ok(());
+        };
+        let Some(control) = self.control(&sensed, &state, &sample) else {
+            return Ok(());
+        };
+        self.command(&control.mode);
+        self.stats.observe(
+            &sensed.psi,
+            &self.limits,
+            sensed.truth.as_ref(),
+            &self.estimator,
+        );
+        self.record(&state, &sensed, &control)?;
+        self.next_cycle(control.step);
+        Ok(())
+    }
+
+    /// Step 1: reads the backend: the measured joints with the lift tilt taken out, and its faults.
+    fn read_backend(&mut self) -> Result<Option<Vec<f64>>, RuntimeError> {
+        let reading = match self.backend.read_joints() {
+            Ok(r) => r,
+            Err(e) => {
+                self.read_failed(e)?;
+                return Ok(None);
+            }
+        };
+        let faults = self.backend.take_faults();
+        if let Some(f) = faults.first() {
+            self.end = Some(EndReason::Fault {
+                message: f.to_string(),
+            });
+            self.events
+                .extend(faults.iter().map(|f| format!("fault: {f}")));
+        }
+        // The backend realises the mode by the lift mapping, which adds the first-link tilt to
+        // joint 2n_h+2 (backend::lift); the controller's joint is the angle without it, so the
+        // model sees the head part where it is while the tilted base lifts wheel n_h+2.
+        let mut psi = reading.positions_rad;
+        if let Some(p) = psi.get_mut(2 * self.g.n_h + 1) {
+            *p -= self.last_tilt_rad;
+        }
+        if psi.len() != self.g.joint_count() {
+            self.end = Some(EndReason::BackendJoints {
+                got: psi.len(),
+                expected: self.g.joint_count(),
+            });
+            return Ok(None);
+        }
+        self.last_psi.clone_from(&psi);
+        Ok(Some(psi))
+    }
+
+    /// A failed read: the fault is an event of this tick, written before the abort path runs.
+    fn read_failed(&mut self, e: BackendError) -> Result<(), RuntimeError> {
+        self.events.push(format!("fault: {e}"));
+        let t = self.t;
+        let active = self.active.as_ref();
+        let state = StateView {
+            t_s: t,
+            phase_t_s: active.map_or(0.0, |a| t - a.entered_s),
+            phase: active
+                .map(|a| self.mission.phases[a.index].name.clone())
+                .unwrap_or_default(),
+            joints_rad: self.last_psi.clone(),
+            mode: self.last_mode.to_string(),
+            params: self.params.clone(),
+            ..Default::default()
+        };
+        let truth = self.backend.sim_truth();
+        self.recorder.record(
+            TickInputs {
+                state: &state,
+                estimator: &self.estimator,
+                geometry: &self.g,
+                goals_rad: &self.goals,
+                measured_rad: &self.last_psi,
+                mode: &self.last_mode,
+                step: None,
+                selection: None,
+                target: &TargetRecord::default(),
+                truth: truth.as_ref(),
+                sent_rad: self.backend.sent_goals_rad(),
+                controller: "",
+            },
+            &mut self.events,
+        )?;
+        self.end = Some(EndReason::Backend {
+            message: e.to_string(),
+        });
+        Ok(())
+    }
+
+    /// Step 2: updates the estimate (the commanded input was integrated when it was commanded;
+    /// measured joint motion and the non-model phases integrate here).
+    fn estimate(&mut self, psi: Vec<f64>) -> Sensed {
+        let psi_model = self.g.model_part(&psi);
+        if let Some(prev) = &self.prev_psi_model {
+            let model_phase = self.active.as_ref().and_then(|a| a.model_phase);
+            match (model_phase, self.setup.estimate_source) {
+                (Some(mp), EstimateSource::Measured) => {
+                    self.estimator
+                        .advance_with_joints(prev, &psi_model, &self.last_mode, mp)
+                }
+                (None, _) => self.estimator.advance_with_joints(
+                    prev,
+                    &psi_model,
+                    &self.all_grounded,
+                    ModelPhase::HeadPose,
+                ),
+                _ => {}
+            }
+        }
+        if let Some(e) = self.estimator.take_fault() {
+            self.events.push(format!("fault: estimator: {e}"));
+            self.end.get_or_insert(EndReason::Estimator {
+                message: e.to_string(),
+            });
+        }
+        self.prev_psi_model = Some(psi_model.clone());
+        let tail_est = self.estimator.tail_pose(&psi_model);
+        Sensed {
+            psi,
+            psi_model,
+            tail_est,
+            truth: self.backend.sim_truth(),
+        }
+    }
+
+    /// The state the scripts see this cycle, with the operator's input sampled. Buttons act on
+    /// their press: the state lists a button in the cycle it goes down, so a held button
+    /// switches one phase, not every phase whose transition names it.
+    fn state_view(&mut self, sensed: &Sensed) -> StateView {
+        let t = self.t;
+        let held = self
+            .setup
+            .operator
+            .as_mut()
+            .map(|o| o.sample(t))
+            .unwrap_or_default();
+        if let Some(reason) = self
+            .setup
+            .operator
+            .as_mut()
+            .and_then(|o| o.abort_requested())
+        {
+            self.end.get_or_insert(EndReason::Operator { reason });
+        }
+        let mut operator = held.clone();
+        operator.buttons.retain(|b| !self.held_before.contains(b));
+        self.held_before = held.buttons;
+        StateView {
+            t_s: t,
+            phase_t_s: 0.0,
+            phase: String::new(),
+            head: self.estimator.head_pose,
+            tail: sensed.tail_est,
+            joints_rad: sensed.psi.clone(),
+            mode: self.last_mode.to_string(),
+            v: self
+                .last
+                .as_ref()
+                .map(|s| [s.terms.v1, s.terms.v2, s.terms.v3])
+                .unwrap_or_default(),
+            limited: self.last.as_ref().is_some_and(|s| s.limited),
+            hook: self.backend.hook_state(),
+            operator,
+            params: self.params.clone(),
+            sim_truth: sensed.truth.clone(),
+            frames: self.frame_poses.clone(),
+        }
+    }
+
+    /// The tick line of a cycle that ends the run before its controller step.
+    fn record_idle(
+        &mut self,
+        state: &StateView,
+        psi: &[f64],
+        truth: Option<&SimTruth>,
+    ) -> Result<(), RuntimeError> {
+        self.recorder.record(
+            TickInputs {
+                state,
+                estimator: &self.estimator,
+                geometry: &self.g,
+                goals_rad: &self.goals,
+                measured_rad: psi,
+                mode: &self.last_mode,
+                step: None,
+                selection: None,
+                target: &TargetRecord::default(),
+                truth,
+                sent_rad: self.backend.sent_goals_rad(),
+                controller: "",
+            },
+            &mut self.events,
+        )
+    }
+
+    /// Step 4: samples the phase's targets.
+    fn targets(&mut self, state: &StateView) -> Option<TargetSample> {
+        let a = self.active.as_mut()?;
+        let phase_t = self.t - a.entered_s;
+        match a
+            .sampler
+            .sample(phase_t, state, &self.frames, &mut self.host)
+        {
+            Ok(s) => Some(s),
+            Err(e) => {
+                self.end = Some(EndReason::Target {
+                    message: e.to_string(),
+                });
+                None
+            }
+        }
+    }
+
+    /// Step 5: the controller step: the joint input of a model phase, or the direct goals of the
+    /// others; the goals clamped to the joint limits.
+    fn control(
+        &mut self,
+        sensed: &Sensed,
+        state: &StateView,
+        sample: &TargetSample,
+    ) -> Option<Control> {
+        let model_phase = self.active.as_ref()?.model_phase;
+        let mut target = TargetRecord {
+            head: sample.head.map(|h| h.0),
+            tail: sample.tail.map(|t| t.0),
+            s_h_m: sample.curve_s_m,
+        };
+        let (mode, step, selection) = match (model_phase, &sample.head) {
+            (Some(mp), Some(_)) => self.model_step(mp, sample, &sensed.psi_model, state)?,
+            _ => (self.direct_step(sample, &mut target), None, None),
+        };
+        for (goal, lim) in self.goals.iter_mut().zip(&self.limits) {
+            *goal = goal.clamp(-lim, *lim);
+        }
+        let mode_str = mode.to_string();
+        if self
+            .stats
+            .last_mode
+            .as_ref()
+            .is_some_and(|m| *m != mode_str)
+            && model_phase.is_some()
+        {
+            self.stats.mode_switches += 1;
+        }
+        self.stats.last_mode = Some(mode_str);
+        self.last_mode = mode.clone();
+        Some(Control {
+            mode,
+            step,
+            selection,
+            target,
+        })
+    }
+
+    /// The joint input (Eq. 12–14, 22) with mode selection every `t_σ`; `goal += u·t_s` over
+    /// the model joints.
+    fn model_step(
+        &mut self,
+        mp: ModelPhase,
+        sample: &TargetSample,
+        psi_model: &[f64],
+        state: &StateView,
+    ) -> Option<(Mode, Option<StepOutput>, Option<SelectionRecord>)> {
+        let ahead = self.targets_ahead(sample, state)?;
+        let a = self.active.as_ref()?;
+        let state_m = ModelState {
+            head_pose: self.estimator.head_pose,
+            psi: psi_model.to_vec(),
+        };
+        let Some(tick) = self.controller.tick(&a.candidates, &state_m, mp, &ahead) else {
+            self.end = Some(EndReason::NoCandidates);
+            return None;
+        };
+        let selection = tick.selection.as_ref().map(|sel| SelectionRecord {
+            chosen: sel.mode.to_string(),
+            scores: sel
+                .scores
+                .iter()
+                .map(|s| ScoreRecord {
+                    mode: s.mode.to_string(),
+                    j: s.j,
+                    excluded: s.excluded,
+                    admissible_steps: s.admissible_steps,
+                })
+                .collect(),
+        });
+        let t_s = self.params.t_s;
+        for (j, k) in self.g.model_joints().into_iter().enumerate() {
+            self.goals[k - 1] += tick.step.u[j] * t_s;
+        }
+        if self.setup.estimate_source == EstimateSource::Commanded {
+            self.estimator
+                .advance_with_rate(&tick.step.w_rate[..6], t_s);
+        }
+        if tick.step.limited {
+            self.stats.limit_trips += 1;
+        }
+        // The step already held still (u = 0); a factorisation that did not converge stops the
+        // mission as a fault of this tick.
+        if let Some(f) = tick.step.fault {
+            self.events.push(format!("fault: controller: {f}"));
+            self.end.get_or_insert(EndReason::Controller {
+                message: f.to_string(),
+            });
+        }
+        self.stats.min_v2 = self.stats.min_v2.min(tick.step.terms.v2);
+        self.stats.min_v3 = self.stats.min_v3.min(tick.step.terms.v3);
+        Some((tick.mode.clone(), Some(tick.step), selection))
+    }
+
+    /// The targets over the coming selection period (only when a selection is due): sampled
+    /// ahead where the trajectory is a function of time, extrapolated at the present rate for
+    /// teleoperation (whose integration only moves forward).
+    fn targets_ahead(&mut self, sample: &TargetSample, state: &StateView) -> Option<Vec<Target>> {
+        let (head_w, head_r) = sample.head?;
+        let mut w = head_w.to_vec();
+        let mut w_rate = head_r.to_vec();
+        if let Some((tw, tr)) = &sample.tail {
+            w.extend_from_slice(tw);
+            w_rate.extend_from_slice(tr);
+        }
+        let a = self.active.as_mut()?;
+        let phase = &self.mission.phases[a.index];
+        let phase_t = self.t - a.entered_s;
+        let due = self.controller.selection_due() && a.candidates.len() > 1;
+        let teleop = |k: &TrajectoryKind| matches!(k, TrajectoryKind::Teleop(_));
+        let teleop = match &phase.controller {
+            ControllerSpec::HeadPose { head, .. } => teleop(&head.kind),
+            ControllerSpec::TwoPoint { head, tail, .. } => teleop(&head.kind) || teleop(&tail.kind),
+            _ => false,
+        };
+        let mut ahead = vec![Target {
+            w: w.clone(),
+            w_rate: w_rate.clone(),
+        }];
+        if !due {
+            return Some(ahead);
+        }
+        for j in 1..self.params.cycles_per_selection() {
+            let tau = j as f64 * self.params.t_s;
+            let future = if teleop {
+                None
+            } else {
+                a.sampler
+                    .sample(phase_t + tau, state, &self.frames, &mut self.host)
+                    .ok()
+            };
+            ahead.push(match future {
+                Some(f) => {
+                    let mut fw = f.head.map(|h| h.0.to_vec()).unwrap_or_else(|| w.clone());
+                    let mut fr = f
+                        .head
+                        .map(|h| h.1.to_vec())
+                        .unwrap_or_else(|| w_rate.clone());
+                    if let Some((tw, tr)) = f.tail {
+                        fw.extend_from_slice(&tw);
+                        fr.extend_from_slice(&tr);
+                    }
+                    Target { w: fw, w_rate: fr }
+                }
+                None => Target {
+                    w: w.iter().zip(&w_rate).map(|(x, r)| x + r * tau).collect(),
+                    w_rate: w_rate.clone(),
+                },
+            });
+        }
+        Some(ahead)
+    }
+
+    /// Shape fitting, joint interpolation or hold: the goals come from the target directly,
+    /// blended in from the entry posture. Every wheel stays down.
+    fn direct_step(&mut self, sample: &TargetSample, target: &mut TargetRecord) -> Mode {
+        let robot = self.robot;
+        let g = &self.g;
+        let Some(a) = self.active.as_mut() else {
+            return self.all_grounded.clone();
+        };
+        let phase_t = self.t - a.entered_s;
+        let direct = if let (Some(curve), Some(s_h)) = (&a.shape, sample.curve_s_m) {
+            curve.joint_angles(s_h, g.link_length_m, g.joint_count(), &mut self.goals);
+            target.s_h_m = Some(s_h);
+            true
+        } else if let Some(j) = &sample.joints {
+            self.goals.clone_from(j);
+            true
+        } else {
+            false
+        };
+        if direct {
+            a.blend.apply(phase_t, &mut self.goals, |k| {
+                robot.joint_speed_limit_rad_s(k)
+            });
+        }
+        self.all_grounded.clone()
+    }
+
+    /// Step 6: commands the backend and lets `t_s` pass; faults it raises belong to this tick.
+    fn command(&mut self, mode: &Mode) {
+        // The tilt the backend's lift mapping adds to joint 2n_h+2 for this command.
+        let mut lifted = self.goals.clone();
+        self.last_tilt_rad = crate::backend::lift::apply(self.robot, mode, &mut lifted);
+        let t_s = self.params.t_s;
+        if let Err(e) = self
+            .backend
+            .command(Command {
+                goals_rad: &self.goals,
+                mode,
+            })
+            .and_then(|_| self.backend.advance(t_s))
+        {
+            self.events.push(format!("fault: {e}"));
+            self.end = Some(EndReason::Backend {
+                message: e.to_string(),
+            });
+        }
+        let late = self.backend.take_faults();
+        if let Some(f) = late.first() {
+            self.end.get_or_insert(EndReason::Fault {
+                message: f.to_string(),
+            });
+            self.events
+                .extend(late.iter().map(|f| format!("fault: {f}")));
+        }
+    }
+
+    /// Step 7: writes the cycle's tick line.
+    fn record(
+        &mut self,
+        state: &StateView,
+        sensed: &Sensed,
+        control: &Control,
+    ) -> Result<(), RuntimeError> {
+        let controller = self
+            .active
+            .as_ref()
+            .map_or("", |a| self.mission.phases[a.index].controller.name());
+        self.recorder.record(
+            TickInputs {
+                state,
+                estimator: &self.estimator,
+                geometry: &self.g,
+                goals_rad: &self.goals,
+                measured_rad: &sensed.psi,
+                mode: &control.mode,
+                step: control.step.as_ref(),
+                selection: control.selection.clone(),
+                target: &control.target,
+                truth: sensed.truth.as_ref(),
+                sent_rad: self.backend.sent_goals_rad(),
+                controller,
+            },
+            &mut self.events,
+        )?;
+        if let Some(reason) = self.recorder.take_unreadable() {
+            self.end.get_or_insert(EndReason::Telemetry { reason });
+        }
+        Ok(())
+    }
+
+    /// Advances mission time by `t_s`; in real time, sleeps to the cycle's due time or logs a
+    /// missed cycle.
+    fn next_cycle(&mut self, step: Option<StepOutput>) {
+        let model_phase = self.active.as_ref().and_then(|a| a.model_phase);
+        self.last = if model_phase.is_some() {
+            step.or(self.last.take())
+        } else {
+            None
+        };
+        self.tick_index += 1;
+        let t_s = self.params.t_s;
+        self.t = self.tick_index as f64 * t_s;
+        if self.setup.realtime {
+            let due = self.clock.elapsed();
+            let target = Duration::from_secs_f64(self.t);
+            if due > target + Duration::from_secs_f64(t_s) {
+                self.events.push(format!(
+                    "missed cycle: {:.1} ms late",
+                    (due - target).as_secs_f64() * 1e3
+                ));
+            } else if target > due {
+                std::thread::sleep(target - due);
+            }
+        }
+    }
+
+    /// The end of the run: the abort path if it aborted, the backend stopped, the summary
+    /// written.
+    pub(super) fn finish(mut self) -> Result<Summary, RuntimeError> {
+        let reason = self.end.take().unwrap_or(EndReason::Stopped);
+        let outcome = reason.outcome();
+        let reason_text = reason.to_string();
+        if outcome == Outcome::Aborted {
+            self.abort(&reason, &reason_text);
+        }
+        let sim_passed = self.backend.sim_truth().map(|t| t.passed);
+        if let Err(e) = self.backend.stop() {
+            self.events.push(format!("stop failed: {e}"));
+        }
+        let outcome = outcome_str(outcome);
+        (self.progress)(&Progress::Event {
+            t_s: self.t,
+            message: format!("{outcome}: {reason_text}"),
+        });
+        let summary =
+            self.stats
+                .summary(outcome, reason_text, self.t, self.phases_done, sim_passed);
+        self.recorder.summary(&summary)?;
+        Ok(summary)
+    }
+
+    /// The abort path: the phase's `on_abort` hook, the phase closed, and the default
+    /// `on_abort` (a phase without its own) lowering a raised head while the backend answers.
+    fn abort(&mut self, reason: &EndReason, reason_text: &str) {
+        if let Some(a) = &self.active {
+            let state = StateView {
+                t_s: self.t,
+                phase: self.mission.phases[a.index].name.clone(),
+                ..Default::default()
+            };
+            if let Err(e) = self.host.run_hook(a.index, Slot::OnAbort, &state) {
+                self.events
+                    .push(format!("on_abort failed: {}", e.message()));
+            }
+        }
+        if let Some(p) = self.phases_done.last_mut() {
+            if p.exit == "running" {
+                p.exit = format!("abort: {reason_text}");
+            }
+            p.end_s = self.t;
+        }
+        let default_abort = self
+            .active
+            .as_ref()
+            .is_some_and(|a| self.mission.phases[a.index].hooks.on_abort.is_none());
+        if !default_abort || reason.backend_lost() {
+            return;
+        }
+        self.events
+            .push("on_abort (default): lowering a raised head".into());
+        let mut lowering = Lowering {
+            g: &self.g,
+            t_s: self.params.t_s,
+            last_tilt_rad: self.last_tilt_rad,
+            params: &self.params,
+            recorder: &mut self.recorder,
+            estimator: &self.estimator,
+        };
+        match lower_head(&mut lowering, self.backend, &mut self.t, &mut self.events) {
+            Ok(0) => {}
+            Ok(cycles) => self.events.push(format!(
+                "on_abort (default): lowered the head in {cycles} cycles"
+            )),
+            Err(e) => self
+                .events
+                .push(format!("on_abort (default): could not lower the head: {e}")),
+        }
+    }
+}
