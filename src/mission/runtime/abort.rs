@@ -1,17 +1,96 @@
-//! The default `on_abort`: lowering a raised head so the robot rests on all its wheels.
+//! The end of a run: the abort path (the phase's `on_abort` hook, or the default one lowering a
+//! raised head so the robot rests on all its wheels), the backend stopped, the summary written.
 
 use crate::backend::{Backend, Command};
 use crate::control::estimator::Estimator;
 use crate::control::ControlParams;
 use crate::kinematics::{Geometry, Mode};
-use crate::mission::StateView;
-use crate::telemetry::record::TargetRecord;
+use crate::mission::spec::Outcome;
+use crate::mission::{Slot, StateView};
+use crate::telemetry::record::{Summary, TargetRecord};
 
+use super::outcome::{outcome_str, EndReason};
 use super::record::{TickInputs, TickRecorder};
-use super::{RuntimeError, LOWER_HEAD_S};
+use super::runner::Runner;
+use super::{Progress, RuntimeError, LOWER_HEAD_S};
+
+impl Runner<'_> {
+    /// The end of the run: the abort path if it aborted, the backend stopped, the summary
+    /// written.
+    pub(super) fn finish(mut self) -> Result<Summary, RuntimeError> {
+        let reason = self.end.take().unwrap_or(EndReason::Stopped);
+        let outcome = reason.outcome();
+        let reason_text = reason.to_string();
+        if outcome == Outcome::Aborted {
+            self.abort(&reason, &reason_text);
+        }
+        let sim_passed = self.backend.sim_truth().map(|t| t.passed);
+        if let Err(e) = self.backend.stop() {
+            self.events.push(format!("stop failed: {e}"));
+        }
+        let outcome = outcome_str(outcome);
+        (self.progress)(&Progress::Event {
+            t_s: self.t,
+            message: format!("{outcome}: {reason_text}"),
+        });
+        let summary =
+            self.stats
+                .summary(outcome, reason_text, self.t, self.phases_done, sim_passed);
+        self.recorder.summary(&summary)?;
+        Ok(summary)
+    }
+
+    /// The abort path: the phase's `on_abort` hook, the phase closed, and the default
+    /// `on_abort` (a phase without its own) lowering a raised head while the backend answers.
+    fn abort(&mut self, reason: &EndReason, reason_text: &str) {
+        if let Some(a) = &self.active {
+            let state = StateView {
+                t_s: self.t,
+                phase: self.mission.phases[a.index].name.clone(),
+                ..Default::default()
+            };
+            if let Err(e) = self.host.run_hook(a.index, Slot::OnAbort, &state) {
+                self.events
+                    .push(format!("on_abort failed: {}", e.message()));
+            }
+        }
+        if let Some(p) = self.phases_done.last_mut() {
+            if p.exit == "running" {
+                p.exit = format!("abort: {reason_text}");
+            }
+            p.end_s = self.t;
+        }
+        let default_abort = self
+            .active
+            .as_ref()
+            .is_some_and(|a| self.mission.phases[a.index].hooks.on_abort.is_none());
+        if !default_abort || reason.backend_lost() {
+            return;
+        }
+        self.events
+            .push("on_abort (default): lowering a raised head".into());
+        let mut lowering = Lowering {
+            g: &self.g,
+            t_s: self.params.t_s,
+            last_tilt_rad: self.last_tilt_rad,
+            params: &self.params,
+            recorder: &mut self.recorder,
+            estimator: &self.estimator,
+        };
+        match lower_head(&mut lowering, self.backend, &mut self.t, &mut self.events) {
+            Ok(0) => {}
+            Ok(cycles) => self.events.push(format!(
+                "on_abort (default): lowered the head in {cycles} cycles"
+            )),
+            Err(e) => self
+                .events
+                .push(format!("on_abort (default): could not lower the head: {e}")),
+        }
+    }
+}
 
 /// What lowering the head after an abort needs from the run.
-pub(super) struct Lowering<'a> {
+struct Lowering<'a> {
     pub g: &'a Geometry,
     /// The control cycle (s).
     pub t_s: f64,
@@ -25,7 +104,7 @@ pub(super) struct Lowering<'a> {
 /// Moves the head-part pitch joints to 0 over [`LOWER_HEAD_S`] (minimum jerk) with every wheel
 /// down, holding every other joint, and writes a telemetry line per cycle (phase `abort`).
 /// Returns the number of cycles (0 when the head was not raised).
-pub(super) fn lower_head(
+fn lower_head(
     cx: &mut Lowering<'_>,
     backend: &mut dyn Backend,
     t: &mut f64,

@@ -17,6 +17,11 @@
 //! phase's `on_abort` hook, stops the backend safely (it holds its posture) and writes the
 //! summary. Time is the simulator's in simulation (no sleeping) and a monotonic clock in real
 //! time, where a cycle that overruns `t_s` is logged as missed.
+//!
+//! The loop's state is a private `Runner` (`runner.rs`) whose cycle calls one method per step;
+//! `phase.rs` holds step 3, `control_step.rs` step 5, `record.rs` the `TickRecorder` of step 7,
+//! `abort.rs` the end of a run, `outcome.rs` the typed `EndReason` and `stats.rs` the summary's
+//! statistics.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -35,6 +40,7 @@ use crate::telemetry::record::{RobotInfo, Summary, WorldInfo};
 use crate::telemetry::TelemetryError;
 
 mod abort;
+mod control_step;
 mod outcome;
 mod phase;
 mod record;

@@ -7,19 +7,17 @@ use std::time::{Duration, Instant};
 
 use crate::backend::{Backend, BackendError, Command, SimTruth};
 use crate::control::estimator::Estimator;
-use crate::control::joint_input::{ModelState, StepOutput, Target};
+use crate::control::joint_input::StepOutput;
 use crate::control::{ControlParams, Controller, EstimateSource};
 use crate::kinematics::{head_pose_for_base, Geometry, Mode, ModelPhase};
-use crate::mission::spec::{ControllerSpec, FramePose, Mission, Outcome, TrajectoryKind};
+use crate::mission::spec::{FramePose, Mission};
 use crate::mission::trajectory::TargetSample;
-use crate::mission::{ScriptHost, ScriptLimits, Slot, StateView};
+use crate::mission::{ScriptHost, ScriptLimits, StateView};
 use crate::robot::Robot;
-use crate::telemetry::record::{
-    Header, PhaseSummary, ScoreRecord, SelectionRecord, Summary, TargetRecord,
-};
+use crate::telemetry::record::{Header, PhaseSummary, TargetRecord};
 
-use super::abort::{lower_head, Lowering};
-use super::outcome::{outcome_str, EndReason};
+use super::control_step::Control;
+use super::outcome::EndReason;
 use super::phase::ActivePhase;
 use super::record::{TickInputs, TickRecorder};
 use super::stats::Stats;
@@ -36,14 +34,6 @@ pub(super) struct Sensed {
     pub truth: Option<SimTruth>,
 }
 
-/// What the controller step decided this cycle.
-struct Control {
-    mode: Mode,
-    step: Option<StepOutput>,
-    selection: Option<SelectionRecord>,
-    target: TargetRecord,
-}
-
 /// A run between its control cycles.
 pub(super) struct Runner<'a> {
     pub(super) mission: &'a Mission,
@@ -55,35 +45,35 @@ pub(super) struct Runner<'a> {
     pub(super) params: ControlParams,
     pub(super) frames: BTreeMap<String, FramePose>,
     /// The frames as the scripts see them: `[x, y, z, yaw]` (m, rad).
-    frame_poses: BTreeMap<String, [f64; 4]>,
+    pub(super) frame_poses: BTreeMap<String, [f64; 4]>,
     pub(super) host: ScriptHost,
-    recorder: TickRecorder,
+    pub(super) recorder: TickRecorder,
     pub(super) estimator: Estimator,
     pub(super) controller: Controller,
-    all_grounded: Mode,
+    pub(super) all_grounded: Mode,
     /// The joint limits (rad).
-    limits: Vec<f64>,
+    pub(super) limits: Vec<f64>,
     /// The position goals (rad).
     pub(super) goals: Vec<f64>,
     /// The joints read last (rad), for a tick record when a read fails.
-    last_psi: Vec<f64>,
-    stats: Stats,
+    pub(super) last_psi: Vec<f64>,
+    pub(super) stats: Stats,
     pub(super) phases_done: Vec<PhaseSummary>,
     /// The last step of the joint input, while a model phase is in force.
-    last: Option<StepOutput>,
-    last_mode: Mode,
+    pub(super) last: Option<StepOutput>,
+    pub(super) last_mode: Mode,
     /// The first-link tilt the lift mapping added for the last command (rad).
-    last_tilt_rad: f64,
-    held_before: BTreeSet<String>,
-    prev_psi_model: Option<Vec<f64>>,
+    pub(super) last_tilt_rad: f64,
+    pub(super) held_before: BTreeSet<String>,
+    pub(super) prev_psi_model: Option<Vec<f64>>,
     /// Mission time (s).
     pub(super) t: f64,
-    clock: Instant,
+    pub(super) clock: Instant,
     pub(super) events: Vec<String>,
     pub(super) end: Option<EndReason>,
     pub(super) active: Option<ActivePhase>,
     pub(super) pending_phase: Option<usize>,
-    tick_index: u64,
+    pub(super) tick_index: u64,
 }
 
 impl<'a> Runner<'a> {
@@ -429,189 +419,6 @@ impl<'a> Runner<'a> {
         }
     }
 
-    /// Step 5: the controller step: the joint input of a model phase, or the direct goals of the
-    /// others; the goals clamped to the joint limits.
-    fn control(
-        &mut self,
-        sensed: &Sensed,
-        state: &StateView,
-        sample: &TargetSample,
-    ) -> Option<Control> {
-        let model_phase = self.active.as_ref()?.model_phase;
-        let mut target = TargetRecord {
-            head: sample.head.map(|h| h.0),
-            tail: sample.tail.map(|t| t.0),
-            s_h_m: sample.curve_s_m,
-        };
-        let (mode, step, selection) = match (model_phase, &sample.head) {
-            (Some(mp), Some(_)) => self.model_step(mp, sample, &sensed.psi_model, state)?,
-            _ => (self.direct_step(sample, &mut target), None, None),
-        };
-        for (goal, lim) in self.goals.iter_mut().zip(&self.limits) {
-            *goal = goal.clamp(-lim, *lim);
-        }
-        let mode_str = mode.to_string();
-        if self
-            .stats
-            .last_mode
-            .as_ref()
-            .is_some_and(|m| *m != mode_str)
-            && model_phase.is_some()
-        {
-            self.stats.mode_switches += 1;
-        }
-        self.stats.last_mode = Some(mode_str);
-        self.last_mode = mode.clone();
-        Some(Control {
-            mode,
-            step,
-            selection,
-            target,
-        })
-    }
-
-    /// The joint input (Eq. 12–14, 22) with mode selection every `t_σ`; `goal += u·t_s` over
-    /// the model joints.
-    fn model_step(
-        &mut self,
-        mp: ModelPhase,
-        sample: &TargetSample,
-        psi_model: &[f64],
-        state: &StateView,
-    ) -> Option<(Mode, Option<StepOutput>, Option<SelectionRecord>)> {
-        let ahead = self.targets_ahead(sample, state)?;
-        let a = self.active.as_ref()?;
-        let state_m = ModelState {
-            head_pose: self.estimator.head_pose,
-            psi: psi_model.to_vec(),
-        };
-        let Some(tick) = self.controller.tick(&a.candidates, &state_m, mp, &ahead) else {
-            self.end = Some(EndReason::NoCandidates);
-            return None;
-        };
-        let selection = tick.selection.as_ref().map(|sel| SelectionRecord {
-            chosen: sel.mode.to_string(),
-            scores: sel
-                .scores
-                .iter()
-                .map(|s| ScoreRecord {
-                    mode: s.mode.to_string(),
-                    j: s.j,
-                    excluded: s.excluded,
-                    admissible_steps: s.admissible_steps,
-                })
-                .collect(),
-        });
-        let t_s = self.params.t_s;
-        for (j, k) in self.g.model_joints().into_iter().enumerate() {
-            self.goals[k - 1] += tick.step.u[j] * t_s;
-        }
-        if self.setup.estimate_source == EstimateSource::Commanded {
-            self.estimator
-                .advance_with_rate(&tick.step.w_rate[..6], t_s);
-        }
-        if tick.step.limited {
-            self.stats.limit_trips += 1;
-        }
-        // The step already held still (u = 0); a factorisation that did not converge stops the
-        // mission as a fault of this tick.
-        if let Some(f) = tick.step.fault {
-            self.events.push(format!("fault: controller: {f}"));
-            self.end.get_or_insert(EndReason::Controller {
-                message: f.to_string(),
-            });
-        }
-        self.stats.min_v2 = self.stats.min_v2.min(tick.step.terms.v2);
-        self.stats.min_v3 = self.stats.min_v3.min(tick.step.terms.v3);
-        Some((tick.mode.clone(), Some(tick.step), selection))
-    }
-
-    /// The targets over the coming selection period (only when a selection is due): sampled
-    /// ahead where the trajectory is a function of time, extrapolated at the present rate for
-    /// teleoperation (whose integration only moves forward).
-    fn targets_ahead(&mut self, sample: &TargetSample, state: &StateView) -> Option<Vec<Target>> {
-        let (head_w, head_r) = sample.head?;
-        let mut w = head_w.to_vec();
-        let mut w_rate = head_r.to_vec();
-        if let Some((tw, tr)) = &sample.tail {
-            w.extend_from_slice(tw);
-            w_rate.extend_from_slice(tr);
-        }
-        let a = self.active.as_mut()?;
-        let phase = &self.mission.phases[a.index];
-        let phase_t = self.t - a.entered_s;
-        let due = self.controller.selection_due() && a.candidates.len() > 1;
-        let teleop = |k: &TrajectoryKind| matches!(k, TrajectoryKind::Teleop(_));
-        let teleop = match &phase.controller {
-            ControllerSpec::HeadPose { head, .. } => teleop(&head.kind),
-            ControllerSpec::TwoPoint { head, tail, .. } => teleop(&head.kind) || teleop(&tail.kind),
-            _ => false,
-        };
-        let mut ahead = vec![Target {
-            w: w.clone(),
-            w_rate: w_rate.clone(),
-        }];
-        if !due {
-            return Some(ahead);
-        }
-        for j in 1..self.params.cycles_per_selection() {
-            let tau = j as f64 * self.params.t_s;
-            let future = if teleop {
-                None
-            } else {
-                a.sampler
-                    .sample(phase_t + tau, state, &self.frames, &mut self.host)
-                    .ok()
-            };
-            ahead.push(match future {
-                Some(f) => {
-                    let mut fw = f.head.map(|h| h.0.to_vec()).unwrap_or_else(|| w.clone());
-                    let mut fr = f
-                        .head
-                        .map(|h| h.1.to_vec())
-                        .unwrap_or_else(|| w_rate.clone());
-                    if let Some((tw, tr)) = f.tail {
-                        fw.extend_from_slice(&tw);
-                        fr.extend_from_slice(&tr);
-                    }
-                    Target { w: fw, w_rate: fr }
-                }
-                None => Target {
-                    w: w.iter().zip(&w_rate).map(|(x, r)| x + r * tau).collect(),
-                    w_rate: w_rate.clone(),
-                },
-            });
-        }
-        Some(ahead)
-    }
-
-    /// Shape fitting, joint interpolation or hold: the goals come from the target directly,
-    /// blended in from the entry posture. Every wheel stays down.
-    fn direct_step(&mut self, sample: &TargetSample, target: &mut TargetRecord) -> Mode {
-        let robot = self.robot;
-        let g = &self.g;
-        let Some(a) = self.active.as_mut() else {
-            return self.all_grounded.clone();
-        };
-        let phase_t = self.t - a.entered_s;
-        let direct = if let (Some(curve), Some(s_h)) = (&a.shape, sample.curve_s_m) {
-            curve.joint_angles(s_h, g.link_length_m, g.joint_count(), &mut self.goals);
-            target.s_h_m = Some(s_h);
-            true
-        } else if let Some(j) = &sample.joints {
-            self.goals.clone_from(j);
-            true
-        } else {
-            false
-        };
-        if direct {
-            a.blend.apply(phase_t, &mut self.goals, |k| {
-                robot.joint_speed_limit_rad_s(k)
-            });
-        }
-        self.all_grounded.clone()
-    }
-
     /// Step 6: commands the backend and lets `t_s` pass; faults it raises belong to this tick.
     fn command(&mut self, mode: &Mode) {
         // The tilt the backend's lift mapping adds to joint 2n_h+2 for this command.
@@ -698,79 +505,6 @@ impl<'a> Runner<'a> {
             } else if target > due {
                 std::thread::sleep(target - due);
             }
-        }
-    }
-
-    /// The end of the run: the abort path if it aborted, the backend stopped, the summary
-    /// written.
-    pub(super) fn finish(mut self) -> Result<Summary, RuntimeError> {
-        let reason = self.end.take().unwrap_or(EndReason::Stopped);
-        let outcome = reason.outcome();
-        let reason_text = reason.to_string();
-        if outcome == Outcome::Aborted {
-            self.abort(&reason, &reason_text);
-        }
-        let sim_passed = self.backend.sim_truth().map(|t| t.passed);
-        if let Err(e) = self.backend.stop() {
-            self.events.push(format!("stop failed: {e}"));
-        }
-        let outcome = outcome_str(outcome);
-        (self.progress)(&Progress::Event {
-            t_s: self.t,
-            message: format!("{outcome}: {reason_text}"),
-        });
-        let summary =
-            self.stats
-                .summary(outcome, reason_text, self.t, self.phases_done, sim_passed);
-        self.recorder.summary(&summary)?;
-        Ok(summary)
-    }
-
-    /// The abort path: the phase's `on_abort` hook, the phase closed, and the default
-    /// `on_abort` (a phase without its own) lowering a raised head while the backend answers.
-    fn abort(&mut self, reason: &EndReason, reason_text: &str) {
-        if let Some(a) = &self.active {
-            let state = StateView {
-                t_s: self.t,
-                phase: self.mission.phases[a.index].name.clone(),
-                ..Default::default()
-            };
-            if let Err(e) = self.host.run_hook(a.index, Slot::OnAbort, &state) {
-                self.events
-                    .push(format!("on_abort failed: {}", e.message()));
-            }
-        }
-        if let Some(p) = self.phases_done.last_mut() {
-            if p.exit == "running" {
-                p.exit = format!("abort: {reason_text}");
-            }
-            p.end_s = self.t;
-        }
-        let default_abort = self
-            .active
-            .as_ref()
-            .is_some_and(|a| self.mission.phases[a.index].hooks.on_abort.is_none());
-        if !default_abort || reason.backend_lost() {
-            return;
-        }
-        self.events
-            .push("on_abort (default): lowering a raised head".into());
-        let mut lowering = Lowering {
-            g: &self.g,
-            t_s: self.params.t_s,
-            last_tilt_rad: self.last_tilt_rad,
-            params: &self.params,
-            recorder: &mut self.recorder,
-            estimator: &self.estimator,
-        };
-        match lower_head(&mut lowering, self.backend, &mut self.t, &mut self.events) {
-            Ok(0) => {}
-            Ok(cycles) => self.events.push(format!(
-                "on_abort (default): lowered the head in {cycles} cycles"
-            )),
-            Err(e) => self
-                .events
-                .push(format!("on_abort (default): could not lower the head: {e}")),
         }
     }
 }
