@@ -20,8 +20,6 @@ pub struct StepLimiter {
     speed_rad_s: Vec<f64>,
     /// The goals sent last (or the starting posture).
     last_rad: Vec<f64>,
-    /// Commands in which the bound cut a goal.
-    cut_commands: u64,
 }
 
 impl StepLimiter {
@@ -32,14 +30,7 @@ impl StepLimiter {
                 .map(|k| robot.joint_speed_limit_rad_s(k))
                 .collect(),
             last_rad: start_rad.to_vec(),
-            cut_commands: 0,
         }
-    }
-
-    /// Restarts from the posture `rad` (e.g. the one measured when torque is enabled).
-    pub fn restart(&mut self, rad: &[f64]) {
-        self.last_rad.clear();
-        self.last_rad.extend_from_slice(rad);
     }
 
     /// The largest speed of joint `k` (1-based, rad/s).
@@ -72,20 +63,12 @@ impl StepLimiter {
             *g = bounded;
             *last = bounded;
         }
-        if cut {
-            self.cut_commands += 1;
-        }
         cut
     }
 
     /// The goals sent last (rad).
     pub fn last_rad(&self) -> &[f64] {
         &self.last_rad
-    }
-
-    /// How many commands the bound has cut so far.
-    pub fn cut_commands(&self) -> u64 {
-        self.cut_commands
     }
 }
 
@@ -103,9 +86,10 @@ mod tests {
         goal[5] = -1.14;
         goal[0] = 0.05;
         let mut sent = Vec::new();
+        let mut cuts = 0;
         for _ in 0..10 {
             let mut g = goal.clone();
-            l.limit(&mut g, 0.1);
+            cuts += usize::from(l.limit(&mut g, 0.1));
             sent.push(g);
         }
         let max6 = l.speed_rad_s(6) * 0.1;
@@ -119,7 +103,10 @@ mod tests {
                 assert!((a - b).abs() <= max6 + 1e-15);
             }
         }
-        assert_eq!(l.cut_commands(), 5);
+        assert_eq!(
+            cuts, 5,
+            "cut on the five commands before the goal is reached"
+        );
     }
 
     #[test]

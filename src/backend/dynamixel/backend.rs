@@ -559,9 +559,7 @@ impl<P: Port> Backend for DynamixelBackend<P> {
             let limit = self.robot.joint_limit_rad(k + 1);
             *goal = goal.clamp(-limit, limit);
         }
-        let mut bounded = goals.clone();
-        limiter.limit(&mut bounded, self.options.cycle_s);
-        let goals = bounded;
+        limiter.limit(&mut goals, self.options.cycle_s);
         let mut data = Vec::with_capacity(5 * n);
         let mut ticks_of = Vec::with_capacity(n);
         for (k, goal) in goals.iter().enumerate() {
