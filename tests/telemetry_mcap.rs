@@ -74,6 +74,17 @@ fn head_circle_exports_frames_scene_and_series() {
         assert_eq!(encoding, "jsonschema", "{topic}");
         assert_eq!(msg_enc, "json", "{topic}");
     }
+    // Every chunk is zstd-compressed, and compression pays: the chunks shrink to less than half.
+    assert!(!summary.chunk_indexes.is_empty());
+    for c in &summary.chunk_indexes {
+        assert_eq!(c.compression, "zstd");
+        assert!(
+            2 * c.compressed_size < c.uncompressed_size,
+            "{} of {} bytes",
+            c.compressed_size,
+            c.uncompressed_size
+        );
+    }
     // Each schema is a JSON Schema object titled with its name.
     for s in summary.schemas.values() {
         let v: serde_json::Value = serde_json::from_slice(&s.data).unwrap();

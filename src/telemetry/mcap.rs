@@ -154,10 +154,10 @@ fn door_leaf(d: &DoorInfo, angle_rad: f64) -> Value {
     )
 }
 
-/// Writes the telemetry as MCAP; uncompressed chunks (the crate is built without its C codecs).
+/// Writes the telemetry as MCAP, each chunk compressed with zstd.
 pub fn write_mcap<W: Write + Seek>(tel: &Telemetry, w: W) -> ::mcap::McapResult<ExportStats> {
     let writer = ::mcap::WriteOptions::new()
-        .compression(None)
+        .compression(Some(::mcap::Compression::Zstd))
         .profile("")
         .create(w)?;
     let mut out = Out {
