@@ -16,5 +16,6 @@ pub mod math;
 pub mod mission;
 pub mod number;
 pub mod perf;
+pub mod preview;
 pub mod robot;
 pub mod telemetry;

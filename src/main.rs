@@ -32,6 +32,8 @@ enum Command {
     Bench(BenchArgs),
     /// Validate a mission without moving anything.
     Check(CheckArgs),
+    /// Show a mission before running it: start poses and contact, V2/V3, targets, warnings.
+    Preview(PreviewArgs),
     /// Run a mission (on the simulator by default).
     Run(RunArgs),
     /// Run every mission under the paths on the simulator against its expectations.
@@ -51,6 +53,21 @@ enum Command {
 struct CheckArgs {
     /// Mission file (.yaml or .rhai).
     mission: PathBuf,
+}
+
+#[derive(clap::Args)]
+struct PreviewArgs {
+    /// Mission file (.yaml or .rhai).
+    mission: PathBuf,
+    /// Replace the mission's world file.
+    #[arg(long)]
+    world: Option<PathBuf>,
+    /// Also draw the start posture, the walls and door and the target paths (top and side view).
+    #[arg(long, value_name = "FILE")]
+    svg: Option<PathBuf>,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -297,6 +314,30 @@ fn bench(args: &BenchArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+fn preview(args: &PreviewArgs) -> Result<(), Failure> {
+    checked(&args.mission)?;
+    let p = serpens::preview::preview(&args.mission, args.world.as_deref()).map_err(bad_input)?;
+    if args.json {
+        let text = serde_json::to_string(&p).map_err(|e| Failure {
+            code: 1,
+            message: e.to_string(),
+        })?;
+        println!("{text}");
+    } else {
+        print!("{}", p.render());
+    }
+    if let Some(path) = &args.svg {
+        std::fs::write(path, p.svg()).map_err(|e| Failure {
+            code: 1,
+            message: format!("{}: cannot write: {e}", path.display()),
+        })?;
+        if !args.json {
+            println!("svg: {}", path.display());
+        }
+    }
+    Ok(())
+}
+
 fn check(args: &CheckArgs) -> Result<(), Failure> {
     checked(&args.mission)?;
     println!("{}: ok", args.mission.display());
@@ -503,6 +544,7 @@ fn main() -> ExitCode {
         Command::Model(a) => model(a),
         Command::Bench(a) => bench(a),
         Command::Check(a) => check(a),
+        Command::Preview(a) => preview(a),
         Command::Run(a) => run(a),
         Command::Test(a) => test(a),
         Command::Report(a) => report(a),

@@ -1,0 +1,1049 @@
+//! `serpens preview`: a mission seen before it runs. The start poses (head, tail, hook, every
+//! joint, the mission's frames), the ground contact and `V2`/`V3` there, each phase's targets in
+//! the world frame with their distance from the start, and warnings about what will fail:
+//! targets out of the robot's reach, joints near their limits, a start in collision, a start
+//! whose true ground contact differs from the mode the first phase commands. `--svg` draws it.
+//!
+//! The start contact comes from the simulator (`backend::sim`) holding the start posture for
+//! one selection period with that mode: the same plant a run uses, so what it says about tipping
+//! is what the run will meet in its first second.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+use serde::Serialize;
+
+use crate::backend::sim::{Obstacle, SimBackend, SimParams, World};
+use crate::backend::{Backend, Command};
+use crate::control::evaluation::threshold;
+use crate::kinematics::rank::{gram_det_columns, gram_det_rows};
+use crate::kinematics::{head_pose_for_base, Chain, Geometry, Mode, ModelPhase, ModelRows};
+use crate::mission::launch::{mission_start, world_frames, world_info, LaunchError};
+use crate::mission::runtime::body_points;
+use crate::mission::spec::{ControllerSpec, Curve, FramePose, Mission, Trajectory, TrajectoryKind};
+use crate::mission::trajectory::{arc, head_to_world, waypoints};
+use crate::robot::Robot;
+use crate::telemetry::record::WorldInfo;
+use crate::telemetry::svg::escape;
+
+/// A joint at or above this share of its limit is reported as near it.
+pub const NEAR_LIMIT_RATIO: f64 = 0.9;
+/// Candidate modes listed one by one up to this many; larger sets are summarised.
+const LISTED_MODES: usize = 12;
+/// Points per sampled target path (for distances and the drawing).
+const PATH_POINTS: usize = 41;
+
+/// Everything `serpens preview` prints. The JSON keys (`--json`) are a contract for scripts.
+#[derive(Debug, Clone, Serialize)]
+pub struct Preview {
+    pub mission: String,
+    pub robot: String,
+    pub world: String,
+    pub start: StartView,
+    /// World poses `[x, y, z, yaw]` of the mission's frames (m, rad), `world` included.
+    pub frames: BTreeMap<String, [f64; 4]>,
+    pub contact: ContactView,
+    /// `V2`/`V3` at the start over the first phase's candidate modes (model-based first phase).
+    pub evaluation: Option<EvaluationView>,
+    pub phases: Vec<PhaseView>,
+    pub warnings: Vec<String>,
+    #[serde(skip)]
+    drawing: Drawing,
+}
+
+/// The start posture in the world.
+#[derive(Debug, Clone, Serialize)]
+pub struct StartView {
+    /// Centre of wheel `n_h+1` on the ground and the yaw of the first base link (m, rad).
+    pub base: [f64; 3],
+    /// Head pose `[x, y, z, R, P, Y]` (m, rad).
+    pub head: [f64; 6],
+    /// Tail pose `[x, y, Y]` (m, rad).
+    pub tail: [f64; 3],
+    /// Hook tip (m).
+    pub hook_tip: [f64; 3],
+    /// Joint angles (rad), joint k at index k−1, with their limits.
+    pub joints: Vec<JointView>,
+    /// Position of every joint (frame origins 2..2n), joint k at index k−1 (m).
+    pub joint_positions: Vec<[f64; 3]>,
+    /// Centre of every wheel's axle, wheel i at index i−1 (m).
+    pub wheel_centers: Vec<[f64; 3]>,
+}
+
+/// One joint at the start.
+#[derive(Debug, Clone, Serialize)]
+pub struct JointView {
+    pub angle_rad: f64,
+    pub limit_rad: f64,
+    /// The dead-zone threshold of `V1` (Eq. 30): beyond it the controller pushes back.
+    pub threshold_rad: f64,
+}
+
+/// The ground contact at the start, from the simulator.
+#[derive(Debug, Clone, Serialize)]
+pub struct ContactView {
+    /// The wheels on the ground as the plant settles the start posture (`G`/`L`, head first).
+    pub settled: String,
+    /// The first phase's candidate modes held for one selection period each (all of them up to
+    /// a dozen, else the best), with the contact the plant reached under each.
+    pub held: Vec<HeldMode>,
+    /// Links overlapping a wall or the door at the start (`link k: NAME`).
+    pub collisions: Vec<String>,
+    /// Top-view clearance from the body to the nearest wall (m).
+    pub min_wall_clearance_m: Option<f64>,
+}
+
+/// A mode held at the start, and the wheels on the ground the plant reached under it.
+#[derive(Debug, Clone, Serialize)]
+pub struct HeldMode {
+    pub mode: String,
+    pub reached: String,
+}
+
+/// `V2`, `V3` of the candidate modes at the start.
+#[derive(Debug, Clone, Serialize)]
+pub struct EvaluationView {
+    pub phase: String,
+    pub modes: usize,
+    /// Modes with `V2 > 0` and `V3 > 0`.
+    pub regular: usize,
+    /// The mode with the largest `w2·V2 + w3·V3` (the static part of Eq. 23).
+    pub best: ModeView,
+    /// Every mode, if the set has at most a dozen.
+    pub listed: Vec<ModeView>,
+}
+
+/// One mode's evaluation at the start.
+#[derive(Debug, Clone, Serialize)]
+pub struct ModeView {
+    pub mode: String,
+    pub v2: f64,
+    pub v3: f64,
+}
+
+/// One phase's targets.
+#[derive(Debug, Clone, Serialize)]
+pub struct PhaseView {
+    pub name: String,
+    pub controller: String,
+    pub targets: Vec<TargetView>,
+}
+
+/// One target of a phase.
+#[derive(Debug, Clone, Serialize)]
+pub struct TargetView {
+    /// `head`, `tail`, `curve` or `joints`.
+    pub part: String,
+    pub frame: String,
+    /// What kind of target and what is known of it before the run.
+    pub description: String,
+    /// The target's key points in the world: waypoints, an arc's ends.
+    pub points: Vec<TargetPoint>,
+}
+
+/// A target point in the world.
+#[derive(Debug, Clone, Serialize)]
+pub struct TargetPoint {
+    /// Phase time (s).
+    pub t_s: f64,
+    /// Head `[x, y, z, R, P, Y]` or tail `[x, y, Y]` (m, rad).
+    pub pose: Vec<f64>,
+    /// Distance of its position from the start's head (or tail) position (m).
+    pub from_start_m: f64,
+}
+
+/// What the drawing needs beyond the report.
+#[derive(Debug, Clone, Default)]
+struct Drawing {
+    world: WorldInfo,
+    body: Vec<[f64; 3]>,
+    /// Sampled target paths: label and points.
+    paths: Vec<(String, Vec<[f64; 3]>)>,
+}
+
+/// The reach of the robot, from its straight posture.
+struct Reach {
+    /// Largest height of the head pose's position: the head part stood up from the first base
+    /// wheel's axle (m).
+    head_z_max_m: f64,
+    /// Largest distance between the head and the tail positions (m).
+    head_tail_max_m: f64,
+}
+
+impl Reach {
+    fn of(g: &Geometry, wheel_radius_m: f64) -> Reach {
+        let straight = Chain::new(g, &[0.0; 6], &vec![0.0; g.joint_count()]);
+        let head = straight.head_pose();
+        let head_p = glam::DVec3::new(head[0], head[1], head[2]);
+        let base = straight.wheel_center(g.n_h + 1);
+        let tail = straight.tail_tip();
+        Reach {
+            head_z_max_m: wheel_radius_m + (head_p - base).length(),
+            head_tail_max_m: (head_p - tail).length(),
+        }
+    }
+}
+
+/// Builds the preview of the mission at `path`; `world` replaces the mission's world file.
+pub fn preview(path: &Path, world: Option<&Path>) -> Result<Preview, LaunchError> {
+    let mission = Mission::load(path)?;
+    let robot = Robot::load(&mission.robot_path)?;
+    let world_path = world.map(Path::to_path_buf).or(mission.world_path.clone());
+    let world = match &world_path {
+        Some(p) => World::load(p).map_err(|e| LaunchError::World(e.to_string()))?,
+        None => World::empty(),
+    };
+    let frames = mission
+        .resolve_frames(&world_frames(&world))
+        .map_err(|f| LaunchError::World(f.to_string()))?;
+    let posture = mission_start(&mission, &world, &world_frames(&world))?;
+    let g = Geometry::of(&robot);
+    let psi = posture
+        .joints_rad
+        .clone()
+        .unwrap_or_else(|| vec![0.0; g.joint_count()]);
+    let head = head_pose_for_base(
+        &g,
+        posture.base_x_m,
+        posture.base_y_m,
+        posture.base_yaw_rad,
+        &psi,
+    );
+    let chain = Chain::new(&g, &head, &psi);
+    let start = start_view(
+        &mission,
+        &robot,
+        &chain,
+        &psi,
+        [posture.base_x_m, posture.base_y_m, posture.base_yaw_rad],
+    );
+    let mut warnings = Vec::new();
+    joint_warnings("the start", &start.joints, &mut warnings);
+
+    let evaluation = first_phase_evaluation(&mission, &robot, &chain);
+    let contact = contact_view(&mission, &robot, &world, &posture, &evaluation)
+        .map_err(LaunchError::World)?;
+    contact_warnings(&contact, &mut warnings);
+
+    let reach = Reach::of(&g, robot.wheel_radius_m);
+    let mut paths = Vec::new();
+    let phases = mission
+        .phases
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let view = phase_view(i, p, &mission, &robot, &frames, &start, &reach, &mut paths);
+            view.map(|(v, w)| {
+                warnings.extend(w);
+                v
+            })
+        })
+        .collect::<Result<Vec<_>, String>>()
+        .map_err(LaunchError::World)?;
+
+    Ok(Preview {
+        mission: mission.name.clone(),
+        robot: robot.name.clone(),
+        world: world.name.clone(),
+        frames: frames
+            .iter()
+            .map(|(k, f)| (k.clone(), [f.x_m, f.y_m, f.z_m, f.yaw_rad]))
+            .collect(),
+        start,
+        contact,
+        evaluation,
+        phases,
+        warnings,
+        drawing: Drawing {
+            world: world_info(&world),
+            body: body_points(&chain),
+            paths,
+        },
+    })
+}
+
+fn start_view(
+    mission: &Mission,
+    robot: &Robot,
+    chain: &Chain,
+    psi: &[f64],
+    base: [f64; 3],
+) -> StartView {
+    let g = chain.geometry();
+    StartView {
+        base,
+        head: chain.head_pose(),
+        tail: chain.tail_pose(),
+        hook_tip: chain.hook_tip().to_array(),
+        joints: psi
+            .iter()
+            .enumerate()
+            .map(|(k0, q)| JointView {
+                angle_rad: *q,
+                limit_rad: robot.joint_limit_rad(k0 + 1),
+                threshold_rad: threshold(k0 + 1, &mission.params),
+            })
+            .collect(),
+        joint_positions: (1..=g.joint_count())
+            .map(|k| chain.joint_position(k).to_array())
+            .collect(),
+        wheel_centers: (1..=g.n)
+            .map(|i| chain.wheel_center(i).to_array())
+            .collect(),
+    }
+}
+
+fn joint_warnings(at: &str, joints: &[JointView], out: &mut Vec<String>) {
+    for (k0, j) in joints.iter().enumerate() {
+        if j.angle_rad.abs() >= NEAR_LIMIT_RATIO * j.limit_rad {
+            out.push(format!(
+                "{at}: joint {} at {:.3} rad is {:.0} % of its limit {:.3} rad",
+                k0 + 1,
+                j.angle_rad,
+                100.0 * j.angle_rad.abs() / j.limit_rad,
+                j.limit_rad
+            ));
+        }
+    }
+}
+
+fn first_phase_evaluation(
+    mission: &Mission,
+    robot: &Robot,
+    chain: &Chain,
+) -> Option<EvaluationView> {
+    let first = mission.phases.first()?;
+    let (phase, set) = match &first.controller {
+        ControllerSpec::HeadPose { modes, .. } => (ModelPhase::HeadPose, modes),
+        ControllerSpec::TwoPoint { modes, .. } => (ModelPhase::TwoPoint, modes),
+        _ => return None,
+    };
+    let modes = set.resolve(robot, phase)?;
+    let rows = ModelRows::of(chain);
+    let w = mission.params.w_v;
+    let views: Vec<ModeView> = modes
+        .iter()
+        .map(|m| {
+            let (a, b) = rows.matrices(m, phase);
+            ModeView {
+                mode: m.to_string(),
+                v2: gram_det_columns(&a).unwrap_or(f64::NAN),
+                v3: gram_det_rows(&b).unwrap_or(f64::NAN),
+            }
+        })
+        .collect();
+    let score = |v: &ModeView| w[1] * v.v2 + w[2] * v.v3;
+    let best = views
+        .iter()
+        .filter(|v| v.v2.is_finite() && v.v3.is_finite())
+        .max_by(|a, b| score(a).total_cmp(&score(b)))?
+        .clone();
+    Some(EvaluationView {
+        phase: first.name.clone(),
+        modes: views.len(),
+        regular: views.iter().filter(|v| v.v2 > 0.0 && v.v3 > 0.0).count(),
+        best,
+        listed: if views.len() <= LISTED_MODES {
+            views
+        } else {
+            Vec::new()
+        },
+    })
+}
+
+fn pattern(grounded: &[bool]) -> String {
+    grounded
+        .iter()
+        .map(|g| if *g { 'G' } else { 'L' })
+        .collect()
+}
+
+/// The plant at the start, then holding the start posture for one selection period with each
+/// candidate mode of the first phase (the best one for sets of more than a dozen).
+fn contact_view(
+    mission: &Mission,
+    robot: &Robot,
+    world: &World,
+    posture: &crate::backend::sim::Posture,
+    evaluation: &Option<EvaluationView>,
+) -> Result<ContactView, String> {
+    let params = SimParams {
+        cycle_s: mission.params.t_s,
+        ..SimParams::default()
+    };
+    let fresh = || {
+        SimBackend::new(robot, Some(world.clone()), Some(posture.clone()), params)
+            .map_err(|e| format!("the simulator refuses the start: {e}"))
+    };
+    let at_start = fresh()?.sim_truth().unwrap_or_default();
+    let collisions = at_start
+        .collision_log
+        .iter()
+        .map(|c| match &c.with {
+            Obstacle::Wall(w) => {
+                format!("link {} overlaps {w} by {:.1} mm", c.link, 1e3 * c.depth_m)
+            }
+            Obstacle::Link(k) => format!("link {} overlaps link {k}", c.link),
+        })
+        .collect();
+    let mut view = ContactView {
+        settled: pattern(&at_start.grounded),
+        held: Vec::new(),
+        collisions,
+        min_wall_clearance_m: at_start.min_wall_clearance_m,
+    };
+    let Some(ev) = evaluation else {
+        return Ok(view);
+    };
+    let modes: Vec<&ModeView> = if ev.listed.is_empty() {
+        vec![&ev.best]
+    } else {
+        ev.listed.iter().collect()
+    };
+    for m in modes {
+        let mode = Mode::parse_for(&m.mode, robot.n).map_err(|e| e.to_string())?;
+        let mut sim = fresh()?;
+        sim.enable().map_err(|e| e.to_string())?;
+        for _ in 0..mission.params.cycles_per_selection() {
+            sim.command(Command {
+                goals_rad: &at_start.joints_rad,
+                mode: &mode,
+            })
+            .map_err(|e| e.to_string())?;
+            sim.advance(mission.params.t_s).map_err(|e| e.to_string())?;
+        }
+        let held = sim.sim_truth().unwrap_or_default();
+        view.held.push(HeldMode {
+            mode: m.mode.clone(),
+            reached: pattern(&held.grounded),
+        });
+    }
+    Ok(view)
+}
+
+fn contact_warnings(c: &ContactView, out: &mut Vec<String>) {
+    for col in &c.collisions {
+        out.push(format!("the start is in collision: {col}"));
+    }
+    for h in &c.held {
+        let differ = |want: char, got: char| -> Vec<String> {
+            h.mode
+                .chars()
+                .zip(h.reached.chars())
+                .enumerate()
+                .filter(|(_, (w, g))| *w == want && *g == got)
+                .map(|(i, _)| (i + 1).to_string())
+                .collect()
+        };
+        let (lifted, down) = (differ('G', 'L'), differ('L', 'G'));
+        if lifted.is_empty() && down.is_empty() {
+            continue;
+        }
+        let mut msg = format!(
+            "the start tips under mode {}: the plant settles on {}",
+            h.mode, h.reached
+        );
+        let wheels = |w: &[String], one: &str, many: &str| {
+            if w.len() == 1 {
+                format!("; wheel {} {one}", w[0])
+            } else {
+                format!("; wheels {} {many}", w.join(", "))
+            }
+        };
+        if !lifted.is_empty() {
+            msg.push_str(&wheels(&lifted, "leaves the ground", "leave the ground"));
+        }
+        if !down.is_empty() {
+            msg.push_str(&wheels(&down, "stays down", "stay down"));
+        }
+        msg.push_str(" (the model assumes the mode's contact)");
+        out.push(msg);
+    }
+}
+
+fn controller_name(c: &ControllerSpec) -> &'static str {
+    match c {
+        ControllerSpec::HeadPose { .. } => "head_pose",
+        ControllerSpec::TwoPoint { .. } => "two_point",
+        ControllerSpec::ShapeFit { .. } => "shape_fit",
+        ControllerSpec::JointPose(_) => "joint_pose",
+        ControllerSpec::Hold => "hold",
+    }
+}
+
+/// A sampled trajectory in the world: key points and the path (phase times with poses).
+struct Sampled {
+    description: String,
+    points: Vec<(f64, Vec<f64>)>,
+    path: Vec<(f64, Vec<f64>)>,
+}
+
+fn to_world(frame: &FramePose, pose: &[f64]) -> Vec<f64> {
+    if pose.len() == 3 {
+        let w = head_to_world(frame, &[pose[0], pose[1], 0.0, 0.0, 0.0, pose[2]]);
+        vec![w[0], w[1], w[5]]
+    } else {
+        let mut p6 = [0.0; 6];
+        p6.copy_from_slice(&pose[..6]);
+        head_to_world(frame, &p6).to_vec()
+    }
+}
+
+/// Samples a trajectory; `entry` is the pose at phase entry in the world, if known.
+fn sample(t: &Trajectory, frame: &FramePose, dim: usize, entry: Option<&[f64]>) -> Sampled {
+    match &t.kind {
+        TrajectoryKind::Waypoints { points, law } => {
+            let pts: Vec<(f64, Vec<f64>)> = points
+                .iter()
+                .map(|p| (p.t_s, to_world(frame, &p.pose)))
+                .collect();
+            let end = points.last().map_or(0.0, |p| p.t_s);
+            // The interpolation runs in the trajectory's frame; the entry pose is taken there.
+            let entry_in_frame = entry.map(|e| from_world(frame, e));
+            let first = points.first().map(|p| p.pose.clone());
+            let path = match entry_in_frame.or(if points.first().is_some_and(|p| p.t_s <= 0.0) {
+                first
+            } else {
+                None
+            }) {
+                Some(e) => (0..PATH_POINTS)
+                    .map(|k| {
+                        let tk = end * k as f64 / (PATH_POINTS - 1) as f64;
+                        (tk, to_world(frame, &waypoints(&e, points, *law, tk).0))
+                    })
+                    .collect(),
+                // Before the first waypoint the target starts from the pose at entry, unknown
+                // here: draw from the first waypoint on.
+                None => pts.clone(),
+            };
+            Sampled {
+                description: format!("{} waypoint(s) over {:.1} s", points.len(), end),
+                points: pts,
+                path,
+            }
+        }
+        TrajectoryKind::Arc(a) => {
+            let path: Vec<(f64, Vec<f64>)> = (0..PATH_POINTS)
+                .map(|k| {
+                    let tk = a.duration_s * k as f64 / (PATH_POINTS - 1) as f64;
+                    (tk, to_world(frame, &arc(a, tk, dim).0))
+                })
+                .collect();
+            let ends = vec![path[0].clone(), path[PATH_POINTS - 1].clone()];
+            Sampled {
+                description: format!(
+                    "arc of radius {:.3} m about ({:.3}, {:.3}) in frame {}, {:.1}° over {:.1} s",
+                    a.radius_m,
+                    a.center_m[0],
+                    a.center_m[1],
+                    t.frame,
+                    (a.to_rad - a.from_rad).to_degrees(),
+                    a.duration_s
+                ),
+                points: ends,
+                path,
+            }
+        }
+        TrajectoryKind::Hold => Sampled {
+            description: "held at the pose of phase entry".into(),
+            points: entry.map(|e| vec![(0.0, e.to_vec())]).unwrap_or_default(),
+            path: Vec::new(),
+        },
+        TrajectoryKind::Rhai(s) => Sampled {
+            description: format!(
+                "scripted (`{}`), evaluated while the mission runs",
+                s.source
+            ),
+            points: Vec::new(),
+            path: Vec::new(),
+        },
+        TrajectoryKind::Teleop(axes) => Sampled {
+            description: format!(
+                "teleoperated ({} axes), from the pose of phase entry",
+                axes.len()
+            ),
+            points: Vec::new(),
+            path: Vec::new(),
+        },
+    }
+}
+
+fn from_world(frame: &FramePose, pose: &[f64]) -> Vec<f64> {
+    let (s, c) = frame.yaw_rad.sin_cos();
+    let (dx, dy) = (pose[0] - frame.x_m, pose[1] - frame.y_m);
+    let (x, y) = (c * dx + s * dy, -s * dx + c * dy);
+    if pose.len() == 3 {
+        vec![x, y, pose[2] - frame.yaw_rad]
+    } else {
+        vec![
+            x,
+            y,
+            pose[2] - frame.z_m,
+            pose[3],
+            pose[4],
+            pose[5] - frame.yaw_rad,
+        ]
+    }
+}
+
+fn distance(a: &[f64], b: &[f64], dim: usize) -> f64 {
+    let n = if dim == 3 { 2 } else { 3 };
+    (0..n).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt()
+}
+
+#[allow(clippy::too_many_arguments)]
+fn phase_view(
+    index: usize,
+    p: &crate::mission::spec::Phase,
+    mission: &Mission,
+    robot: &Robot,
+    frames: &BTreeMap<String, FramePose>,
+    start: &StartView,
+    reach: &Reach,
+    paths: &mut Vec<(String, Vec<[f64; 3]>)>,
+) -> Result<(PhaseView, Vec<String>), String> {
+    let mut warnings = Vec::new();
+    let mut targets = Vec::new();
+    let frame_of = |t: &Trajectory| {
+        frames
+            .get(&t.frame)
+            .copied()
+            .ok_or_else(|| format!("phase `{}`: frame `{}` has no pose", p.name, t.frame))
+    };
+    let mut sampled_parts: Vec<(&'static str, Sampled)> = Vec::new();
+    let parts: Vec<(&'static str, &Trajectory, usize, Vec<f64>)> = match &p.controller {
+        ControllerSpec::HeadPose { head, .. } => vec![("head", head, 6, start.head.to_vec())],
+        ControllerSpec::TwoPoint { head, tail, .. } => vec![
+            ("head", head, 6, start.head.to_vec()),
+            ("tail", tail, 3, start.tail.to_vec()),
+        ],
+        _ => Vec::new(),
+    };
+    for (part, traj, dim, at_start) in parts {
+        let frame = frame_of(traj)?;
+        let entry = (index == 0).then_some(at_start.as_slice());
+        let s = sample(traj, &frame, dim, entry);
+        let points = s
+            .points
+            .iter()
+            .map(|(t_s, pose)| TargetPoint {
+                t_s: *t_s,
+                pose: pose.clone(),
+                from_start_m: distance(pose, &at_start, dim),
+            })
+            .collect();
+        if part == "head" {
+            for (t_s, pose) in s.points.iter().chain(&s.path) {
+                if pose[2] > reach.head_z_max_m {
+                    warnings.push(format!(
+                        "phase `{}`: the head target at {t_s:.1} s is {:.3} m high, above the \
+                         {:.3} m the head part reaches stood up from the first base wheel",
+                        p.name, pose[2], reach.head_z_max_m
+                    ));
+                    break;
+                }
+            }
+        }
+        if !s.path.is_empty() {
+            paths.push((
+                format!("{} · {part}", p.name),
+                s.path
+                    .iter()
+                    .map(|(_, q)| {
+                        if dim == 3 {
+                            [q[0], q[1], 0.0]
+                        } else {
+                            [q[0], q[1], q[2]]
+                        }
+                    })
+                    .collect(),
+            ));
+        }
+        targets.push(TargetView {
+            part: part.into(),
+            frame: traj.frame.clone(),
+            description: s.description.clone(),
+            points,
+        });
+        sampled_parts.push((part, s));
+    }
+    if let [("head", h), ("tail", t)] = sampled_parts.as_slice() {
+        head_tail_warning(&p.name, h, t, start, index == 0, reach, &mut warnings);
+    }
+    match &p.controller {
+        ControllerSpec::ShapeFit { curve, speed_m_s } => targets.push(TargetView {
+            part: "curve".into(),
+            frame: "body".into(),
+            description: format!(
+                "{}, head at s = {speed_m_s} m/s · t along it (the curve is not placed in the \
+                 world: the body creeps along its own backbone)",
+                curve_name(curve)
+            ),
+            points: Vec::new(),
+        }),
+        ControllerSpec::JointPose(j) => {
+            let views: Vec<JointView> = j
+                .joints_rad
+                .iter()
+                .enumerate()
+                .map(|(k0, q)| JointView {
+                    angle_rad: *q,
+                    limit_rad: robot.joint_limit_rad(k0 + 1),
+                    threshold_rad: threshold(k0 + 1, &mission.params),
+                })
+                .collect();
+            joint_warnings(&format!("phase `{}`", p.name), &views, &mut warnings);
+            targets.push(TargetView {
+                part: "joints".into(),
+                frame: "joints".into(),
+                description: format!("joint posture over {:.1} s", j.duration_s),
+                points: Vec::new(),
+            });
+        }
+        _ => {}
+    }
+    Ok((
+        PhaseView {
+            name: p.name.clone(),
+            controller: controller_name(&p.controller).into(),
+            targets,
+        },
+        warnings,
+    ))
+}
+
+/// Head and tail targets of a two-point phase that lie further apart than the body's length.
+fn head_tail_warning(
+    phase: &str,
+    head: &Sampled,
+    tail: &Sampled,
+    start: &StartView,
+    first: bool,
+    reach: &Reach,
+    out: &mut Vec<String>,
+) {
+    let head_at = |t: f64| -> Option<Vec<f64>> {
+        if head.path.is_empty() {
+            // A held head is the start's in the first phase; otherwise unknown.
+            if head.description.starts_with("held") && first {
+                return Some(start.head.to_vec());
+            }
+            return head
+                .points
+                .iter()
+                .rfind(|(tp, _)| *tp <= t)
+                .or(head.points.first())
+                .map(|(_, p)| p.clone());
+        }
+        head.path
+            .iter()
+            .min_by(|a, b| (a.0 - t).abs().total_cmp(&(b.0 - t).abs()))
+            .map(|(_, p)| p.clone())
+    };
+    for (t_s, tp) in tail.points.iter().chain(&tail.path) {
+        let Some(hp) = head_at(*t_s) else { continue };
+        let d = ((hp[0] - tp[0]).powi(2) + (hp[1] - tp[1]).powi(2)).sqrt();
+        if d > reach.head_tail_max_m {
+            out.push(format!(
+                "phase `{phase}`: at {t_s:.1} s the head and tail targets are {d:.3} m apart, \
+                 more than the {:.3} m between head and tail of the straight body",
+                reach.head_tail_max_m
+            ));
+            return;
+        }
+    }
+}
+
+fn curve_name(c: &Curve) -> String {
+    match c {
+        Curve::Serpenoid {
+            amplitude_per_m,
+            spatial_frequency_rad_m,
+            ..
+        } => format!(
+            "serpenoid (amplitude {amplitude_per_m} 1/m, spatial frequency {spatial_frequency_rad_m} rad/m)"
+        ),
+        Curve::Segments { segments, .. } => format!("{} curvature segment(s)", segments.len()),
+        Curve::OwnShape { extend } => match extend {
+            Some(e) => format!("the body's own shape at entry, then {}", curve_name(e)),
+            None => "the body's own shape at entry".into(),
+        },
+    }
+}
+
+fn fmt_pose(p: &[f64]) -> String {
+    let parts: Vec<String> = p
+        .iter()
+        .enumerate()
+        .map(|(i, v)| {
+            let angle = (p.len() == 6 && i >= 3) || (p.len() == 3 && i == 2);
+            if angle {
+                format!("{:.1}°", v.to_degrees())
+            } else {
+                format!("{v:.3}")
+            }
+        })
+        .collect();
+    format!("[{}]", parts.join(", "))
+}
+
+impl Preview {
+    /// The preview as text, for a terminal.
+    pub fn render(&self) -> String {
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "mission {} · robot {} · world {}",
+            self.mission, self.robot, self.world
+        );
+        let st = &self.start;
+        let _ = writeln!(s, "start (world frame; m, angles in degrees):");
+        let _ = writeln!(
+            s,
+            "  base  x {:.3}  y {:.3}  yaw {:.1}°",
+            st.base[0],
+            st.base[1],
+            st.base[2].to_degrees()
+        );
+        let _ = writeln!(s, "  head  {}", fmt_pose(&st.head));
+        let _ = writeln!(s, "  tail  {}", fmt_pose(&st.tail));
+        let _ = writeln!(
+            s,
+            "  hook  [{:.3}, {:.3}, {:.3}]",
+            st.hook_tip[0], st.hook_tip[1], st.hook_tip[2]
+        );
+        for (name, f) in &self.frames {
+            let _ = writeln!(
+                s,
+                "  frame {name}: [{:.3}, {:.3}, {:.3}] yaw {:.1}°",
+                f[0],
+                f[1],
+                f[2],
+                f[3].to_degrees()
+            );
+        }
+        let _ = writeln!(s, "  joints (angle / limit):");
+        for (k0, (j, p)) in st.joints.iter().zip(&st.joint_positions).enumerate() {
+            let _ = writeln!(
+                s,
+                "    {:>2}  {:>7.1}° / {:>5.1}°  at [{:.3}, {:.3}, {:.3}]",
+                k0 + 1,
+                j.angle_rad.to_degrees(),
+                j.limit_rad.to_degrees(),
+                p[0],
+                p[1],
+                p[2]
+            );
+        }
+        let c = &self.contact;
+        let _ = writeln!(s, "ground contact (simulator): settled {}", c.settled);
+        for h in &c.held {
+            let _ = writeln!(
+                s,
+                "  held with mode {} for one selection period: {}",
+                h.mode, h.reached
+            );
+        }
+        match c.min_wall_clearance_m {
+            Some(d) => {
+                let _ = writeln!(s, "  clearance to the walls: {:.1} mm", 1e3 * d);
+            }
+            None => {
+                let _ = writeln!(s, "  no walls");
+            }
+        }
+        if let Some(e) = &self.evaluation {
+            let _ = writeln!(
+                s,
+                "V2/V3 at the start ({} candidate modes of phase `{}`, {} regular):",
+                e.modes, e.phase, e.regular
+            );
+            let rows = if e.listed.is_empty() {
+                std::slice::from_ref(&e.best)
+            } else {
+                e.listed.as_slice()
+            };
+            for m in rows {
+                let mark = if m.mode == e.best.mode { "  best" } else { "" };
+                let _ = writeln!(s, "  {}  V2 {:.4e}  V3 {:.4e}{mark}", m.mode, m.v2, m.v3);
+            }
+        }
+        for (i, p) in self.phases.iter().enumerate() {
+            let _ = writeln!(s, "phase {} `{}` ({}):", i + 1, p.name, p.controller);
+            for t in &p.targets {
+                let _ = writeln!(s, "  {}: {}", t.part, t.description);
+                for q in &t.points {
+                    let _ = writeln!(
+                        s,
+                        "    t {:>5.1} s  {}  {:.3} m from the start",
+                        q.t_s,
+                        fmt_pose(&q.pose),
+                        q.from_start_m
+                    );
+                }
+            }
+        }
+        if self.warnings.is_empty() {
+            let _ = writeln!(s, "no warnings");
+        } else {
+            for w in &self.warnings {
+                let _ = writeln!(s, "warning: {w}");
+            }
+        }
+        s
+    }
+
+    /// A top view and a side view (x–z) of the start posture, the walls and door and the
+    /// target paths, as a self-contained SVG.
+    pub fn svg(&self) -> String {
+        let d = &self.drawing;
+        // Zoomed to the robot, its targets and the door; walls are clipped to the view.
+        let mut pts: Vec<[f64; 3]> = d.body.clone();
+        for (_, p) in &d.paths {
+            pts.extend(p);
+        }
+        if let Some(door) = &d.world.door {
+            pts.push([door.hinge[0], door.hinge[1], door.height_m.min(0.4)]);
+            pts.push([
+                door.hinge[0] + door.closed_direction[0] * door.width_m,
+                door.hinge[1] + door.closed_direction[1] * door.width_m,
+                0.0,
+            ]);
+        }
+        let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        for p in &pts {
+            for i in 0..3 {
+                lo[i] = lo[i].min(p[i]);
+                hi[i] = hi[i].max(p[i]);
+            }
+        }
+        lo[2] = lo[2].min(0.0);
+        let margin = 0.15;
+        let (w_m, h_m, z_m) = (
+            hi[0] - lo[0] + 2.0 * margin,
+            hi[1] - lo[1] + 2.0 * margin,
+            hi[2] - lo[2] + 2.0 * margin,
+        );
+        let scale = 600.0 / w_m.max(h_m).max(1e-3);
+        let (top_h, side_h) = (h_m * scale, z_m * scale);
+        let width = w_m * scale;
+        let top = |p: [f64; 3]| {
+            (
+                (p[0] - lo[0] + margin) * scale,
+                (hi[1] + margin - p[1]) * scale + 30.0,
+            )
+        };
+        let side_y0 = top_h + 70.0;
+        let side = |p: [f64; 3]| {
+            (
+                (p[0] - lo[0] + margin) * scale,
+                side_y0 + (hi[2] + margin - p[2]) * scale,
+            )
+        };
+        let poly = |f: &dyn Fn([f64; 3]) -> (f64, f64), ps: &[[f64; 3]]| {
+            ps.iter()
+                .map(|p| {
+                    let (x, y) = f(*p);
+                    format!("{x:.1},{y:.1}")
+                })
+                .collect::<Vec<_>>()
+                .join(" ")
+        };
+        let legend_w = 200.0;
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{:.0}" height="{:.0}" font-family="sans-serif" font-size="12">"#,
+            width + legend_w,
+            side_y0 + side_h + 20.0
+        );
+        let _ = writeln!(
+            s,
+            r#"<defs><clipPath id="top"><rect x="0" y="30" width="{width:.1}" height="{top_h:.1}"/></clipPath></defs>"#
+        );
+        let _ = writeln!(
+            s,
+            r#"<text x="4" y="16">{} — top view (x right, y up), {:.0} px/m</text><text x="4" y="{:.0}">side view (x right, z up)</text>"#,
+            escape(&self.mission),
+            scale,
+            side_y0 - 8.0
+        );
+        let _ = writeln!(
+            s,
+            r##"<rect x="0" y="30" width="{width:.1}" height="{top_h:.1}" fill="none" stroke="#ddd"/>"##
+        );
+        s.push_str("<g clip-path=\"url(#top)\">\n");
+        for seg in &d.world.segments {
+            let (a, b) = (
+                top([seg.a[0], seg.a[1], 0.0]),
+                top([seg.b[0], seg.b[1], 0.0]),
+            );
+            let _ = writeln!(
+                s,
+                r##"<line class="wall" x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="#555" stroke-width="3"/>"##,
+                a.0, a.1, b.0, b.1
+            );
+        }
+        if let Some(door) = &d.world.door {
+            let h = [door.hinge[0], door.hinge[1], 0.0];
+            let e = [
+                door.hinge[0] + door.closed_direction[0] * door.width_m,
+                door.hinge[1] + door.closed_direction[1] * door.width_m,
+                0.0,
+            ];
+            let (a, b) = (top(h), top(e));
+            let _ = writeln!(
+                s,
+                r##"<line class="door" x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="#8c564b" stroke-width="4"/>"##,
+                a.0, a.1, b.0, b.1
+            );
+        }
+        s.push_str("</g>\n");
+        let floor = (
+            side([lo[0] - margin, 0.0, 0.0]),
+            side([hi[0] + margin, 0.0, 0.0]),
+        );
+        let _ = writeln!(
+            s,
+            r##"<line class="floor" x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="#999"/>"##,
+            floor.0 .0, floor.0 .1, floor.1 .0, floor.1 .1
+        );
+        for f in [&top as &dyn Fn([f64; 3]) -> (f64, f64), &side] {
+            let _ = writeln!(
+                s,
+                r##"<polyline class="body" points="{}" fill="none" stroke="#1f77b4" stroke-width="4" stroke-linejoin="round"/>"##,
+                poly(f, &d.body)
+            );
+            if let Some(h) = d.body.first() {
+                let (x, y) = f(*h);
+                let _ = writeln!(
+                    s,
+                    r##"<circle class="head" cx="{x:.1}" cy="{y:.1}" r="4" fill="#d62728"/>"##
+                );
+            }
+        }
+        let colors = [
+            "#ff7f0e", "#2ca02c", "#9467bd", "#e377c2", "#17becf", "#bcbd22",
+        ];
+        for (i, (label, path)) in d.paths.iter().enumerate() {
+            let c = colors[i % colors.len()];
+            for f in [&top as &dyn Fn([f64; 3]) -> (f64, f64), &side] {
+                let _ = writeln!(
+                    s,
+                    r#"<polyline class="target" points="{}" fill="none" stroke="{c}" stroke-width="2" stroke-dasharray="5 3"/>"#,
+                    poly(f, path)
+                );
+            }
+            let _ = writeln!(
+                s,
+                r#"<text x="{:.1}" y="{:.1}" fill="{c}">{}</text>"#,
+                width + 10.0,
+                30.0 + 14.0 * (i + 1) as f64,
+                escape(label)
+            );
+        }
+        s.push_str("</svg>\n");
+        s
+    }
+}
