@@ -10,6 +10,7 @@
 
 pub mod backend;
 pub mod control;
+pub mod door;
 pub mod inspect;
 pub mod kinematics;
 pub mod math;

@@ -66,7 +66,8 @@ struct RunArgs {
     /// Where the mission runs.
     #[arg(long, value_enum, default_value = "sim")]
     backend: BackendChoice,
-    /// Replace the mission's world file (simulation).
+    /// Replace the mission's world file: in simulation the world; on hardware the measured door
+    /// (its `door:` section) and the frames (docs/world-file.md).
     #[arg(long)]
     world: Option<PathBuf>,
     /// Output folder for telemetry.jsonl and report.html.

@@ -1,38 +1,260 @@
-// The self-closing door of the paper (Sec. 3, Fig. 1, 4) in the `door` frame:
-//   origin on the hinge axis at floor level, +x along the closed leaf from the hinge to the
-//   knob, +z up, the robot outside at y < 0. The door opens towards the robot (it is pulled):
-//   at opening angle phi the knob is at [w cos(phi), -w sin(phi), h].
-// Phase 1 of the paper hooks the knob and pulls it open along an arc about the hinge; these
-// helpers give those head targets. Sizes of the paper's door: width 0.47 m, knob 0.25 m high.
+// The door-passing manoeuvre of the paper (Sec. 3, 6; Fig. 4) for any self-closing door of its
+// kind, built from the run's door and robot (`door()` and `robot()`, docs/stdlib.md): hook the
+// knob, pull the door open along the knob's arc about the hinge, bring the tail in through the
+// gap at the free edge while the head holds the door, then push through. A mirrored door (hinge
+// on the other side) gives the mirrored manoeuvre: every door-frame yaw is turned by `d.hand`.
+//
+// A mission keeps its plan in `mem.door` (a hook of each phase updates it, the targets read it):
+//   reach:     on_enter `mem.door = door_reach_enter(mem, state)`,  head `door_reach(t, mem.door)`
+//   search:    on_enter `mem.door = door_from(mem.door, state)`,    head `door_search(t, mem.door)`
+//   pull:      on_enter `mem.door = door_pull_enter(mem.door, state)`, head `door_pull(t, mem.door)`
+//   recapture: on_enter `mem.door = door_recapture_enter(mem.door, state)`, head `door_back_off(t, mem.door)`
+//   enter:     on_enter `mem.door = door_enter_enter(mem.door, state)`, tail `door_tail(t, mem.door)`
+// (missions/door_pass.yaml). Every decision uses what the robot knows: the door description,
+// the estimate, the hook state and time. Door frame: origin at the hinge, x along the closed
+// leaf toward the free edge, y toward the inside, z up; the robot is outside (y < 0).
 
-/// The knob position at opening angle `phi_rad` for a door `width_m` wide, knob `height_m` up.
-fn knob(width_m, height_m, phi_rad) {
-    [width_m * cos(phi_rad), -width_m * sin(phi_rad), height_m]
+/// The manoeuvre's options; `door_reach_enter(mem, state, #{ pull_s: 10.0 })` overrides any.
+fn door_defaults() {
+    #{
+        // Head pitch while hooking and pulling (rad): the head tilts up a little.
+        head_pitch_rad: -0.15,
+        // Minimum-jerk reach from the start to the knob (s).
+        reach_s: 4.0,
+        // How far the true start may be from the assumed one along the door's normal (m).
+        placement_tolerance_m: 0.03,
+        // Least clearance of the head link to the leaf face at the deepest hook position (m).
+        leaf_margin_m: 0.005,
+        // The search: lateral half-width (m) and time per lateral sweep of that width (s).
+        search_lateral_m: 0.06,
+        search_sweep_s: 1.5,
+        // Pull: the knob's turn about the hinge (rad) and its duration (s).
+        pull_rad: 0.785,
+        pull_s: 12.0,
+        // Where the hook is, along the normal, relative to the knob centre when it catches (m).
+        engaged_depth_m: -0.015,
+        // Back-off before a recapture: how far out (m) and how long (s).
+        back_off_m: 0.05,
+        back_off_s: 3.0,
+        // Tail path through the gap: [t_s, along from the free edge (m), inside (m)].
+        tail_path: [[8.0, 0.08, -0.25], [14.0, -0.22, -0.06], [22.0, -0.27, 0.25]],
+        // Push: speed (m/s, tail first) and the way beyond the body's length (m).
+        push_speed_m_s: 0.08,
+        push_extra_m: 0.84,
+    }
 }
 
-/// Head yaw that faces the leaf (perpendicular to it, looking at the outside face).
-fn facing_yaw(phi_rad) {
-    PI() / 2.0 - phi_rad
+/// The lesser of two numbers.
+fn door_lesser(a, b) { if a < b { a } else { b } }
+
+/// World point `[x, y, z]` of door-frame coordinates.
+fn door_point(d, along_m, inside_m, up_m) {
+    [d.hinge_m[0] + along_m * d.along[0] + inside_m * d.inside[0],
+     d.hinge_m[1] + along_m * d.along[1] + inside_m * d.inside[1],
+     up_m]
 }
 
-/// Head pose `standoff_m` in front of the closed door's knob, facing it, hook level with it.
-fn knob_approach_pose(width_m, height_m, standoff_m) {
-    [width_m, -standoff_m, height_m, 0.0, 0.0, facing_yaw(0.0)]
+/// World vector of a door-frame vector (no origin).
+fn door_vector(d, along, inside) {
+    [along * d.along[0] + inside * d.inside[0], along * d.along[1] + inside * d.inside[1]]
 }
 
-/// Minimum-jerk approach from `start` (a head pose) to `knob_approach_pose` over `duration_s`.
-fn approach(t, duration_s, start, width_m, height_m, standoff_m) {
-    let goal = knob_approach_pose(width_m, height_m, standoff_m);
-    let s = min_jerk(t / duration_s);
-    let out = [];
-    for i in 0..6 { out.push(start[i] + (goal[i] - start[i]) * s); }
-    out
+/// Door-frame coordinates `[along, inside]` of a world point `[x, y, ..]`.
+fn door_coords(d, p) {
+    let dx = p[0] - d.hinge_m[0];
+    let dy = p[1] - d.hinge_m[1];
+    [dx * d.along[0] + dy * d.along[1], dx * d.inside[0] + dy * d.inside[1]]
 }
 
-/// Pull arc about the hinge: the hook follows the knob from closed to `to_rad` over
-/// `duration_s` with the minimum-jerk law, the head staying perpendicular to the leaf.
-fn pull(t, duration_s, width_m, height_m, to_rad) {
-    let phi = to_rad * min_jerk(t / duration_s);
-    let k = knob(width_m, height_m, phi);
-    [k[0], k[1], k[2], 0.0, 0.0, facing_yaw(phi)]
+/// World yaw of a door-frame yaw (0 = along, π/2 = inside), continuous in the frame's yaw.
+fn door_yaw(d, yaw_door) { d.frame_yaw_rad + d.hand * yaw_door }
+
+/// The hook tip of head pose `h` `[x, y, z, R, P, Y]` with hook offset `o` in the head frame.
+fn door_hook_of(h, o) {
+    let cr = cos(h[3]); let sr = sin(h[3]);
+    let cp = cos(h[4]); let sp = sin(h[4]);
+    let cy = cos(h[5]); let sy = sin(h[5]);
+    let v1 = o[1] * cr - o[2] * sr;
+    let v2 = o[1] * sr + o[2] * cr;
+    let a = o[0] * cp + v2 * sp;
+    let z = -o[0] * sp + v2 * cp;
+    [h[0] + cy * a - sy * v1, h[1] + sy * a + cy * v1, h[2] + z]
 }
+
+/// The head pose (roll 0) that puts the hook tip at `hook` with the given pitch and yaw.
+fn door_head_for(hook, pitch, yaw, o) {
+    let a = o[0] * cos(pitch) + o[2] * sin(pitch);
+    let z = -o[0] * sin(pitch) + o[2] * cos(pitch);
+    [hook[0] - (cos(yaw) * a - sin(yaw) * o[1]),
+     hook[1] - (sin(yaw) * a + cos(yaw) * o[1]),
+     hook[2] - z, 0.0, pitch, yaw]
+}
+
+/// The plan: options, door, robot, the search depths, the knob estimate's correction.
+fn door_plan(opts) {
+    let o = door_defaults();
+    for k in opts.keys() { o[k] = opts[k]; }
+    let d = door();
+    let r = robot();
+    let off = r.hook_offset_m;
+    // The head tip stands this far behind the hook along the facing direction.
+    let behind = off[0] * cos(o.head_pitch_rad) + off[2] * sin(o.head_pitch_rad);
+    // The deepest hook position past the knob centre (toward the leaf) at which link 1 keeps
+    // leaf_margin_m to the leaf face.
+    let safe = d.knob.standoff_m + behind - r.body_radius_m - o.leaf_margin_m;
+    let cap = d.capture_distance_m;
+    // First depth: safe even if the robot stands placement_tolerance_m closer than assumed.
+    let depth1 = door_lesser(0.0, safe - o.placement_tolerance_m);
+    // Second depth (searched only if the first missed, so the robot stands farther back than
+    // cap + depth1): safe then, and its capture band meets the first one's.
+    let depth2 = depth1 + cap + door_lesser(safe, cap) - 0.005;
+    #{ o: o, d: d, r: r, depth: [depth1, depth2], fix: [0.0, 0.0], tries: 0,
+       facing: door_yaw(d, PI() / 2.0), from: [] }
+}
+
+/// World hook point `lateral_m` along the leaf and `depth_m` toward it from the knob estimate.
+fn door_hook_point(p, lateral_m, depth_m) {
+    let k = p.d.knob.door_m;
+    door_point(p.d, k[0] + p.fix[0] + lateral_m, k[1] + p.fix[1] + depth_m, k[2])
+}
+
+/// The head pose with the hook at that point, facing the door.
+fn door_head_at(p, lateral_m, depth_m) {
+    door_head_for(door_hook_point(p, lateral_m, depth_m), p.o.head_pitch_rad, p.facing,
+                  p.r.hook_offset_m)
+}
+
+/// Minimum-jerk move through head poses `poses` reached at times `times` (s), from `p.from`.
+fn door_path(t, p, times, poses) {
+    let a = p.from;
+    let t0 = 0.0;
+    for i in 0..times.len() {
+        if t < times[i] {
+            let tau = (t - t0) / (times[i] - t0);
+            let s = min_jerk(tau);
+            let ds = min_jerk_rate(tau) / (times[i] - t0);
+            let b = poses[i];
+            let pose = [];
+            let rate = [];
+            for j in 0..a.len() {
+                pose.push(a[j] + (b[j] - a[j]) * s);
+                rate.push((b[j] - a[j]) * ds);
+            }
+            return #{ pose: pose, rate: rate };
+        }
+        a = poses[i];
+        t0 = times[i];
+    }
+    let rate = [];
+    for j in 0..a.len() { rate.push(0.0); }
+    #{ pose: a, rate: rate }
+}
+
+/// `p` with the estimated head pose at entry as the start of its next path.
+fn door_from(p, state) {
+    p.from = state.head;
+    p
+}
+
+/// Entry of `reach`: plans the manoeuvre on the first entry (options `opts`).
+fn door_reach_enter(mem, state, opts) {
+    let p = if "door" in mem { mem.door } else { door_plan(opts) };
+    door_from(p, state)
+}
+fn door_reach_enter(mem, state) { door_reach_enter(mem, state, #{}) }
+
+/// `reach`: the hook to the knob estimate at the first search depth.
+fn door_reach(t, p) {
+    door_path(t, p, [p.o.reach_s], [door_head_at(p, 0.0, p.depth[0])])
+}
+
+/// Duration of `reach` (s).
+fn door_reach_s(p) { p.o.reach_s }
+
+/// `search`: lateral sweeps across the knob estimate at the first, then the second depth.
+fn door_search(t, p) {
+    let w = p.o.search_lateral_m;
+    let s = p.o.search_sweep_s;
+    door_path(t, p, [s, 3.0 * s, 3.0 * s + 1.0, 5.0 * s + 1.0, 6.0 * s + 1.0],
+              [door_head_at(p, w, p.depth[0]), door_head_at(p, -w, p.depth[0]),
+               door_head_at(p, -w, p.depth[1]), door_head_at(p, w, p.depth[1]),
+               door_head_at(p, 0.0, p.depth[1])])
+}
+
+/// Duration of `search` (s).
+fn door_search_s(p) { 6.0 * p.o.search_sweep_s + 1.0 }
+
+/// Entry of `pull`: the hook has the knob. The estimated hook tip gives where the knob is,
+/// up to the hook's catch (`engaged_depth_m`): the knob estimate is corrected by it, and the
+/// pull arc is centred on the hinge moved with the knob.
+fn door_pull_enter(p, state) {
+    let hook = door_hook_of(state.head, p.r.hook_offset_m);
+    let h = door_coords(p.d, hook);
+    let k = p.d.knob.door_m;
+    p.fix = [h[0] - k[0], h[1] - k[1] - p.o.engaged_depth_m];
+    let a = h[0] - p.fix[0];
+    let i = h[1] - p.fix[1];
+    p.pull = #{ radius_m: sqrt(a * a + i * i), from_rad: atan(-i, a) };
+    p
+}
+
+/// `pull`: the hook on the knob's arc about the (corrected) hinge, turned by `pull_rad` over
+/// `pull_s` (minimum jerk), the head facing as it reached.
+fn door_pull(t, p) {
+    let tau = t / p.o.pull_s;
+    let phi = p.pull.from_rad + p.o.pull_rad * min_jerk(tau);
+    let rate = p.o.pull_rad * min_jerk_rate(tau) / p.o.pull_s;
+    let r = p.pull.radius_m;
+    let a = p.fix[0] + r * cos(phi);
+    let i = p.fix[1] - r * sin(phi);
+    let hook = door_point(p.d, a, i, p.d.knob.height_m);
+    let v = door_vector(p.d, -r * sin(phi) * rate, -r * cos(phi) * rate);
+    #{ pose: door_head_for(hook, p.o.head_pitch_rad, p.facing, p.r.hook_offset_m),
+       rate: [v[0], v[1], 0.0, 0.0, 0.0, 0.0] }
+}
+
+/// Duration of `pull` (s).
+fn door_pull_s(p) { p.o.pull_s }
+
+/// Entry of `recapture` (the knob was lost while pulling; the door is closing): counts the try.
+fn door_recapture_enter(p, state) {
+    p.tries += 1;
+    door_from(p, state)
+}
+
+/// `recapture`: back off from the closing door to `back_off_m` outside the knob estimate.
+fn door_back_off(t, p) {
+    door_path(t, p, [p.o.back_off_s], [door_head_at(p, 0.0, p.depth[0] - p.o.back_off_m)])
+}
+
+/// Duration of the back-off (s).
+fn door_back_off_s(p) { p.o.back_off_s }
+
+/// Entry of `enter`: the tail's path starts from the estimated tail pose.
+fn door_enter_enter(p, state) {
+    p.from = state.tail;
+    p
+}
+
+/// `enter`: the tail through the gap at the free edge and the doorway (the knob estimate's
+/// correction moves the path with the door), facing the inside.
+fn door_tail(t, p) {
+    let times = [];
+    let poses = [];
+    let yaw = door_yaw(p.d, -PI() / 2.0);
+    for w in p.o.tail_path {
+        let q = door_point(p.d, p.d.width_m + w[1] + p.fix[0], w[2] + p.fix[1], 0.0);
+        times.push(w[0]);
+        poses.push([q[0], q[1], yaw]);
+    }
+    door_path(t, p, times, poses)
+}
+
+/// Duration of the tail's path (s).
+fn door_tail_s(p) { p.o.tail_path[p.o.tail_path.len() - 1][0] }
+
+/// The inside coordinate (m) of the estimated tail `[x, y, Y]`, relative to the door estimate.
+fn door_tail_inside(p, tail) { door_coords(p.d, tail)[1] - p.fix[1] }
+
+/// How long to push (s): the body's length plus `push_extra_m` at `push_speed_m_s`.
+fn door_push_s(p) { (p.r.length_m + p.o.push_extra_m) / p.o.push_speed_m_s }

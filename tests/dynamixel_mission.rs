@@ -48,7 +48,7 @@ fn head_arc_on_the_emulated_bus_matches_the_simulator() {
     let mission = Mission::load(&path).unwrap();
     let robot = Robot::load(&mission.robot_path).unwrap();
     let world = World::load(mission.world_path.as_ref().unwrap()).unwrap();
-    let start = mission_start(&mission, &world, &world_frames(&world)).unwrap();
+    let start = mission_start(&mission, &robot, &world, &world_frames(&world)).unwrap();
     let joints0 = start.joints_rad.clone().unwrap();
 
     // The emulated chain, at the start posture, on a pty.

@@ -7,9 +7,11 @@ use std::path::{Path, PathBuf};
 use thiserror::Error;
 
 use crate::backend::sim::{Posture, SimBackend, SimParams, World};
+use crate::door::Door;
 use crate::mission::runtime::{self, Progress, RunSetup, StartPosture};
 use crate::mission::script::NativeFunctions;
-use crate::mission::spec::{FramePose, Mission};
+use crate::mission::spec::{FramePose, Mission, MissionStart};
+use crate::mission::state::json_to_dynamic;
 use crate::mission::{MissionError, OperatorScript, OperatorSource, SharedOperator};
 use crate::robot::{Robot, RobotError};
 use crate::telemetry::record::{DoorInfo, SegmentInfo, Summary, WorldInfo};
@@ -117,7 +119,7 @@ fn prepare(
         None => World::empty(),
     };
     let frames = world_frames(&world);
-    let posture = mission_start(mission, &world, &frames)?;
+    let posture = mission_start(mission, &robot, &world, &frames)?;
     let start = StartPosture {
         base_x_m: posture.base_x_m,
         base_y_m: posture.base_y_m,
@@ -237,6 +239,7 @@ pub fn run_in_sim_with(
         },
     )
     .map_err(|e| LaunchError::World(e.to_string()))?;
+    let functions = door_functions(&world, &robot).and(functions);
     let setup = run_setup(
         frames,
         &world,
@@ -244,7 +247,7 @@ pub fn run_in_sim_with(
         operator,
         opts,
         opts.realtime,
-        functions.clone(),
+        functions,
     );
     let telemetry_path = setup.telemetry_path.clone();
     let summary = runtime::run(&mission, &robot, &mut backend, setup, progress)?;
@@ -252,15 +255,29 @@ pub fn run_in_sim_with(
     Ok((mission, summary))
 }
 
-/// The start posture: the mission's (its base pose taken from its frame into the world), else
-/// the world's, else straight at the origin.
+/// The start posture: the mission's (its base pose taken from its frame into the world, or the
+/// door library's for `robot` and the world's door), else the world's, else straight at the
+/// origin.
 pub fn mission_start(
     mission: &Mission,
+    robot: &Robot,
     world: &World,
     frames: &BTreeMap<String, FramePose>,
 ) -> Result<Posture, LaunchError> {
-    let Some(st) = &mission.start else {
-        return Ok(world.start.clone().unwrap_or_default());
+    let st = match &mission.start {
+        None => return Ok(world.start.clone().unwrap_or_default()),
+        Some(MissionStart::Door { hook_gap_m }) => {
+            let door = Door::of_world(world).ok_or_else(|| {
+                LaunchError::World(
+                    "`start: { door }` needs a world with a door (give the world or the measured \
+                     door file with --world)"
+                        .into(),
+                )
+            })?;
+            return crate::door::start_posture(&door, robot, *hook_gap_m)
+                .map_err(|e| LaunchError::World(e.to_string()));
+        }
+        Some(MissionStart::Posture(st)) => st,
     };
     let resolved = mission
         .resolve_frames(frames)
@@ -277,14 +294,46 @@ pub fn mission_start(
     })
 }
 
+/// The functions scripts call for the run's door and robot: `door()` (the world's door, see
+/// [`crate::door::DoorDescription`]; an error in a world without one) and `robot()` (`n`, `n_h`,
+/// `link_length_m`, `wheel_radius_m`, `body_radius_m`, `hook_offset_m`, `length_m`).
+pub fn door_functions(world: &World, robot: &Robot) -> NativeFunctions {
+    let door = Door::of_world(world)
+        .map(|d| serde_json::to_value(d.describe()).unwrap_or(serde_json::Value::Null));
+    let robot = serde_json::json!({
+        "n": robot.n,
+        "n_h": robot.n_h,
+        "link_length_m": robot.link_length_m,
+        "wheel_radius_m": robot.wheel_radius_m,
+        "body_radius_m": robot.body_radius_m,
+        "hook_offset_m": robot.hook_offset_m,
+        "length_m": 2.0 * robot.n as f64 * robot.link_length_m,
+    });
+    NativeFunctions::new().with(move |engine: &mut rhai::Engine| {
+        let door = door.clone();
+        engine.register_fn(
+            "door",
+            move || -> Result<rhai::Dynamic, Box<rhai::EvalAltResult>> {
+                match &door {
+                    Some(d) => Ok(json_to_dynamic(d)),
+                    None => Err("door(): the run's world has no door".into()),
+                }
+            },
+        );
+        let robot = robot.clone();
+        engine.register_fn("robot", move || json_to_dynamic(&robot));
+    })
+}
+
 /// Loads a mission and runs it on a Dynamixel bus at `port` (a serial device such as
 /// `/dev/ttyUSB0`, or the pty `serpens emulate` prints), paced in real time.
 ///
 /// The bus runs at `baud` if given, else at the robot file's `servos.baud`. The start posture
 /// (the mission's, else its world file's, else straight at the origin) is the origin of the head
-/// estimate: put the robot there before starting. The world file only places the mission's
-/// frames and draws the report; there is no ground truth. Of `opts`, `out_dir`, `operator`,
-/// `live_operator` and `time_limit_s` are used (`world`, `sim` and `realtime` are simulation
+/// estimate: put the robot there before starting. The world file (`opts.world`, else the
+/// mission's) only places the mission's frames, describes the measured door (`door()`, the door
+/// start) and draws the report; there is no ground truth. Of `opts`, `world`, `out_dir`,
+/// `operator`, `live_operator` and `time_limit_s` are used (`sim` and `realtime` are simulation
 /// options).
 #[cfg(unix)]
 pub fn run_on_dynamixel(
@@ -303,7 +352,11 @@ pub fn run_on_dynamixel(
         posture: _,
         start,
         operator,
-    } = prepare(&mission, mission.world_path.as_deref(), opts)?;
+    } = prepare(
+        &mission,
+        opts.world.as_deref().or(mission.world_path.as_deref()),
+        opts,
+    )?;
     if let Some(b) = baud {
         robot.baud = b;
     }
@@ -312,15 +365,8 @@ pub fn run_on_dynamixel(
     let options = DynamixelOptions::for_cycle(mission.params.t_s);
     let mut backend = DynamixelBackend::open(robot.clone(), port, options)
         .map_err(|e| LaunchError::Other(format!("{port}: {e}")))?;
-    let setup = run_setup(
-        frames,
-        &world,
-        start,
-        operator,
-        opts,
-        true,
-        NativeFunctions::default(),
-    );
+    let functions = door_functions(&world, &robot);
+    let setup = run_setup(frames, &world, start, operator, opts, true, functions);
     let telemetry_path = setup.telemetry_path.clone();
     let summary = runtime::run(&mission, &robot, &mut backend, setup, progress)?;
     write_report_if(&telemetry_path, &opts.out_dir)?;

@@ -41,9 +41,24 @@ pub struct MissionFile {
 pub struct StartRaw {
     #[serde(default)]
     pub frame: Option<String>,
-    pub base_xy_m: [f64; 2],
-    pub base_yaw: Angle,
-    pub joints: Vec<Angle>,
+    #[serde(default)]
+    pub base_xy_m: Option<[f64; 2]>,
+    #[serde(default)]
+    pub base_yaw: Option<Angle>,
+    #[serde(default)]
+    pub joints: Option<Vec<Angle>>,
+    /// Instead of a posture: the door library's start in front of the knob (`src/door.rs`).
+    #[serde(default)]
+    pub door: Option<DoorStartRaw>,
+}
+
+/// `start: { door: { hook_gap_m } }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DoorStartRaw {
+    /// How far the hook starts short of the knob, along the door's normal (m); default 0.06.
+    #[serde(default)]
+    pub hook_gap_m: Option<f64>,
 }
 
 /// `{ world: door }` or `{ x_m, y_m, z_m, yaw }`.

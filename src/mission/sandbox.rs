@@ -267,6 +267,12 @@ impl NativeFunctions {
         self.registrars.push(Arc::new(register));
     }
 
+    /// These registrars, then `other`'s (which may replace functions of the same signature).
+    pub fn and(mut self, other: &NativeFunctions) -> Self {
+        self.registrars.extend(other.registrars.iter().cloned());
+        self
+    }
+
     /// Number of registrars.
     pub fn len(&self) -> usize {
         self.registrars.len()

@@ -366,7 +366,17 @@ pub struct Mission {
     pub phases: Vec<Phase>,
     pub expect: Option<Expect>,
     /// The initial posture (else the world's, else straight at the origin).
-    pub start: Option<Start>,
+    pub start: Option<MissionStart>,
+}
+
+/// How a mission gives its start.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MissionStart {
+    /// A posture written in the mission.
+    Posture(Start),
+    /// The door library's start posture for the run's robot and door (`serpens::door`): the
+    /// hook `hook_gap_m` short of the knob.
+    Door { hook_gap_m: f64 },
 }
 
 /// The initial posture of a mission: where the first base link stands, in a named frame, and

@@ -363,44 +363,10 @@ pub(crate) fn validate(f: &MissionFile, loc: &dyn Locator) -> (Mission, Vec<Diag
             max_duration_s: e.max_duration_s,
         }
     });
-    let start = f.start.as_ref().map(|st| {
-        let frame = st.frame.clone().unwrap_or_else(|| "world".into());
-        if frame != "world" && !frames.contains_key(&frame) {
-            cx.error("start.frame", format!("unknown frame `{frame}`"));
-        }
-        let joints_rad: Vec<f64> = st.joints.iter().map(|a| a.radians()).collect();
-        if let Some(r) = &robot {
-            if joints_rad.len() != r.joint_count() {
-                cx.error(
-                    "start.joints",
-                    format!(
-                        "needs {} joint angles (2n − 1), got {}",
-                        r.joint_count(),
-                        joints_rad.len()
-                    ),
-                );
-            }
-        }
-        for (k0, a) in joints_rad.iter().enumerate() {
-            let range = match &robot {
-                Some(r) => Range::AbsAtMost(r.joint_limit_rad(k0 + 1)),
-                None => Range::Finite,
-            };
-            cx.number(&format!("start.joints[{k0}]"), *a, range);
-        }
-        let yaw = st.base_yaw.radians();
-        for (i, v) in st.base_xy_m.iter().enumerate() {
-            cx.number(&format!("start.base_xy_m[{i}]"), *v, Range::Finite);
-        }
-        cx.number("start.base_yaw", yaw, Range::Finite);
-        Start {
-            frame,
-            base_x_m: st.base_xy_m[0],
-            base_y_m: st.base_xy_m[1],
-            base_yaw_rad: yaw,
-            joints_rad,
-        }
-    });
+    let start = f
+        .start
+        .as_ref()
+        .and_then(|st| start(&mut cx, st, &frames, robot.as_ref()));
     let mission = Mission {
         name: f.name.clone(),
         origin: Origin {
@@ -477,4 +443,71 @@ fn transition(cx: &mut Ctx, path: &str, t: &TransitionRaw, names: &[&str]) -> Op
         next,
         origin: cx.origin(path),
     })
+}
+
+/// The mission's start: a posture, or the door library's (`start: { door: {..} }`).
+fn start(
+    cx: &mut Ctx,
+    st: &StartRaw,
+    frames: &BTreeMap<String, FrameSpec>,
+    robot: Option<&Robot>,
+) -> Option<MissionStart> {
+    if let Some(d) = &st.door {
+        if st.frame.is_some()
+            || st.base_xy_m.is_some()
+            || st.base_yaw.is_some()
+            || st.joints.is_some()
+        {
+            cx.error(
+                "start.door",
+                "a door start computes the posture: give `door` alone, without frame, base_xy_m, base_yaw or joints".into(),
+            );
+        }
+        let gap = d.hook_gap_m.unwrap_or(0.06);
+        cx.number("start.door.hook_gap_m", gap, Range::NonNegative);
+        return Some(MissionStart::Door { hook_gap_m: gap });
+    }
+    let frame = st.frame.clone().unwrap_or_else(|| "world".into());
+    if frame != "world" && !frames.contains_key(&frame) {
+        cx.error("start.frame", format!("unknown frame `{frame}`"));
+    }
+    let (Some(xy), Some(yaw), Some(joints)) = (&st.base_xy_m, &st.base_yaw, &st.joints) else {
+        cx.error(
+            "start",
+            "needs base_xy_m, base_yaw and joints (or `door: {}` for the door start)".into(),
+        );
+        return None;
+    };
+    let joints_rad: Vec<f64> = joints.iter().map(|a| a.radians()).collect();
+    if let Some(r) = robot {
+        if joints_rad.len() != r.joint_count() {
+            cx.error(
+                "start.joints",
+                format!(
+                    "needs {} joint angles (2n − 1), got {}",
+                    r.joint_count(),
+                    joints_rad.len()
+                ),
+            );
+        }
+    }
+    for (k0, a) in joints_rad.iter().enumerate() {
+        let range = match robot {
+            Some(r) => Range::AbsAtMost(r.joint_limit_rad(k0 + 1)),
+            None => Range::Finite,
+        };
+        cx.number(&format!("start.joints[{k0}]"), *a, range);
+    }
+    let yaw = yaw.radians();
+    for (i, v) in xy.iter().enumerate() {
+        cx.number(&format!("start.base_xy_m[{i}]"), *v, Range::Finite);
+    }
+    cx.number("start.base_yaw", yaw, Range::Finite);
+    Some(MissionStart::Posture(Start {
+        frame,
+        base_x_m: xy[0],
+        base_y_m: xy[1],
+        base_yaw_rad: yaw,
+        joints_rad,
+    }))
 }

@@ -134,7 +134,8 @@ pub struct SimBackend {
 
 impl SimBackend {
     /// A simulated `robot` in `world` (`None`: an empty floor), placed at `posture` (`None`:
-    /// the world's `robot_start`, else straight at the origin).
+    /// the world's `robot_start`, else straight at the origin) moved by the world's
+    /// `placement_error` (the truth only: the caller's estimate starts from `posture`).
     pub fn new(
         robot: &Robot,
         world: Option<World>,
@@ -144,6 +145,8 @@ impl SimBackend {
         params.validate()?;
         let world = world.unwrap_or_else(World::empty);
         let posture = posture.or_else(|| world.start.clone()).unwrap_or_default();
+        // Placed by hand: the truth stands off the posture by the world's placement error.
+        let posture = world.placement_error.apply(&posture);
         let geometry = Geometry::of(robot);
         let joints = geometry.joint_count();
         let psi = posture

@@ -105,6 +105,18 @@ pub struct PostureSpec {
     pub joints: Option<Vec<Angle>>,
 }
 
+/// How far the robot, placed by hand, stands from where the mission assumes it (the truth only).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlacementErrorSpec {
+    /// Shift of the base `[dx, dy]` in the world (m).
+    #[serde(default)]
+    pub xy_m: Option<[f64; 2]>,
+    /// Turn of the whole robot about its base (wheel `n_h+1`).
+    #[serde(default)]
+    pub yaw: Option<Angle>,
+}
+
 /// The file as written.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -116,6 +128,31 @@ pub struct WorldFile {
     pub door: Option<DoorSpec>,
     #[serde(default)]
     pub robot_start: Option<PostureSpec>,
+    #[serde(default)]
+    pub placement_error: Option<PlacementErrorSpec>,
+}
+
+/// The error of the robot's placement: the simulator puts the robot's truth here relative to
+/// the posture it is given; the estimate never sees it.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PlacementError {
+    /// Shift of the base in the world (m).
+    pub dx_m: f64,
+    pub dy_m: f64,
+    /// Turn about the base (rad).
+    pub yaw_rad: f64,
+}
+
+impl PlacementError {
+    /// `posture` as the robot truly stands: turned about its base by `yaw_rad`, then shifted.
+    pub fn apply(&self, posture: &Posture) -> Posture {
+        Posture {
+            base_x_m: posture.base_x_m + self.dx_m,
+            base_y_m: posture.base_y_m + self.dy_m,
+            base_yaw_rad: posture.base_yaw_rad + self.yaw_rad,
+            joints_rad: posture.joints_rad.clone(),
+        }
+    }
 }
 
 /// The robot's placement: by its base (see [`crate::kinematics::head_pose_for_base`]).
@@ -202,6 +239,8 @@ pub struct World {
     pub walls: Vec<Wall>,
     pub door: Option<DoorParams>,
     pub start: Option<Posture>,
+    /// Applied by the simulator to the truth of the start posture (default none).
+    pub placement_error: PlacementError,
 }
 
 impl World {
@@ -378,11 +417,27 @@ impl World {
                 })
             }
         };
+        let placement_error = match f.placement_error {
+            None => PlacementError::default(),
+            Some(p) => {
+                let xy = finite2("placement_error.xy_m", p.xy_m.unwrap_or([0.0, 0.0]))?;
+                PlacementError {
+                    dx_m: xy.x,
+                    dy_m: xy.y,
+                    yaw_rad: number(
+                        "placement_error.yaw",
+                        p.yaw.map(Angle::radians).unwrap_or(0.0),
+                        Range::AbsAtMost(std::f64::consts::PI),
+                    )?,
+                }
+            }
+        };
         Ok(World {
             name: f.name,
             walls,
             door,
             start,
+            placement_error,
         })
     }
 
