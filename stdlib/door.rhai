@@ -28,9 +28,12 @@ fn door_defaults() {
         // The search: lateral half-width (m) and time per lateral sweep of that width (s).
         search_lateral_m: 0.06,
         search_sweep_s: 1.5,
-        // Pull: the knob's turn about the hinge (rad) and its duration (s).
-        pull_rad: 0.785,
+        // Pull: the door opens until its free edge has moved by this chord (m) (the paper door
+        // at 45°: 2 · 0.47 · sin 22.5°), over pull_s (s), speeding up and slowing down over
+        // pull_ramp_s (s) at each end.
+        pull_chord_m: 0.36,
         pull_s: 12.0,
+        pull_ramp_s: 2.5,
         // Where the hook is, along the normal, relative to the knob centre when it catches (m).
         engaged_depth_m: -0.015,
         // Back-off before a recapture: how far out (m) and how long (s).
@@ -184,26 +187,61 @@ fn door_search(t, p) {
 /// Duration of `search` (s).
 fn door_search_s(p) { 6.0 * p.o.search_sweep_s + 1.0 }
 
-/// Entry of `pull`: the hook has the knob. The estimated hook tip gives where the knob is,
-/// up to the hook's catch (`engaged_depth_m`): the knob estimate is corrected by it, and the
-/// pull arc is centred on the hinge moved with the knob.
+/// The door opening (rad) at which the free edge has moved by `pull_chord_m`, short of the stop.
+fn door_pull_opening(p) {
+    let half = p.o.pull_chord_m / (2.0 * p.d.width_m);
+    let theta = if half >= 1.0 { PI() } else { 2.0 * asin(half) };
+    door_lesser(theta, p.d.max_opening_rad - 0.1)
+}
+
+/// Entry of `pull`: the hook has the knob. On the first catch, the estimated hook tip gives
+/// where the knob is, up to the hook's catch (`engaged_depth_m`): the knob estimate is
+/// corrected by it, and the pull arc is centred on the hinge moved with the knob. On a
+/// recapture the correction stays; the arc starts where the hook caught the (closing) knob.
 fn door_pull_enter(p, state) {
     let hook = door_hook_of(state.head, p.r.hook_offset_m);
     let h = door_coords(p.d, hook);
     let k = p.d.knob.door_m;
-    p.fix = [h[0] - k[0], h[1] - k[1] - p.o.engaged_depth_m];
-    let a = h[0] - p.fix[0];
-    let i = h[1] - p.fix[1];
-    p.pull = #{ radius_m: sqrt(a * a + i * i), from_rad: atan(-i, a) };
+    if !("pull" in p) {
+        p.fix = [h[0] - k[0], h[1] - k[1] - p.o.engaged_depth_m];
+        let a = h[0] - p.fix[0];
+        let i = h[1] - p.fix[1];
+        let from = atan(-i, a);
+        p.pull = #{ radius_m: sqrt(a * a + i * i), from_rad: from,
+                    to_rad: from + door_pull_opening(p) };
+    } else {
+        let a = h[0] - p.fix[0];
+        let i = h[1] - p.fix[1];
+        p.pull.from_rad = atan(-i, a);
+    }
     p
 }
 
-/// `pull`: the hook on the knob's arc about the (corrected) hinge, turned by `pull_rad` over
-/// `pull_s` (minimum jerk), the head facing as it reached.
+/// The pull's time law: fraction of the turn done at `t` (s) of `total_s`, and its rate (1/s);
+/// constant speed between smooth (cubic) speed ramps of `ramp_s` at both ends.
+fn door_ramped(t, total_s, ramp_s) {
+    let v = 1.0 / (total_s - ramp_s);
+    if t <= 0.0 { return [0.0, 0.0]; }
+    if t >= total_s { return [1.0, 0.0]; }
+    if t < ramp_s {
+        let x = t / ramp_s;
+        return [v * ramp_s * (x * x * x - 0.5 * x * x * x * x), v * x * x * (3.0 - 2.0 * x)];
+    }
+    if t > total_s - ramp_s {
+        let y = (total_s - t) / ramp_s;
+        return [1.0 - v * ramp_s * (y * y * y - 0.5 * y * y * y * y), v * y * y * (3.0 - 2.0 * y)];
+    }
+    [v * (0.5 * ramp_s + t - ramp_s), v]
+}
+
+/// `pull`: the hook on the knob's arc about the (corrected) hinge, from where it caught the
+/// knob to the opening of `door_pull_opening`, the head facing as it reached. The speed is
+/// held below the minimum-jerk law's peak: a leaf pulled in jerks swings ahead of the hook.
 fn door_pull(t, p) {
-    let tau = t / p.o.pull_s;
-    let phi = p.pull.from_rad + p.o.pull_rad * min_jerk(tau);
-    let rate = p.o.pull_rad * min_jerk_rate(tau) / p.o.pull_s;
+    let law = door_ramped(t, p.o.pull_s, p.o.pull_ramp_s);
+    let turn = p.pull.to_rad - p.pull.from_rad;
+    let phi = p.pull.from_rad + turn * law[0];
+    let rate = turn * law[1];
     let r = p.pull.radius_m;
     let a = p.fix[0] + r * cos(phi);
     let i = p.fix[1] - r * sin(phi);

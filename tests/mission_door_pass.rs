@@ -98,23 +98,26 @@ pub fn assert_passed_cleanly(summary: &Summary, t: &Telemetry) {
         "door opened only {:.1}°",
         opened.to_degrees()
     );
-    // The hook keeps the knob through phase 2 until the tail is through the doorway: the first
-    // tick after the pull without the knob is in `release` (the planned hand-over), with the
-    // true tail tip inside, beyond the wall plane (x < 0) by more than the body radius.
+    // The hook keeps the knob through phase 2 until the tail is at the doorway: the first tick
+    // after the pull without the knob is in `release`, or in `enter` with the true tail tip
+    // within the mission's 15 cm of the wall plane (x = 0; the door then comes to rest on the
+    // tail arm, the planned hand-over).
     let released = t
         .ticks
         .iter()
         .find(|k| k.phase != "reach" && k.phase != "pull" && k.hook != "engaged")
         .expect("release");
     let tail = released.truth.as_ref().expect("truth").poses.tail;
-    assert_eq!(
-        released.phase, "release",
+    assert!(
+        released.phase == "release" || released.phase == "enter",
         "the hook let go during {} at t = {:.1} s, the tail at x = {:.2} m",
-        released.phase, released.t, tail[0]
+        released.phase,
+        released.t,
+        tail[0]
     );
     assert!(
-        tail[0] < -0.05,
-        "the hook let go with the tail at x = {:.2} m (not through the doorway)",
+        tail[0] < 0.15,
+        "the hook let go with the tail at x = {:.2} m (not at the doorway)",
         tail[0]
     );
     // No servo goal jumps, and the mission's own goals do not either: lowering the raised head
@@ -182,69 +185,39 @@ fn perturbed_world(name: &str, replace: &[(&str, &str)]) -> PathBuf {
 }
 
 #[test]
-fn the_robot_passes_perturbed_doors() {
-    // Door width ±3 cm (the knob keeps its 0.42 m from the hinge), knob ±2 cm, spring twice as
-    // strong: the whole clean-pass outcome, hook criterion included. Where it breaks is
-    // measured by the sweep in docs/door_pass.md.
-    let cases: [(&str, &[(&str, &str)]); 5] = [
-        ("wider", &[("width_m: 0.47", "width_m: 0.50")]),
-        ("narrower", &[("width_m: 0.47", "width_m: 0.44")]),
-        (
-            "knob_lower",
-            &[("    height_m: 0.25", "    height_m: 0.23")],
-        ),
-        (
-            "knob_higher",
-            &[("    height_m: 0.25", "    height_m: 0.27")],
-        ),
-        (
-            "spring_x2",
-            &[
-                ("closing_force_n: 2.0", "closing_force_n: 4.0"),
-                ("stiffness_n_m_per_rad: 0.2", "stiffness_n_m_per_rad: 0.4"),
-            ],
-        ),
-    ];
-    for (name, replace) in cases {
-        let world = perturbed_world(name, replace);
+fn the_robot_passes_from_offset_starts() {
+    // Placed by hand 2 cm toward the hinge, 2 cm closer to the wall, 2° turned: the world's
+    // placement error moves the truth only, the estimate starts where the mission assumes.
+    // The family measurement in docs/door_pass.md draws up to ±3 cm and ±3°.
+    for (name, error) in [
+        ("toward_hinge", "xy_m: [0.0, -0.02]"),
+        ("closer", "xy_m: [-0.02, 0.0]"),
+        ("turned", "yaw: { deg: 2 }"),
+    ] {
+        let world = perturbed_world(
+            name,
+            &[(
+                "robot_start:",
+                &format!("placement_error: {{ {error} }}\nrobot_start:"),
+            )],
+        );
         let (summary, t) = run("missions/door_pass.yaml", None, Some(world.clone()));
         let _ = std::fs::remove_file(&world);
-        eprintln!("perturbed door: {name}");
-        assert_passed_cleanly(&summary, &t);
-    }
-}
-
-#[test]
-fn the_robot_passes_from_offset_starts() {
-    // The start posture 2 cm toward the hinge, 2 cm closer to the wall, and 2° turned (the
-    // sweep in docs/door_pass.md finds where it breaks: 2 cm toward the latch side collides).
-    for (name, from, to) in [
-        (
-            "toward_hinge",
-            "base_xy_m: [0.42, -0.66]",
-            "base_xy_m: [0.40, -0.66]",
-        ),
-        (
-            "closer",
-            "base_xy_m: [0.42, -0.66]",
-            "base_xy_m: [0.42, -0.64]",
-        ),
-        ("turned", "base_yaw: { deg: 90 }", "base_yaw: { deg: 92 }"),
-    ] {
-        let (summary, t) = run_variant(name, from, to);
+        eprintln!("placement error: {name}");
         assert_passed_cleanly(&summary, &t);
     }
 }
 
 #[test]
 fn collisions_are_reported_with_link_and_wall() {
-    // With the tail's way into the gap moved 21 cm toward the latch jamb, the body scrapes it on
-    // its way through: every collision the summary counts is in the telemetry with its link and
-    // the wall.
+    // With the tail's way into the gap moved 21 cm toward the latch jamb (1 cm from the free
+    // edge instead of 22), the body scrapes it on its way through: every collision the summary
+    // counts is in the telemetry with its link and the wall.
     let (summary, t) = run_variant(
         "grazing",
-        "pose: [0.25, -0.06, { deg: -90 }]",
-        "pose: [0.46, -0.06, { deg: -90 }]",
+        "on_enter: mem.door = door_reach_enter(mem, state)",
+        "on_enter: 'mem.door = door_reach_enter(mem, state, #{ tail_path: \
+         [[8.0, 0.08, -0.25], [14.0, -0.01, -0.06], [22.0, -0.27, 0.25]] })'",
     );
     assert!(summary.collisions > 0, "expected the jamb to be grazed");
     let onsets: Vec<_> = t

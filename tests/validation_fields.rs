@@ -34,7 +34,7 @@ fn parse_as<T: serde::de::DeserializeOwned>(text: &str) -> Result<(), String> {
         .map_err(|e| e.to_string())
 }
 
-const FORMATS: [Format; 3] = [
+const FORMATS: [Format; 4] = [
     Format {
         name: "mission",
         file: "every_field.yaml",
@@ -49,6 +49,13 @@ const FORMATS: [Format; 3] = [
         name: "world",
         file: "worlds/every_field.yaml",
         parse: parse_as::<serpens::backend::sim::world::WorldFile>,
+    },
+    // The alternative forms a mission cannot hold together with the ones above (a start is a
+    // posture or the door start); their fields count for the mission format.
+    Format {
+        name: "mission",
+        file: "alternatives.yaml",
+        parse: parse_as::<serpens::mission::raw::MissionFile>,
     },
 ];
 
@@ -147,11 +154,13 @@ fn declared_fields(message: &str) -> Option<Vec<String>> {
 
 #[test]
 fn the_complete_files_hold_every_field() {
+    // Per format: struct (by its declared fields) → fields present in some instance.
+    type Seen = BTreeMap<Vec<String>, (String, BTreeSet<String>)>;
+    let mut by_format: BTreeMap<&str, Seen> = BTreeMap::new();
     for f in &FORMATS {
         let tree = load(f);
         (f.parse)(&serde_yaml::to_string(&tree).unwrap()).unwrap_or_else(|e| panic!("{e}"));
-        // Struct (by its declared fields) → fields present in some instance.
-        let mut seen: BTreeMap<Vec<String>, (String, BTreeSet<String>)> = BTreeMap::new();
+        let seen = by_format.entry(f.name).or_default();
         for (path, v) in nodes(&tree) {
             if let Value::Sequence(s) = v {
                 assert!(
@@ -184,13 +193,13 @@ fn the_complete_files_hold_every_field() {
             "{}: too few structs found ({seen:?})",
             f.file
         );
-        for (declared, (first, present)) in &seen {
+    }
+    for (name, seen) in &by_format {
+        for (declared, (first, present)) in seen {
             let missing: Vec<&String> = declared.iter().filter(|d| !present.contains(*d)).collect();
             assert!(
                 missing.is_empty(),
-                "{} ({}): the struct at `{first}` has fields {missing:?} that no instance in the file sets",
-                f.file,
-                f.name
+                "{name}: the struct at `{first}` has fields {missing:?} that no instance in the files sets",
             );
         }
     }
@@ -256,6 +265,7 @@ fn out_of_range(format: &str, field: &str) -> Option<Option<f64>> {
                 | "frames.turned.yaw.rad" => any,
                 "start.base_xy_m[]" | "start.base_yaw" => any,
                 "start.joints[]" => v(4.0),
+                "start.door.hook_gap_m" => v(-1.0),
                 "phases[].modes.generate" => v(0.0),
                 "phases[].transitions[].timeout_s" => v(-1.0),
                 "expect.max_duration_s" => v(0.0),
@@ -297,6 +307,8 @@ fn out_of_range(format: &str, field: &str) -> Option<Option<f64>> {
             | "door.hook.max_angular_speed_rad_s" => v(0.0),
             "robot_start.base_xy_m[]" | "robot_start.base_yaw.deg" => any,
             "robot_start.joints[]" => v(4.0),
+            "placement_error.xy_m[]" => any,
+            "placement_error.yaw.deg" => v(200.0),
             _ => None,
         },
         _ => None,
@@ -396,11 +408,15 @@ fn check(mission: &Path) -> std::process::Output {
 
 /// Runs the cases in `dir`; returns a description of every case that was not refused right.
 fn run_cases(dir: &Path, cases: &[&Case]) -> Vec<String> {
-    let mission = dir.join(FORMATS[0].file);
     let mut failures = Vec::new();
     for c in cases {
         let f = &FORMATS[c.format];
         let file = dir.join(f.file);
+        let mission = if f.name == "mission" {
+            file.clone()
+        } else {
+            dir.join(FORMATS[0].file)
+        };
         let original = std::fs::read_to_string(&file).unwrap();
         std::fs::write(&file, &c.text).unwrap();
         let o = check(&mission);

@@ -487,4 +487,68 @@ pub(crate) mod tests {
         let e = World::from_yaml_str(&text, Path::new("w.yaml")).unwrap_err();
         assert!(e.to_string().contains("door.width_m"), "{e}");
     }
+
+    fn with_placement(error: &str) -> Result<World, SimError> {
+        let text = std::fs::read_to_string(paper_door_path()).unwrap().replace(
+            "robot_start:",
+            &format!("placement_error: {error}\nrobot_start:"),
+        );
+        World::from_yaml_str(&text, Path::new("w.yaml"))
+    }
+
+    #[test]
+    fn placement_error_is_read_and_checked_like_every_number() {
+        let w = with_placement("{ xy_m: [0.02, -0.03], yaw: { deg: 3 } }").unwrap();
+        let p = w.placement_error;
+        assert_eq!((p.dx_m, p.dy_m), (0.02, -0.03));
+        assert!((p.yaw_rad - 3f64.to_radians()).abs() < 1e-15);
+        // Either part may be left out; no field means no error.
+        assert_eq!(
+            with_placement("{ yaw: 0.01 }")
+                .unwrap()
+                .placement_error
+                .dx_m,
+            0.0
+        );
+        let none = World::load(&paper_door_path()).unwrap().placement_error;
+        assert_eq!(none, PlacementError::default());
+        for (bad, field) in [
+            ("{ xy_m: [.nan, 0.0] }", "placement_error.xy_m[0]"),
+            ("{ xy_m: [0.0, .inf] }", "placement_error.xy_m[1]"),
+            ("{ yaw: 4.0 }", "placement_error.yaw"),
+        ] {
+            let e = with_placement(bad).unwrap_err().to_string();
+            assert!(e.contains(field), "{bad}: {e}");
+        }
+        // Unknown fields are refused at their line and column.
+        let e = with_placement("{ z_m: 0.1 }").unwrap_err().to_string();
+        assert!(e.starts_with("w.yaml:") && e.contains("z_m"), "{e}");
+    }
+
+    #[test]
+    fn placement_error_turns_about_the_base_then_shifts() {
+        let p = PlacementError {
+            dx_m: 0.01,
+            dy_m: -0.02,
+            yaw_rad: 0.05,
+        };
+        let at = Posture {
+            base_x_m: 0.3,
+            base_y_m: -0.6,
+            base_yaw_rad: 1.5,
+            joints_rad: Some(vec![0.1; 3]),
+        };
+        let moved = p.apply(&at);
+        assert!((moved.base_x_m - 0.31).abs() < 1e-15 && (moved.base_y_m + 0.62).abs() < 1e-15);
+        assert!((moved.base_yaw_rad - 1.55).abs() < 1e-15);
+        assert_eq!(moved.joints_rad, at.joints_rad);
+    }
+
+    #[test]
+    fn a_mirrored_door_loads_with_a_left_handed_frame() {
+        let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/worlds/mirrored_door.yaml");
+        let f = World::load(&p).unwrap().door_frame().unwrap();
+        // along × inside points down: the mirror image of the paper door's frame.
+        assert!(f.along.cross(f.inside).z < -0.99);
+    }
 }

@@ -1,0 +1,13 @@
+# The forms of the mission format that cannot stand together with every_field.yaml's: the door
+# start (instead of a start posture). tests/validation_fields.rs counts their fields for the
+# mission format and mutates their numbers as it does every_field.yaml's.
+name: alternatives
+robot: robots/every_field.yaml
+world: worlds/every_field.yaml
+start:
+  door: { hook_gap_m: 0.06 }
+phases:
+  - name: settle
+    controller: hold
+    transitions:
+      - { timeout_s: 0.5, next: done }
