@@ -77,7 +77,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         None => World::empty(),
     };
     let frames = world_frames(&world);
-    let posture = mission_start(&mission, &world, &frames)?;
+    let posture = mission_start(&mission, &robot, &world, &frames)?;
     let joints_rad = posture
         .joints_rad
         .clone()
