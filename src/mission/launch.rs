@@ -239,6 +239,7 @@ pub fn run_in_sim_with(
         },
     )
     .map_err(|e| LaunchError::World(e.to_string()))?;
+    report_door(&world, progress);
     let functions = door_functions(&world, &robot).and(functions);
     let setup = run_setup(
         frames,
@@ -292,6 +293,16 @@ pub fn mission_start(
         base_yaw_rad: st.base_yaw_rad + f.yaw_rad,
         joints_rad: Some(st.joints_rad.clone()),
     })
+}
+
+/// Tells the run's progress which door it uses (if its world has one).
+fn report_door(world: &World, progress: &mut dyn FnMut(&Progress)) {
+    if let Some(d) = Door::of_world(world) {
+        progress(&Progress::Event {
+            t_s: 0.0,
+            message: d.summary_line(),
+        });
+    }
 }
 
 /// The functions scripts call for the run's door and robot: `door()` (the world's door, see
@@ -365,6 +376,7 @@ pub fn run_on_dynamixel(
     let options = DynamixelOptions::for_cycle(mission.params.t_s);
     let mut backend = DynamixelBackend::open(robot.clone(), port, options)
         .map_err(|e| LaunchError::Other(format!("{port}: {e}")))?;
+    report_door(&world, progress);
     let functions = door_functions(&world, &robot);
     let setup = run_setup(frames, &world, start, operator, opts, true, functions);
     let telemetry_path = setup.telemetry_path.clone();
