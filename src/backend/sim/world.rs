@@ -105,6 +105,18 @@ pub struct PostureSpec {
     pub joints: Option<Vec<Angle>>,
 }
 
+/// How far the robot, placed by hand, stands from where the mission assumes it (the truth only).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlacementErrorSpec {
+    /// Shift of the base `[dx, dy]` in the world (m).
+    #[serde(default)]
+    pub xy_m: Option<[f64; 2]>,
+    /// Turn of the whole robot about its base (wheel `n_h+1`).
+    #[serde(default)]
+    pub yaw: Option<Angle>,
+}
+
 /// The file as written.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -116,6 +128,31 @@ pub struct WorldFile {
     pub door: Option<DoorSpec>,
     #[serde(default)]
     pub robot_start: Option<PostureSpec>,
+    #[serde(default)]
+    pub placement_error: Option<PlacementErrorSpec>,
+}
+
+/// The error of the robot's placement: the simulator puts the robot's truth here relative to
+/// the posture it is given; the estimate never sees it.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PlacementError {
+    /// Shift of the base in the world (m).
+    pub dx_m: f64,
+    pub dy_m: f64,
+    /// Turn about the base (rad).
+    pub yaw_rad: f64,
+}
+
+impl PlacementError {
+    /// `posture` as the robot truly stands: turned about its base by `yaw_rad`, then shifted.
+    pub fn apply(&self, posture: &Posture) -> Posture {
+        Posture {
+            base_x_m: posture.base_x_m + self.dx_m,
+            base_y_m: posture.base_y_m + self.dy_m,
+            base_yaw_rad: posture.base_yaw_rad + self.yaw_rad,
+            joints_rad: posture.joints_rad.clone(),
+        }
+    }
 }
 
 /// The robot's placement: by its base (see [`crate::kinematics::head_pose_for_base`]).
@@ -202,6 +239,8 @@ pub struct World {
     pub walls: Vec<Wall>,
     pub door: Option<DoorParams>,
     pub start: Option<Posture>,
+    /// Applied by the simulator to the truth of the start posture (default none).
+    pub placement_error: PlacementError,
 }
 
 impl World {
@@ -378,11 +417,27 @@ impl World {
                 })
             }
         };
+        let placement_error = match f.placement_error {
+            None => PlacementError::default(),
+            Some(p) => {
+                let xy = finite2("placement_error.xy_m", p.xy_m.unwrap_or([0.0, 0.0]))?;
+                PlacementError {
+                    dx_m: xy.x,
+                    dy_m: xy.y,
+                    yaw_rad: number(
+                        "placement_error.yaw",
+                        p.yaw.map(Angle::radians).unwrap_or(0.0),
+                        Range::AbsAtMost(std::f64::consts::PI),
+                    )?,
+                }
+            }
+        };
         Ok(World {
             name: f.name,
             walls,
             door,
             start,
+            placement_error,
         })
     }
 
@@ -431,5 +486,69 @@ pub(crate) mod tests {
             .replace("width_m: 0.47", "width_m: -1");
         let e = World::from_yaml_str(&text, Path::new("w.yaml")).unwrap_err();
         assert!(e.to_string().contains("door.width_m"), "{e}");
+    }
+
+    fn with_placement(error: &str) -> Result<World, SimError> {
+        let text = std::fs::read_to_string(paper_door_path()).unwrap().replace(
+            "robot_start:",
+            &format!("placement_error: {error}\nrobot_start:"),
+        );
+        World::from_yaml_str(&text, Path::new("w.yaml"))
+    }
+
+    #[test]
+    fn placement_error_is_read_and_checked_like_every_number() {
+        let w = with_placement("{ xy_m: [0.02, -0.03], yaw: { deg: 3 } }").unwrap();
+        let p = w.placement_error;
+        assert_eq!((p.dx_m, p.dy_m), (0.02, -0.03));
+        assert!((p.yaw_rad - 3f64.to_radians()).abs() < 1e-15);
+        // Either part may be left out; no field means no error.
+        assert_eq!(
+            with_placement("{ yaw: 0.01 }")
+                .unwrap()
+                .placement_error
+                .dx_m,
+            0.0
+        );
+        let none = World::load(&paper_door_path()).unwrap().placement_error;
+        assert_eq!(none, PlacementError::default());
+        for (bad, field) in [
+            ("{ xy_m: [.nan, 0.0] }", "placement_error.xy_m[0]"),
+            ("{ xy_m: [0.0, .inf] }", "placement_error.xy_m[1]"),
+            ("{ yaw: 4.0 }", "placement_error.yaw"),
+        ] {
+            let e = with_placement(bad).unwrap_err().to_string();
+            assert!(e.contains(field), "{bad}: {e}");
+        }
+        // Unknown fields are refused at their line and column.
+        let e = with_placement("{ z_m: 0.1 }").unwrap_err().to_string();
+        assert!(e.starts_with("w.yaml:") && e.contains("z_m"), "{e}");
+    }
+
+    #[test]
+    fn placement_error_turns_about_the_base_then_shifts() {
+        let p = PlacementError {
+            dx_m: 0.01,
+            dy_m: -0.02,
+            yaw_rad: 0.05,
+        };
+        let at = Posture {
+            base_x_m: 0.3,
+            base_y_m: -0.6,
+            base_yaw_rad: 1.5,
+            joints_rad: Some(vec![0.1; 3]),
+        };
+        let moved = p.apply(&at);
+        assert!((moved.base_x_m - 0.31).abs() < 1e-15 && (moved.base_y_m + 0.62).abs() < 1e-15);
+        assert!((moved.base_yaw_rad - 1.55).abs() < 1e-15);
+        assert_eq!(moved.joints_rad, at.joints_rad);
+    }
+
+    #[test]
+    fn a_mirrored_door_loads_with_a_left_handed_frame() {
+        let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/worlds/mirrored_door.yaml");
+        let f = World::load(&p).unwrap().door_frame().unwrap();
+        // along × inside points down: the mirror image of the paper door's frame.
+        assert!(f.along.cross(f.inside).z < -0.99);
     }
 }
