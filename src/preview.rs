@@ -197,7 +197,7 @@ pub fn preview(path: &Path, world: Option<&Path>) -> Result<Preview, LaunchError
     let frames = mission
         .resolve_frames(&world_frames(&world))
         .map_err(|f| LaunchError::World(f.to_string()))?;
-    let posture = mission_start(&mission, &world, &world_frames(&world))?;
+    let posture = mission_start(&mission, &robot, &world, &world_frames(&world))?;
     let g = Geometry::of(&robot);
     let psi = posture
         .joints_rad
@@ -441,7 +441,8 @@ fn contact_warnings(c: &ContactView, out: &mut Vec<String>) {
             continue;
         }
         let mut msg = format!(
-            "the start tips under mode {}: the plant settles on {}",
+            "the start's contact differs from the mode: held under mode {}, the plant settles \
+             on {}",
             h.mode, h.reached
         );
         let wheels = |w: &[String], one: &str, many: &str| {
@@ -453,11 +454,12 @@ fn contact_warnings(c: &ContactView, out: &mut Vec<String>) {
         };
         if !lifted.is_empty() {
             msg.push_str(&wheels(&lifted, "leaves the ground", "leave the ground"));
+            msg.push_str(" (the start tips)");
         }
         if !down.is_empty() {
             msg.push_str(&wheels(&down, "stays down", "stay down"));
         }
-        msg.push_str(" (the model assumes the mode's contact)");
+        msg.push_str("; the model assumes the mode's contact");
         out.push(msg);
     }
 }

@@ -246,10 +246,12 @@ fn a_start_whose_contact_differs_from_the_mode_is_said_to_tip() {
     let tips: Vec<&String> = p
         .warnings
         .iter()
-        .filter(|w| w.starts_with("the start tips under mode"))
+        .filter(|w| w.starts_with("the start's contact differs from the mode"))
         .collect();
     assert_eq!(tips.len(), 5, "{:?}", p.warnings);
-    assert!(tips.iter().all(|w| w.contains("wheel 1 stays down")));
+    assert!(tips
+        .iter()
+        .all(|w| w.contains("wheel 1 stays down") && w.contains("(the start tips)")));
 
     // The check posture: every mode of s1 keeps its contact.
     let ok = mission(
@@ -266,11 +268,11 @@ fn a_start_whose_contact_differs_from_the_mode_is_said_to_tip() {
 }
 
 #[test]
-fn the_door_mission_previews_from_the_command_line_with_a_drawing() {
+fn a_door_mission_previews_from_the_command_line_with_a_drawing() {
     let dir = common::out_dir("preview", "cli");
     std::fs::create_dir_all(&dir).unwrap();
     let svg = dir.join("door.svg");
-    let mission = common::root().join("missions/door_pass.yaml");
+    let mission = common::root().join("tests/missions/door_phases.yaml");
     let out = Command::new(env!("CARGO_BIN_EXE_serpens"))
         .args(["preview", "--json", "--svg"])
         .arg(&svg)
@@ -279,30 +281,37 @@ fn the_door_mission_previews_from_the_command_line_with_a_drawing() {
         .unwrap();
     assert!(out.status.success(), "{}", common::text(&out));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
-    assert_eq!(v["mission"], "door_pass");
+    assert_eq!(v["mission"], "door_phases");
     let names: Vec<&str> = v["phases"]
         .as_array()
         .unwrap()
         .iter()
         .map(|p| p["name"].as_str().unwrap())
         .collect();
-    assert_eq!(names, ["reach", "pull", "enter", "release", "push"]);
-    // The reach waypoint is the door-frame pose (0.42, −0.0827, 0.2653) turned into the world by
+    assert_eq!(names, ["approach", "pull", "enter", "push"]);
+    // The approach waypoint is the door-frame pose (0.47, −0.05, 0.25) turned into the world by
     // the door frame of paper_door.yaml (hinge at the origin, closed leaf along +y).
     let reach = &v["phases"][0]["targets"][0]["points"][0]["pose"];
-    close(reach[0].as_f64().unwrap(), 0.0827, 1e-9, "reach x");
-    close(reach[1].as_f64().unwrap(), 0.42, 1e-9, "reach y");
-    close(reach[2].as_f64().unwrap(), 0.2653, 1e-12, "reach z");
-    assert_eq!(
-        v["warnings"].as_array().unwrap().len(),
-        0,
-        "{}",
-        v["warnings"]
-    );
+    close(reach[0].as_f64().unwrap(), 0.05, 1e-9, "approach x");
+    close(reach[1].as_f64().unwrap(), 0.47, 1e-9, "approach y");
+    close(reach[2].as_f64().unwrap(), 0.25, 1e-12, "approach z");
+    // This mission starts with the head part on the floor, while every mode of s1 lifts wheels
+    // 1 and 2: one warning per mode.
+    let warnings = v["warnings"].as_array().unwrap();
+    assert_eq!(warnings.len(), 5, "{warnings:?}");
+    for w in warnings {
+        let w = w.as_str().unwrap();
+        assert!(
+            w.starts_with("the start's contact differs from the mode")
+                && w.contains("wheels 1, 2 stay down")
+                && !w.contains("tips"),
+            "{w}"
+        );
+    }
 
     let text = std::fs::read_to_string(&svg).unwrap();
     assert!(text.starts_with("<svg ") && text.trim_end().ends_with("</svg>"));
-    // Three sampled target paths (reach, pull, enter's tail), each in the top and side view.
+    // Three sampled target paths (approach, pull, enter's tail), each in the top and side view.
     assert_eq!(text.matches(r#"class="target""#).count(), 6);
     assert_eq!(text.matches(r#"class="body""#).count(), 2);
     assert_eq!(text.matches(r#"class="door""#).count(), 1);
@@ -315,10 +324,8 @@ fn the_door_mission_previews_from_the_command_line_with_a_drawing() {
         .output()
         .unwrap();
     let s = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        s.contains("phase 3 `enter` (two_point):") && s.contains("no warnings"),
-        "{s}"
-    );
+    assert!(s.contains("phase 3 `enter` (two_point):"), "{s}");
+    assert!(s.contains("warning: the start's contact differs"), "{s}");
 }
 
 #[test]
