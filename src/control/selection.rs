@@ -483,4 +483,70 @@ mod tests {
             assert_eq!(s.index, argmax(&v_start));
         }
     }
+
+    fn selection_bits(s: &Selection) -> (usize, Vec<(u64, usize, bool)>) {
+        (
+            s.index,
+            s.scores
+                .iter()
+                .map(|c| (c.j.to_bits(), c.admissible_steps, c.excluded))
+                .collect(),
+        )
+    }
+
+    #[test]
+    fn the_fast_sweep_selects_the_same_mode_with_the_same_j_as_the_cyclic_reference() {
+        // Every 40th admissible mode of each phase, at the check posture and two others, with a
+        // moving target so that the predicted postures leave the start: the whole selection
+        // (chosen index, every J to the bit, steps, exclusions) equals the one computed with
+        // the plain cyclic Jacobi sweep.
+        let (g, p, psi) = check_value_posture();
+        let params = ControlParams {
+            parallel: false,
+            ..Default::default()
+        };
+        for (phase, rate) in [
+            (ModelPhase::HeadPose, vec![0.02, 0.0, 0.01, 0.0, 0.0, 0.05]),
+            (
+                ModelPhase::TwoPoint,
+                vec![0.02, 0.0, 0.0, 0.0, 0.0, 0.05, 0.01, 0.0, 0.0],
+            ),
+        ] {
+            let all = crate::kinematics::mode::enumerate(g.n, g.n_h, 2, phase);
+            let set: Vec<Mode> = all.iter().step_by(40).cloned().collect();
+            assert!(set.len() > 20, "{} modes", set.len());
+            for shift in [0.0, 0.15, -0.3] {
+                let psi: Vec<f64> = psi
+                    .iter()
+                    .enumerate()
+                    .map(|(j, q)| q + shift * (0.5 + j as f64).cos())
+                    .collect();
+                let start = ModelState { head_pose: p, psi };
+                let mut ji = JointInput::new(&g);
+                ji.build(&start, &set[0], phase);
+                let w = crate::control::joint_input::controlled_variable(ji.chain(), phase);
+                let targets: Vec<Target> = (0..params.cycles_per_selection())
+                    .map(|s| Target {
+                        w: w.iter()
+                            .zip(&rate)
+                            .map(|(w, r)| w + r * s as f64 * params.t_s)
+                            .collect(),
+                        w_rate: rate.clone(),
+                    })
+                    .collect();
+                let mut sel = ModeSelector::new(&g);
+                let fast = sel.select(&set, &start, phase, &targets, &params).unwrap();
+                let slow = crate::control::factor::reference::with_cyclic(|| {
+                    ModeSelector::new(&g).select(&set, &start, phase, &targets, &params)
+                })
+                .unwrap();
+                assert_eq!(
+                    selection_bits(&fast),
+                    selection_bits(&slow),
+                    "{phase:?} {shift}"
+                );
+                assert_eq!(fast.mode, slow.mode);
+            }
+        }
+    }
 }
