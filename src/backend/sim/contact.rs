@@ -20,6 +20,10 @@ use crate::kinematics::Chain;
 /// that matters (the body radius is centimetres).
 pub const OVERLAP_TOLERANCE_M: f64 = 1e-9;
 
+/// Two links whose bounding spheres are farther apart than this (m) are not checked further
+/// for overlap: far beyond the rounding of the segment distance, far below any overlap.
+pub const BROAD_PHASE_MARGIN_M: f64 = 1e-6;
+
 /// The obstacle name under which an overlap with the door leaf is recorded (as a wall).
 pub const LEAF_OBSTACLE: &str = "door leaf";
 
@@ -77,6 +81,8 @@ pub struct CollisionTracker {
     /// The smallest top-view clearance between a link and a wall so far (m; negative while
     /// overlapping), with the link and the wall's index.
     closest_wall: Option<(f64, usize, usize)>,
+    /// Scratch: each link's bounding sphere (centre, radius in m).
+    spheres: Vec<(crate::math::DVec3, f64)>,
 }
 
 impl CollisionTracker {
@@ -87,6 +93,7 @@ impl CollisionTracker {
             active_self: vec![false; links * links],
             links,
             closest_wall: None,
+            spheres: Vec::with_capacity(links),
         }
     }
 
@@ -136,11 +143,25 @@ impl CollisionTracker {
             }
             self.active_leaf[i] = hit;
         }
+        // Bounding spheres (midpoint, half length plus radius): two links whose spheres are
+        // apart by more than BROAD_PHASE_MARGIN_M cannot overlap, and their clearance (only
+        // ever compared with −OVERLAP_TOLERANCE_M) need not be computed.
+        self.spheres.clear();
+        self.spheres.extend(
+            links
+                .iter()
+                .map(|l| (0.5 * (l.a + l.b), 0.5 * (l.b - l.a).length() + l.radius_m)),
+        );
         for i in 0..links.len() {
             for j in i + 2..links.len() {
+                let slot = i * self.links + j;
+                let ((mi, ri), (mj, rj)) = (self.spheres[i], self.spheres[j]);
+                if (mi - mj).length() - ri - rj > BROAD_PHASE_MARGIN_M {
+                    self.active_self[slot] = false;
+                    continue;
+                }
                 let c = links[i].clearance(&links[j]);
                 let hit = c < -OVERLAP_TOLERANCE_M;
-                let slot = i * self.links + j;
                 if hit && !self.active_self[slot] {
                     log.push(CollisionRecord {
                         time_s,
@@ -259,5 +280,51 @@ mod tests {
         assert_eq!(leaf_hits.len(), 1, "{log:?}");
         assert_eq!(leaf_hits[0].0, 1);
         assert!((leaf_hits[0].1 - 0.005).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_broad_phase_keeps_every_overlap_of_the_all_pairs_check() {
+        // Random link chains folded into a small box, so that many pairs overlap, some touch
+        // and most are apart: the tracker logs exactly the pairs whose clearance, computed
+        // directly, is below the tolerance.
+        let mut rng = crate::backend::sim::rng::SplitMix64::new(3);
+        let mut overlaps = 0;
+        for _ in 0..200 {
+            let mut p = DVec3::ZERO;
+            let links: Vec<Capsule> = (0..30)
+                .map(|_| {
+                    let dir = DVec3::new(
+                        rng.next_open01() - 0.5,
+                        rng.next_open01() - 0.5,
+                        0.2 * (rng.next_open01() - 0.5),
+                    )
+                    .normalize();
+                    let a = p;
+                    p = (a + 0.09 * dir).clamp(DVec3::splat(-0.25), DVec3::splat(0.25));
+                    Capsule {
+                        a,
+                        b: p,
+                        radius_m: 0.045,
+                    }
+                })
+                .collect();
+            let mut log = Vec::new();
+            CollisionTracker::new(links.len(), 0).check(0.0, &links, &[], None, &mut log);
+            let got: Vec<(usize, Obstacle)> = log.into_iter().map(|c| (c.link, c.with)).collect();
+            let mut expected = Vec::new();
+            for i in 0..links.len() {
+                for j in i + 2..links.len() {
+                    if links[i].clearance(&links[j]) < -OVERLAP_TOLERANCE_M {
+                        expected.push((i + 1, Obstacle::Link(j + 1)));
+                    }
+                }
+            }
+            overlaps += expected.len();
+            assert_eq!(got, expected);
+        }
+        assert!(
+            overlaps > 1000,
+            "{overlaps} overlaps: the cases must overlap often"
+        );
     }
 }

@@ -41,42 +41,258 @@ pub const SUPPORT_TOLERANCE_M: f64 = 1e-9;
 
 /// The lower-hull facet below the centroid of `points` (see the module docs), or `None` if the
 /// points are collinear in top view (no non-vertical plane through three of them).
+///
+/// Found by the simplex method on the 3-variable linear programme (a handful of pivots of
+/// `O(m)` each), then scored exactly as [`support_plane_exhaustive`] scores its triples, over
+/// the triples of the points that lie within [`NEAR_FACET_M`] of the facet: where the facet has
+/// at most [`NEAR_FACET_MAX`] such points (in particular where the support plane is unique, three
+/// points) the result is bit-identical to the exhaustive search. Where more points are coplanar
+/// (a body on flat ground) every triple of them spans the same plane up to rounding and the
+/// simplex's triple is taken.
 pub fn support_plane(points: &[DVec3]) -> Option<SupportPlane> {
     let m = points.len();
     if m < 3 {
         return None;
     }
-    let inv = 1.0 / m as f64;
-    let cx = points.iter().map(|p| p.x).sum::<f64>() * inv;
-    let cy = points.iter().map(|p| p.y).sum::<f64>() * inv;
+    let (cx, cy) = centroid_xy(points);
+    let Some(mut tri) = simplex_facet(points, cx, cy) else {
+        return support_plane_exhaustive(points);
+    };
+    tri.sort_unstable();
+    let [i, j, k] = tri;
+    let Some((z, n)) = triple_plane(points[i], points[j], points[k], cx, cy) else {
+        return support_plane_exhaustive(points);
+    };
+    let a = points[i];
+    if !supports(points, a, n) {
+        return support_plane_exhaustive(points);
+    }
+    let mut near = [0usize; NEAR_FACET_MAX];
+    let mut count = 0;
+    for (p, q) in points.iter().enumerate() {
+        if n.dot(*q - a) <= NEAR_FACET_M {
+            if count == NEAR_FACET_MAX {
+                return Some(SupportPlane {
+                    pivot: DVec3::new(cx, cy, z),
+                    normal: n,
+                });
+            }
+            near[count] = p;
+            count += 1;
+        }
+    }
+    // The exhaustive search restricted to the points near the facet, in the same order.
+    let near = &near[..count];
     let mut best: Option<(f64, DVec3, DVec3)> = None;
-    for i in 0..m {
-        for j in i + 1..m {
-            for k in j + 1..m {
-                let (a, b, c) = (points[i], points[j], points[k]);
-                let mut n = (b - a).cross(c - a);
-                let len = n.length();
-                if len <= 1e-15 {
-                    continue;
-                }
-                n /= len;
-                if n.z < 0.0 {
-                    n = -n;
-                }
-                if n.z <= 1e-9 {
-                    continue; // vertical plane: the three points are collinear in top view
-                }
-                let z_at_c = a.z - (n.x * (cx - a.x) + n.y * (cy - a.y)) / n.z;
-                if best.is_some_and(|(z, _, _)| z_at_c <= z) {
-                    continue;
-                }
-                if points.iter().all(|p| n.dot(*p - a) >= -SUPPORT_TOLERANCE_M) {
-                    best = Some((z_at_c, DVec3::new(cx, cy, z_at_c), n));
-                }
+    for (x, &i) in near.iter().enumerate() {
+        for (y, &j) in near.iter().enumerate().skip(x + 1) {
+            for &k in &near[y + 1..] {
+                consider(points, [i, j, k], cx, cy, &mut best);
             }
         }
     }
     best.map(|(_, pivot, normal)| SupportPlane { pivot, normal })
+        .or(Some(SupportPlane {
+            pivot: DVec3::new(cx, cy, z),
+            normal: n,
+        }))
+}
+
+/// Points within this distance (m) of the simplex's facet take part in the exact scoring.
+pub const NEAR_FACET_M: f64 = 1e-6;
+/// At most this many points near the facet are scored triple by triple; beyond, the facet is
+/// degenerate and the simplex's triple is taken.
+pub const NEAR_FACET_MAX: usize = 8;
+
+fn centroid_xy(points: &[DVec3]) -> (f64, f64) {
+    let inv = 1.0 / points.len() as f64;
+    let cx = points.iter().map(|p| p.x).sum::<f64>() * inv;
+    let cy = points.iter().map(|p| p.y).sum::<f64>() * inv;
+    (cx, cy)
+}
+
+/// The plane through `a`, `b`, `c` as the exhaustive search scores it: its height at the
+/// centroid `(cx, cy)` and its unit upward normal; `None` for a degenerate or vertical plane.
+fn triple_plane(a: DVec3, b: DVec3, c: DVec3, cx: f64, cy: f64) -> Option<(f64, DVec3)> {
+    let mut n = (b - a).cross(c - a);
+    let len = n.length();
+    if len <= 1e-15 {
+        return None;
+    }
+    n /= len;
+    if n.z < 0.0 {
+        n = -n;
+    }
+    if n.z <= 1e-9 {
+        return None; // vertical plane: the three points are collinear in top view
+    }
+    Some((a.z - (n.x * (cx - a.x) + n.y * (cy - a.y)) / n.z, n))
+}
+
+/// Every point on or above the plane through `a` with normal `n` (within the tolerance).
+fn supports(points: &[DVec3], a: DVec3, n: DVec3) -> bool {
+    points.iter().all(|p| n.dot(*p - a) >= -SUPPORT_TOLERANCE_M)
+}
+
+/// One step of the exhaustive search: the triple `t` replaces `best` if it is higher at the
+/// centroid and supports every point.
+fn consider(
+    points: &[DVec3],
+    [i, j, k]: [usize; 3],
+    cx: f64,
+    cy: f64,
+    best: &mut Option<(f64, DVec3, DVec3)>,
+) {
+    let a = points[i];
+    let Some((z_at_c, n)) = triple_plane(a, points[j], points[k], cx, cy) else {
+        return;
+    };
+    if best.is_some_and(|(z, _, _)| z_at_c <= z) {
+        return;
+    }
+    if supports(points, a, n) {
+        *best = Some((z_at_c, DVec3::new(cx, cy, z_at_c), n));
+    }
+}
+
+/// The support plane by brute force over all `C(m, 3)` triples: among the triples whose plane
+/// has every point on or above it, the one highest at the centroid (the first in index order
+/// on a tie). The reference [`support_plane`] is checked against, and its fallback.
+pub fn support_plane_exhaustive(points: &[DVec3]) -> Option<SupportPlane> {
+    let m = points.len();
+    if m < 3 {
+        return None;
+    }
+    let (cx, cy) = centroid_xy(points);
+    let mut best: Option<(f64, DVec3, DVec3)> = None;
+    for i in 0..m {
+        for j in i + 1..m {
+            for k in j + 1..m {
+                consider(points, [i, j, k], cx, cy, &mut best);
+            }
+        }
+    }
+    best.map(|(_, pivot, normal)| SupportPlane { pivot, normal })
+}
+
+/// Side tests (m²) below this count as "on the line".
+const SIDE_EPS_M2: f64 = 1e-14;
+
+/// The plane `z = γ + s·(x − cx, y − cy)` through three points, as `(s, γ)`; `None` if they are
+/// collinear in top view.
+fn plane_coefficients(p: [DVec3; 3], cx: f64, cy: f64) -> Option<([f64; 2], f64)> {
+    let q = p.map(|v| DVec3::new(v.x - cx, v.y - cy, v.z));
+    let n = (q[1] - q[0]).cross(q[2] - q[0]);
+    if n.z.abs() <= SIDE_EPS_M2 {
+        return None;
+    }
+    let s = [-n.x / n.z, -n.y / n.z];
+    Some((s, q[0].z - s[0] * q[0].x - s[1] * q[0].y))
+}
+
+/// `(b − a) × (p − a)` in top view: positive when `p` is left of the line from `a` to `b`.
+fn side(a: DVec3, b: DVec3, px: f64, py: f64) -> f64 {
+    (b.x - a.x) * (py - a.y) - (b.y - a.y) * (px - a.x)
+}
+
+/// The three points spanning the lower-hull facet above the centroid, by the simplex method:
+/// a feasible vertex (a plane through three points with every point on or above it) is found by
+/// lifting the horizontal plane through the lowest point about that point, then about the line
+/// to the second point met; then, while the centroid lies beyond an edge of the triangle from
+/// its third point, the plane is turned about that edge (upwards on the centroid's side) until
+/// it meets another point, which replaces the third. `None` if this fails (collinear points,
+/// or no end within the pivot budget): the caller falls back to the exhaustive search.
+fn simplex_facet(points: &[DVec3], cx: f64, cy: f64) -> Option<[usize; 3]> {
+    let m = points.len();
+    let slack = |p: usize, s: [f64; 2], g: f64| {
+        points[p].z - (g + s[0] * (points[p].x - cx) + s[1] * (points[p].y - cy))
+    };
+    // The lowest point; the horizontal plane through it is feasible.
+    let i1 = (0..m).fold(0, |b, p| if points[p].z < points[b].z { p } else { b });
+    let a = points[i1];
+    // Turn about a horizontal axis through it, rising towards the centroid.
+    let (mut ux, mut uy) = (cx - a.x, cy - a.y);
+    if ux.hypot(uy) <= 1e-9 {
+        (ux, uy) = (1.0, 0.0);
+    }
+    let mut i2 = None;
+    let mut t_min = f64::INFINITY;
+    for p in 0..m {
+        let rise = ux * (points[p].x - a.x) + uy * (points[p].y - a.y);
+        if p == i1 || rise <= 1e-9 {
+            continue;
+        }
+        let t = (points[p].z - a.z).max(0.0) / rise;
+        if t < t_min {
+            (t_min, i2) = (t, Some(p));
+        }
+    }
+    let i2 = i2?;
+    // Turn about the line through the two, rising on the centroid's side (or where points are).
+    let b = points[i2];
+    let c_side = side(a, b, cx, cy);
+    let dir = if c_side.abs() > SIDE_EPS_M2 {
+        c_side.signum()
+    } else {
+        1.0
+    };
+    let s1 = [t_min * ux, t_min * uy];
+    let g1 = a.z - s1[0] * (a.x - cx) - s1[1] * (a.y - cy);
+    let mut best3 = None;
+    for pass in [dir, -dir] {
+        let mut t_min = f64::INFINITY;
+        for p in 0..m {
+            let rise = pass * side(a, b, points[p].x, points[p].y);
+            if p == i1 || p == i2 || rise <= SIDE_EPS_M2 {
+                continue;
+            }
+            let t = slack(p, s1, g1).max(0.0) / rise;
+            if t < t_min {
+                (t_min, best3) = (t, Some(p));
+            }
+        }
+        if best3.is_some() {
+            break;
+        }
+    }
+    let mut tri = [i1, i2, best3?];
+    // Simplex pivots.
+    for _ in 0..4 * m {
+        let mut pivot = None;
+        for drop in 0..3 {
+            let (e0, e1, d) = (tri[(drop + 1) % 3], tri[(drop + 2) % 3], tri[drop]);
+            let (pa, pb) = (points[e0], points[e1]);
+            let c_side = side(pa, pb, cx, cy);
+            let d_side = side(pa, pb, points[d].x, points[d].y);
+            if c_side.abs() > SIDE_EPS_M2 && c_side * d_side < 0.0 {
+                pivot = Some((drop, c_side.signum()));
+                break;
+            }
+        }
+        let Some((drop, dir)) = pivot else {
+            return Some(tri);
+        };
+        let (e0, e1) = (tri[(drop + 1) % 3], tri[(drop + 2) % 3]);
+        let (s, g) = plane_coefficients(tri.map(|p| points[p]), cx, cy)?;
+        let (pa, pb) = (points[e0], points[e1]);
+        // The first point met; among points met together (a degenerate, coplanar facet), the
+        // one farthest beyond the edge, so that the triangle walks towards the centroid.
+        let mut next = None;
+        let (mut t_min, mut rise_max) = (f64::INFINITY, 0.0);
+        for p in 0..m {
+            let rise = dir * side(pa, pb, points[p].x, points[p].y);
+            if p == e0 || p == e1 || rise <= SIDE_EPS_M2 {
+                continue;
+            }
+            let t = slack(p, s, g).max(0.0) / rise;
+            let tie = (t - t_min).abs() <= 1e-12 * (1.0 + t_min.abs());
+            if (t < t_min && !tie) || (tie && rise > rise_max) {
+                (t_min, rise_max, next) = (t.min(t_min), rise, Some(p));
+            }
+        }
+        tri[drop] = next?;
+    }
+    None
 }
 
 /// The rigid correction that puts `plane` horizontal at height `height_m`: rotation `rot`
@@ -195,5 +411,122 @@ mod tests {
         let pts = [v(0., 0., 0.), v(1., 0., 0.), v(2., 0., 1.)];
         assert!(support_plane(&pts).is_none());
         assert!((lowest_point_shift(&pts, 0.04) - 0.04).abs() < 1e-15);
+    }
+
+    use crate::backend::sim::rng::SplitMix64;
+    use crate::kinematics::{Chain, Geometry};
+
+    fn bits(p: &SupportPlane) -> [u64; 6] {
+        [
+            p.pivot.x, p.pivot.y, p.pivot.z, p.normal.x, p.normal.y, p.normal.z,
+        ]
+        .map(f64::to_bits)
+    }
+
+    fn uniform(rng: &mut SplitMix64, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * rng.next_open01()
+    }
+
+    /// The axle-end points of the paper robot at a random posture, as the plant takes them.
+    fn robot_points(g: &Geometry, rng: &mut SplitMix64) -> Vec<DVec3> {
+        let psi: Vec<f64> = (0..g.joint_count())
+            .map(|k| {
+                let amp = if k % 2 == 0 { 1.0 } else { 0.3 };
+                uniform(rng, -amp, amp)
+            })
+            .collect();
+        let head = [
+            uniform(rng, -1.0, 1.0),
+            uniform(rng, -1.0, 1.0),
+            uniform(rng, 0.0, 0.3),
+            uniform(rng, -0.2, 0.2),
+            uniform(rng, -0.2, 0.2),
+            uniform(rng, -3.0, 3.0),
+        ];
+        let chain = Chain::new(g, &head, &psi);
+        let half = 0.05;
+        (1..=g.n)
+            .flat_map(|i| {
+                let (c, a) = (chain.wheel_center(i), chain.wheel_axle(i));
+                [c + half * a, c - half * a]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_simplex_facet_is_bit_identical_to_the_exhaustive_search_where_it_is_unique() {
+        let g = Geometry::of(&crate::robot::tests::paper_robot());
+        let mut rng = SplitMix64::new(7);
+        for case in 0..600 {
+            let pts = if case % 2 == 0 {
+                robot_points(&g, &mut rng)
+            } else {
+                // A snake-like cloud of 30 points in general position.
+                (0..30)
+                    .map(|i| {
+                        let s = 0.09 * (i / 2) as f64;
+                        let w = if i % 2 == 0 { 0.05 } else { -0.05 };
+                        v(
+                            s + uniform(&mut rng, -0.03, 0.03),
+                            0.2 * (3.0 * s).sin() + w + uniform(&mut rng, -0.03, 0.03),
+                            uniform(&mut rng, 0.0, 0.05),
+                        )
+                    })
+                    .collect()
+            };
+            let (cx, cy) = centroid_xy(&pts);
+            assert!(
+                simplex_facet(&pts, cx, cy).is_some(),
+                "case {case}: the simplex did not finish"
+            );
+            let fast = support_plane(&pts).unwrap();
+            let slow = support_plane_exhaustive(&pts).unwrap();
+            assert_eq!(
+                bits(&fast),
+                bits(&slow),
+                "case {case}: {fast:?} vs {slow:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_coplanar_support_gives_the_same_plane_up_to_rounding() {
+        // The robot's points put on one plane (flat or tilted ground), with and without a few
+        // wheels lifted off it, and with rounding-level noise: many triples span the facet.
+        let g = Geometry::of(&crate::robot::tests::paper_robot());
+        let mut rng = SplitMix64::new(11);
+        for case in 0..200 {
+            let (sx, sy) = if case % 2 == 0 {
+                (0.0, 0.0)
+            } else {
+                (uniform(&mut rng, -0.1, 0.1), uniform(&mut rng, -0.1, 0.1))
+            };
+            let lifted = case % 5;
+            let pts: Vec<DVec3> = robot_points(&g, &mut rng)
+                .into_iter()
+                .enumerate()
+                .map(|(i, p)| {
+                    let lift = if i < 2 * lifted { 0.05 } else { 0.0 };
+                    let noise = 1e-16 * uniform(&mut rng, -1.0, 1.0);
+                    v(p.x, p.y, 0.04 + sx * p.x + sy * p.y + lift + noise)
+                })
+                .collect();
+            let (cx, cy) = centroid_xy(&pts);
+            assert!(simplex_facet(&pts, cx, cy).is_some(), "case {case}");
+            let fast = support_plane(&pts).unwrap();
+            let slow = support_plane_exhaustive(&pts).unwrap();
+            // The exhaustive search's own choice among the coplanar triples is rounding noise,
+            // amplified up to ~1e-12 by triples of nearly coincident points: agreement to the
+            // support tolerance.
+            let tol = SUPPORT_TOLERANCE_M;
+            assert!(
+                (fast.normal - slow.normal).length() < tol,
+                "case {case}: {fast:?} vs {slow:?}"
+            );
+            assert!((fast.pivot - slow.pivot).length() < tol, "case {case}");
+            for q in &pts {
+                assert!(fast.normal.dot(*q - fast.pivot) >= -1e-9, "case {case}");
+            }
+        }
     }
 }
