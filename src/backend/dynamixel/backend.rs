@@ -91,6 +91,13 @@ pub struct DynamixelOptions {
     /// limit times this from the goal sent before (`backend::step_limit`). Default 0.1, the
     /// paper's `t_s`; [`DynamixelOptions::for_cycle`] sets it.
     pub cycle_s: f64,
+    /// Read the per-cycle block with Fast Sync Read (0x8A): the servos answer with one combined
+    /// status packet (`8 + n·(bytes + 4)` bytes) instead of one status packet per servo
+    /// (`n·(11 + bytes)`), about 2 ms less per cycle for the paper robot at 1 Mbps
+    /// (`docs/performance.md`). A lost or corrupt combined packet fails the read of every servo
+    /// (then read again, [`DynamixelOptions::read_retries`]). Default `false` until it has been
+    /// tried on real servos (firmware that lacks the instruction does not answer it).
+    pub fast_sync_read: bool,
 }
 
 impl DynamixelOptions {
@@ -115,6 +122,7 @@ impl Default for DynamixelOptions {
             transport: TransportOptions::default(),
             recover_watchdog: false,
             cycle_s: 0.1,
+            fast_sync_read: false,
         }
     }
 }
@@ -439,9 +447,12 @@ impl<P: Port> Backend for DynamixelBackend<P> {
         let ids = self.robot.servo_ids.clone();
         self.silence.sent();
         let host_silence_s = self.silence.take_longest_s();
-        let results =
-            self.bus
-                .sync_read_retrying(addr::INDIRECT_DATA_1, self.block.bytes_per_servo(), &ids);
+        let results = self.bus.sync_read_retrying_with(
+            self.options.fast_sync_read,
+            addr::INDIRECT_DATA_1,
+            self.block.bytes_per_servo(),
+            &ids,
+        );
         let alerts = self.bus.take_alerts();
         let n = ids.len();
         let mut positions_rad = vec![0.0; n];

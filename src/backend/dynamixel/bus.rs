@@ -6,7 +6,10 @@
 //! lost, and writing a goal twice late is worse than reporting the failure.
 
 use super::codec::packet::OVERHEAD;
-use super::codec::{FactoryResetOption, Frame, Instruction, InstructionCode, Status, BROADCAST_ID};
+use super::codec::{
+    decode_fast_sync_status, FactoryResetOption, Frame, Instruction, InstructionCode, Status,
+    BROADCAST_ID,
+};
 use super::control_table::{self as ct, addr};
 use super::error::{BusError, CodecError, ServoError, TransportError};
 use super::transport::{Port, ReceiveError, Transport};
@@ -299,39 +302,7 @@ impl<P: Port> Bus<P> {
             ids.iter().map(|_| None).collect();
         let sent = match self.send(BROADCAST_ID, &instruction) {
             Ok(n) => n,
-            Err(BusError::PortLost {
-                instruction,
-                sent,
-                ids: lost_ids,
-                op,
-                cause,
-            }) => {
-                return ids
-                    .iter()
-                    .map(|_| {
-                        Err(BusError::PortLost {
-                            instruction,
-                            sent: sent.clone(),
-                            ids: lost_ids.clone(),
-                            op,
-                            cause: cause.clone(),
-                        })
-                    })
-                    .collect();
-            }
-            Err(e) => {
-                let msg = e.to_string();
-                return ids
-                    .iter()
-                    .map(|&id| {
-                        Err(BusError::Unexpected {
-                            id,
-                            instruction: CODE,
-                            detail: format!("not sent: {msg}"),
-                        })
-                    })
-                    .collect();
-            }
+            Err(e) => return not_sent(CODE, ids, e),
         };
         let per = status_len(usize::from(length));
         let deadline = self.transport.deadline(sent, per * ids.len(), ids.len());
@@ -419,14 +390,120 @@ impl<P: Port> Bus<P> {
         Ok(status.params)
     }
 
-    /// Sync Read with the failed ids read again, up to [`Bus::read_retries`] times.
-    pub fn sync_read_retrying(
+    /// One Fast Sync Read (e-Manual "Fast Sync Read (0x8A)"): the servos answer together with
+    /// one combined status packet, `8 + n·(length + 4)` bytes instead of `n` status packets of
+    /// `11 + length` each. The result of every id, in the order of `ids`. A lost or corrupt
+    /// packet fails every id alike (the servos' parts share one packet and one final CRC); a
+    /// servo's error byte fails that servo's part only. Not retried here.
+    pub fn fast_sync_read(
         &mut self,
         address: u16,
         length: u16,
         ids: &[u8],
     ) -> Vec<Result<Vec<u8>, BusError>> {
-        let mut results = self.sync_read(address, length, ids);
+        const CODE: InstructionCode = InstructionCode::FastSyncRead;
+        let instruction = Instruction::FastSyncRead {
+            address,
+            length,
+            ids: ids.to_vec(),
+        };
+        let sent = match self.send(BROADCAST_ID, &instruction) {
+            Ok(n) => n,
+            Err(e) => return not_sent(CODE, ids, e),
+        };
+        let expected = fast_sync_status_len(ids.len(), usize::from(length));
+        let deadline = self.transport.deadline(sent, expected, ids.len());
+        let frame = loop {
+            match self.transport.receive_until(deadline, expected) {
+                Ok(frame) if frame.instruction != InstructionCode::Status as u8 => continue,
+                Ok(frame) => break Ok(frame),
+                Err(e) => break Err(e),
+            }
+        };
+        let statuses = match frame {
+            Ok(frame) => {
+                decode_fast_sync_status(&frame, length).map_err(|source| (frame.id, source))
+            }
+            Err(ReceiveError::Codec(source)) => Err((BROADCAST_ID, source)),
+            Err(ReceiveError::Transport(source)) => {
+                // The first servo gets the error itself; a lost port is the same for all, any
+                // other error (a timeout) is the others' too.
+                let baud = self.transport.options().baud;
+                let mut source = Some(source);
+                return ids
+                    .iter()
+                    .map(|&id| {
+                        let e = match &source {
+                            Some(TransportError::PortLost { op, cause }) => BusError::PortLost {
+                                instruction: CODE,
+                                sent: sent_what(&instruction),
+                                ids: ids.to_vec(),
+                                op: *op,
+                                cause: cause.clone(),
+                            },
+                            _ => transport_error(
+                                id,
+                                &instruction,
+                                source.take().unwrap_or(TransportError::Timeout {
+                                    waited_ms: 0.0,
+                                    expected_bytes: expected,
+                                    received_bytes: 0,
+                                    baud,
+                                }),
+                            ),
+                        };
+                        Err(e)
+                    })
+                    .collect();
+            }
+        };
+        let statuses = match statuses {
+            Ok(s) => s,
+            Err((_, source)) => {
+                return ids
+                    .iter()
+                    .map(|&id| {
+                        Err(BusError::Codec {
+                            id,
+                            instruction: CODE,
+                            source: source.clone(),
+                        })
+                    })
+                    .collect();
+            }
+        };
+        ids.iter()
+            .map(|&id| {
+                let Some(status) = statuses.iter().find(|s| s.id == id) else {
+                    return Err(BusError::Unexpected {
+                        id,
+                        instruction: CODE,
+                        detail: "no part for this servo in the combined status".into(),
+                    });
+                };
+                self.check(CODE, status)?;
+                Ok(status.params.clone())
+            })
+            .collect()
+    }
+
+    /// Sync Read (or Fast Sync Read, `fast`) with the failed ids read again, up to
+    /// [`Bus::read_retries`] times.
+    pub fn sync_read_retrying_with(
+        &mut self,
+        fast: bool,
+        address: u16,
+        length: u16,
+        ids: &[u8],
+    ) -> Vec<Result<Vec<u8>, BusError>> {
+        let read = |bus: &mut Self, ids: &[u8]| {
+            if fast {
+                bus.fast_sync_read(address, length, ids)
+            } else {
+                bus.sync_read(address, length, ids)
+            }
+        };
+        let mut results = read(self, ids);
         for _ in 0..self.read_retries {
             let failed: Vec<usize> = results
                 .iter()
@@ -438,14 +515,21 @@ impl<P: Port> Bus<P> {
                 break;
             }
             let retry_ids: Vec<u8> = failed.iter().map(|&k| ids[k]).collect();
-            for (k, r) in failed
-                .into_iter()
-                .zip(self.sync_read(address, length, &retry_ids))
-            {
+            for (k, r) in failed.into_iter().zip(read(self, &retry_ids)) {
                 results[k] = r;
             }
         }
         results
+    }
+
+    /// Sync Read with the failed ids read again, up to [`Bus::read_retries`] times.
+    pub fn sync_read_retrying(
+        &mut self,
+        address: u16,
+        length: u16,
+        ids: &[u8],
+    ) -> Vec<Result<Vec<u8>, BusError>> {
+        self.sync_read_retrying_with(false, address, length, ids)
     }
 
     /// One Sync Write of packed `id, data…` items (no status; never retried).
@@ -457,6 +541,48 @@ impl<P: Port> Bus<P> {
         };
         self.send(BROADCAST_ID, &instruction).map(|_| ())
     }
+}
+
+/// Every id's result when a broadcast read could not be sent.
+fn not_sent(code: InstructionCode, ids: &[u8], e: BusError) -> Vec<Result<Vec<u8>, BusError>> {
+    match e {
+        BusError::PortLost {
+            instruction,
+            sent,
+            ids: lost_ids,
+            op,
+            cause,
+        } => ids
+            .iter()
+            .map(|_| {
+                Err(BusError::PortLost {
+                    instruction,
+                    sent: sent.clone(),
+                    ids: lost_ids.clone(),
+                    op,
+                    cause: cause.clone(),
+                })
+            })
+            .collect(),
+        e => {
+            let msg = e.to_string();
+            ids.iter()
+                .map(|&id| {
+                    Err(BusError::Unexpected {
+                        id,
+                        instruction: code,
+                        detail: format!("not sent: {msg}"),
+                    })
+                })
+                .collect()
+        }
+    }
+}
+
+/// Bytes of the combined status packet of a Fast Sync Read of `length` bytes from `n` servos:
+/// header, id, LENGTH and instruction (8), then error, id, data and CRC per servo.
+pub fn fast_sync_status_len(n: usize, length: usize) -> usize {
+    8 + n * (length + 4)
 }
 
 fn ping_info(s: &Status) -> Option<PingInfo> {
