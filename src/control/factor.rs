@@ -144,49 +144,10 @@ impl Factored {
                 let row = &self.x[i * len..(i + 1) * len];
                 self.norm_sq[i] = dot(row, row);
             }
-            // The cyclic order (0,1), (0,2), …, (0,k−1), (1,2), … visited by anti-diagonals
-            // `i + j = d`: the pairs of one anti-diagonal share no row, and every pair sharing a
-            // row with a later one in the cyclic order lies on an earlier anti-diagonal, so
-            // this order applies the same rotations to the same rows as the cyclic one (the
-            // result is bit-identical) while two independent pairs at a time keep the floating
-            // point units busy.
             let mut rotated = false;
-            #[cfg(test)]
-            if reference::CYCLIC.with(std::cell::Cell::get) {
-                for i in 0..k {
-                    for j in i + 1..k {
-                        rotated |= self.rotate_pair(i, j);
-                    }
-                }
-                if !rotated {
-                    self.converged = true;
-                    break;
-                }
-                continue;
-            }
-            for d in 1..(2 * k).saturating_sub(2) {
-                let first = d.saturating_sub(k - 1);
-                let last = (d - 1) / 2; // i < j = d − i
-                let mut i = first;
-                while i + 1 <= last {
-                    let (j, i2) = (d - i, i + 1);
-                    let j2 = d - i2;
-                    let (g1, g2) = dot2(
-                        (
-                            &self.x[i * len..(i + 1) * len],
-                            &self.x[j * len..(j + 1) * len],
-                        ),
-                        (
-                            &self.x[i2 * len..(i2 + 1) * len],
-                            &self.x[j2 * len..(j2 + 1) * len],
-                        ),
-                    );
-                    rotated |= self.rotate_pair_with(i, j, g1);
-                    rotated |= self.rotate_pair_with(i2, j2, g2);
-                    i += 2;
-                }
-                if i == last {
-                    rotated |= self.rotate_pair(i, d - i);
+            for i in 0..k {
+                for j in i + 1..k {
+                    rotated |= self.rotate_pair(i, j);
                 }
             }
             if !rotated {
@@ -206,18 +167,12 @@ impl Factored {
 
     /// Orthogonalises rows `i` and `j` of `x` by one rotation; false if they already are.
     fn rotate_pair(&mut self, i: usize, j: usize) -> bool {
-        let len = self.len();
+        let (k, len) = (self.k(), self.len());
+        let (alpha, beta) = (self.norm_sq[i], self.norm_sq[j]);
         let gamma = dot(
             &self.x[i * len..(i + 1) * len],
             &self.x[j * len..(j + 1) * len],
         );
-        self.rotate_pair_with(i, j, gamma)
-    }
-
-    /// [`Factored::rotate_pair`] with `γ = x_i·x_j` already computed.
-    fn rotate_pair_with(&mut self, i: usize, j: usize, gamma: f64) -> bool {
-        let (k, len) = (self.k(), self.len());
-        let (alpha, beta) = (self.norm_sq[i], self.norm_sq[j]);
         if gamma == 0.0 || gamma.abs() <= ORTHOGONALITY_TOL * (alpha * beta).sqrt() {
             return false;
         }
@@ -328,7 +283,19 @@ impl Factored {
             } else {
                 (long, short)
             };
-            // Column-major storage: column c of `out` gains (cof·row_vec[c])·col_vec.
+            #[cfg(test)]
+            if reference::COLUMN_VIEWS.with(std::cell::Cell::get) {
+                for (c, r) in row_vec.iter().enumerate() {
+                    let f = cof * r;
+                    for (o, v) in out.column_mut(c).iter_mut().zip(col_vec) {
+                        *o += f * v;
+                    }
+                }
+                continue;
+            }
+            // Column-major storage: column c of `out` gains (cof·row_vec[c])·col_vec, written
+            // through the slice of each column (the same operations in the same order as
+            // through nalgebra's column views, without their per-element indexing).
             let column_len = col_vec.len();
             for (column, r) in out.as_mut_slice().chunks_exact_mut(column_len).zip(row_vec) {
                 let f = cof * r;
@@ -340,19 +307,21 @@ impl Factored {
     }
 }
 
-/// The plain cyclic order of the sweep, kept as the reference the tests compare with.
+/// The adjugate factor written through nalgebra's column views, kept as the reference the
+/// tests compare with.
 #[cfg(test)]
 pub(crate) mod reference {
     thread_local! {
-        /// While set, factorisations on this thread sweep the pairs in the plain cyclic order.
-        pub(crate) static CYCLIC: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+        /// While set, adjugate factors on this thread are written through column views.
+        pub(crate) static COLUMN_VIEWS: std::cell::Cell<bool> =
+            const { std::cell::Cell::new(false) };
     }
 
-    /// Runs `f` with the cyclic sweep order on this thread.
-    pub(crate) fn with_cyclic<T>(f: impl FnOnce() -> T) -> T {
-        CYCLIC.with(|c| c.set(true));
+    /// Runs `f` with the reference adjugate factor on this thread.
+    pub(crate) fn with_column_views<T>(f: impl FnOnce() -> T) -> T {
+        COLUMN_VIEWS.with(|c| c.set(true));
         let out = f();
-        CYCLIC.with(|c| c.set(false));
+        COLUMN_VIEWS.with(|c| c.set(false));
         out
     }
 }
@@ -370,17 +339,6 @@ fn rotate(m: &mut [f64], len: usize, i: usize, j: usize, c: f64, s: f64) {
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-/// Two dot products of equal-length slices at once, each summed in the order of [`dot`] (so
-/// each equals `dot` bit for bit); the two independent sums overlap in the pipeline.
-fn dot2((a, b): (&[f64], &[f64]), (c, d): (&[f64], &[f64])) -> (f64, f64) {
-    let (mut s, mut t) = (dot(&[], &[]), dot(&[], &[]));
-    for (((x, y), z), w) in a.iter().zip(b).zip(c).zip(d) {
-        s += x * y;
-        t += z * w;
-    }
-    (s, t)
 }
 
 #[cfg(test)]
@@ -504,20 +462,10 @@ mod tests {
         assert_eq!(warm.sweeps, cold.sweeps);
     }
 
-    fn state_bits(f: &Factored) -> Vec<u64> {
-        f.x.iter()
-            .chain(&f.sigma)
-            .chain(&f.short)
-            .chain(&f.norm_sq)
-            .map(|v| v.to_bits())
-            .chain([f.sweeps as u64, u64::from(f.converged)])
-            .collect()
-    }
-
     #[test]
-    fn the_anti_diagonal_sweep_is_bit_identical_to_the_cyclic_one() {
-        // Wide, tall, square and rank-deficient shapes, cold and warm, including the shapes of
-        // the paper robot's matrices (12 × 18 and 12 × 6 in phase 1, 14 × 18 in phase 2).
+    fn the_slice_adjugate_factor_is_bit_identical_to_the_column_view_one() {
+        // Wide, tall, square and rank-deficient shapes, both Gram sides, including the shapes
+        // of the paper robot's matrices (12 × 18 and 12 × 6 in phase 1, 14 × 18 in phase 2).
         let mut rank_deficient = sample(5, 8, 0.4);
         let combo = rank_deficient.row(0) + 2.0 * rank_deficient.row(1);
         rank_deficient.row_mut(4).copy_from(&combo);
@@ -530,22 +478,22 @@ mod tests {
             (17, 6),
             (6, 6),
             (2, 9),
-            (9, 3),
         ] {
             for seed in 0..4 {
                 shapes.push(sample(r, c, 0.3 + seed as f64));
             }
         }
+        let (mut fast, mut slow) = (MatX::zeros(0, 0), MatX::zeros(0, 0));
         for m in &shapes {
-            let next = m + sample(m.nrows(), m.ncols(), 5.0) * 1e-3;
-            let (mut fast, mut slow) = (Factored::new(), Factored::new());
-            fast.factor(m);
-            reference::with_cyclic(|| slow.factor(m));
-            assert_eq!(state_bits(&fast), state_bits(&slow), "cold {:?}", m.shape());
-            fast.refactor(&next);
-            reference::with_cyclic(|| slow.refactor(&next));
-            assert_eq!(state_bits(&fast), state_bits(&slow), "warm {:?}", m.shape());
-            assert!(fast.converged());
+            let mut f = Factored::new();
+            f.factor(m);
+            for by_rows in [true, false] {
+                f.adjugate_factor(by_rows, &mut fast);
+                reference::with_column_views(|| f.adjugate_factor(by_rows, &mut slow));
+                let bits = |x: &MatX| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&fast), bits(&slow), "{:?} {by_rows}", m.shape());
+                assert_eq!(fast.shape(), m.shape());
+            }
         }
     }
 

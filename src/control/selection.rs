@@ -495,11 +495,11 @@ mod tests {
     }
 
     #[test]
-    fn the_fast_sweep_selects_the_same_mode_with_the_same_j_as_the_cyclic_reference() {
+    fn the_selection_is_bit_identical_to_the_one_with_the_reference_adjugate_factor() {
         // Every 40th admissible mode of each phase, at the check posture and two others, with a
         // moving target so that the predicted postures leave the start: the whole selection
         // (chosen index, every J to the bit, steps, exclusions) equals the one computed with
-        // the plain cyclic Jacobi sweep.
+        // the adjugate factor written through nalgebra's column views.
         let (g, p, psi) = check_value_posture();
         let params = ControlParams {
             parallel: false,
@@ -536,7 +536,7 @@ mod tests {
                     .collect();
                 let mut sel = ModeSelector::new(&g);
                 let fast = sel.select(&set, &start, phase, &targets, &params).unwrap();
-                let slow = crate::control::factor::reference::with_cyclic(|| {
+                let slow = crate::control::factor::reference::with_column_views(|| {
                     ModeSelector::new(&g).select(&set, &start, phase, &targets, &params)
                 })
                 .unwrap();
