@@ -217,12 +217,12 @@ fn simplex_facet(points: &[DVec3], cx: f64, cy: f64) -> Option<[usize; 3]> {
     }
     let mut i2 = None;
     let mut t_min = f64::INFINITY;
-    for p in 0..m {
-        let rise = ux * (points[p].x - a.x) + uy * (points[p].y - a.y);
+    for (p, q) in points.iter().enumerate() {
+        let rise = ux * (q.x - a.x) + uy * (q.y - a.y);
         if p == i1 || rise <= 1e-9 {
             continue;
         }
-        let t = (points[p].z - a.z).max(0.0) / rise;
+        let t = (q.z - a.z).max(0.0) / rise;
         if t < t_min {
             (t_min, i2) = (t, Some(p));
         }
@@ -241,8 +241,8 @@ fn simplex_facet(points: &[DVec3], cx: f64, cy: f64) -> Option<[usize; 3]> {
     let mut best3 = None;
     for pass in [dir, -dir] {
         let mut t_min = f64::INFINITY;
-        for p in 0..m {
-            let rise = pass * side(a, b, points[p].x, points[p].y);
+        for (p, q) in points.iter().enumerate() {
+            let rise = pass * side(a, b, q.x, q.y);
             if p == i1 || p == i2 || rise <= SIDE_EPS_M2 {
                 continue;
             }
@@ -279,8 +279,8 @@ fn simplex_facet(points: &[DVec3], cx: f64, cy: f64) -> Option<[usize; 3]> {
         // one farthest beyond the edge, so that the triangle walks towards the centroid.
         let mut next = None;
         let (mut t_min, mut rise_max) = (f64::INFINITY, 0.0);
-        for p in 0..m {
-            let rise = dir * side(pa, pb, points[p].x, points[p].y);
+        for (p, q) in points.iter().enumerate() {
+            let rise = dir * side(pa, pb, q.x, q.y);
             if p == e0 || p == e1 || rise <= SIDE_EPS_M2 {
                 continue;
             }
@@ -457,6 +457,7 @@ mod tests {
     fn the_simplex_facet_is_bit_identical_to_the_exhaustive_search_where_it_is_unique() {
         let g = Geometry::of(&crate::robot::tests::paper_robot());
         let mut rng = SplitMix64::new(7);
+        let mut unique = 0;
         for case in 0..600 {
             let pts = if case % 2 == 0 {
                 robot_points(&g, &mut rng)
@@ -475,10 +476,6 @@ mod tests {
                     .collect()
             };
             let (cx, cy) = centroid_xy(&pts);
-            assert!(
-                simplex_facet(&pts, cx, cy).is_some(),
-                "case {case}: the simplex did not finish"
-            );
             let fast = support_plane(&pts).unwrap();
             let slow = support_plane_exhaustive(&pts).unwrap();
             assert_eq!(
@@ -486,7 +483,31 @@ mod tests {
                 bits(&slow),
                 "case {case}: {fast:?} vs {slow:?}"
             );
+            // The simplex itself ends on the exhaustive search's triple (not via the fallback).
+            let mut tri = simplex_facet(&pts, cx, cy).expect("the simplex finishes");
+            tri.sort_unstable();
+            let (z, n) = triple_plane(pts[tri[0]], pts[tri[1]], pts[tri[2]], cx, cy).unwrap();
+            assert!(supports(&pts, pts[tri[0]], n), "case {case}");
+            let own = SupportPlane {
+                pivot: DVec3::new(cx, cy, z),
+                normal: n,
+            };
+            // Where the facet holds only its three points, that triple is the exhaustive
+            // search's; where more lie within NEAR_FACET_M the exact scoring above chose
+            // among them, and the simplex's triple spans the same plane up to rounding.
+            let near = pts
+                .iter()
+                .filter(|q| n.dot(**q - pts[tri[0]]) <= NEAR_FACET_M)
+                .count();
+            if near == 3 {
+                unique += 1;
+                assert_eq!(bits(&own), bits(&slow), "case {case}: the simplex's triple");
+            } else {
+                assert!((own.normal - slow.normal).length() < 1e-9, "case {case}");
+                assert!((own.pivot - slow.pivot).length() < 1e-9, "case {case}");
+            }
         }
+        assert!(unique > 500, "{unique} of 600 cases with a unique facet");
     }
 
     #[test]
