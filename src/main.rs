@@ -190,6 +190,15 @@ struct BenchArgs {
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
+    /// World of the simulator figure (one simulated second of the robot in it).
+    #[arg(long, default_value = "missions/worlds/paper_door.yaml")]
+    world: PathBuf,
+    /// Mission of the whole-run figure (one simulated run, no telemetry files).
+    #[arg(long, default_value = "missions/door_pass.yaml")]
+    door_mission: PathBuf,
+    /// Skip the two simulator figures (null in the JSON).
+    #[arg(long)]
+    skip_sim: bool,
 }
 
 /// An error that ends the program with a code.
@@ -263,7 +272,19 @@ fn bench(args: &BenchArgs) -> Result<(), Failure> {
         parallel: !args.sequential,
         ..Default::default()
     };
-    let r = serpens::perf::run(&robot, &params, args.repeats.max(1));
+    let mut r = serpens::perf::run(&robot, &params, args.repeats.max(1));
+    let mut door_outcome = None;
+    if !args.skip_sim {
+        let world = serpens::backend::sim::World::load(&args.world).map_err(bad_input)?;
+        r.sim_realtime_factor = Some(
+            serpens::perf::sim_realtime_factor(&robot, &world, args.repeats.max(1))
+                .map_err(bad_input)?,
+        );
+        let (factor, outcome) =
+            serpens::perf::door_run_realtime_factor(&args.door_mission).map_err(bad_input)?;
+        r.door_run_realtime_factor = Some(factor);
+        door_outcome = Some(outcome);
+    }
     if args.json {
         println!(
             "{}",
@@ -293,6 +314,17 @@ fn bench(args: &BenchArgs) -> Result<(), Failure> {
             "  mode selection, all {:>4} of phase 2   {:>10.1} ms",
             r.modes_phase2, r.select_all_phase2_ms
         );
+        if let (Some(sim), Some(run), Some(outcome)) = (
+            r.sim_realtime_factor,
+            r.door_run_realtime_factor,
+            door_outcome,
+        ) {
+            println!("  simulator, one simulated second       {sim:>10.0}× real time");
+            println!(
+                "  whole run of {}  {run:>10.1}× real time ({outcome})",
+                args.door_mission.display()
+            );
+        }
     }
     Ok(())
 }

@@ -4,15 +4,20 @@
 //! selection over the 5-mode set of Table 3, (c) one selection over every admissible mode of
 //! phase 1 and of phase 2. Run it in release mode; debug timings mean little.
 
+use std::path::Path;
 use std::time::Instant;
 
 use serde::Serialize;
 
+use crate::backend::sim::{SimBackend, SimParams, World};
+use crate::backend::{Backend, Command};
 use crate::control::joint_input::{controlled_variable, JointInput, ModelState, Target};
 use crate::control::selection::ModeSelector;
 use crate::control::ControlParams;
 use crate::kinematics::mode::enumerate;
+use crate::kinematics::Mode;
 use crate::kinematics::{head_pose_for_base, Geometry, ModelPhase};
+use crate::mission::launch::{run_in_sim, LaunchError, SimRun};
 use crate::robot::Robot;
 
 /// The figures `serpens bench --json` prints (keys are a contract).
@@ -27,6 +32,12 @@ pub struct BenchReport {
     pub threads: usize,
     pub parallel: bool,
     pub repeats: usize,
+    /// Simulated time over wall time for one simulated second of the robot in the world (see
+    /// [`sim_realtime_factor`]); `None` when no world was given.
+    pub sim_realtime_factor: Option<f64>,
+    /// Mission time over wall time of one whole simulated run of the door mission (see
+    /// [`door_run_realtime_factor`]); `None` when no mission was given.
+    pub door_run_realtime_factor: Option<f64>,
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -145,5 +156,119 @@ pub fn run(robot: &Robot, params: &ControlParams, repeats: usize) -> BenchReport
         },
         parallel: params.parallel,
         repeats,
+        sim_realtime_factor: None,
+        door_run_realtime_factor: None,
+    }
+}
+
+/// The real-time factor of the simulator (`benches/simulator.rs` times the same loop): one
+/// simulated second of `robot` in `world`, a serpenoid wave of the yaw joints commanded every
+/// 0.1 s (10 cycles of read, command, advance), internal step as [`SimParams::default`];
+/// 1 s over the median wall time of `repeats` runs.
+pub fn sim_realtime_factor(robot: &Robot, world: &World, repeats: usize) -> Result<f64, String> {
+    let start = SimBackend::new(robot, Some(world.clone()), None, SimParams::default())
+        .map_err(|e| e.to_string())?;
+    let mode = robot
+        .mode_set("s1")
+        .and_then(|(_, m)| m.first().cloned())
+        .unwrap_or_else(|| Mode::all_grounded(robot.n));
+    let l = robot.link_length_m;
+    let omega = 2.0 * std::f64::consts::TAU / 2.955;
+    let mut failure = None;
+    let seconds = time_median(repeats.max(1), || {
+        let mut sim = start.clone();
+        for cycle in 1..=10 {
+            let s_h = 0.01 * f64::from(cycle);
+            let goals: Vec<f64> = (1..=robot.joint_count())
+                .map(|i| {
+                    if i % 2 == 1 {
+                        (omega * l).sin() * (omega * (s_h - i as f64 * l)).sin()
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            let step = sim
+                .read_joints()
+                .and_then(|_| {
+                    sim.command(Command {
+                        goals_rad: &goals,
+                        mode: &mode,
+                    })
+                })
+                .and_then(|_| sim.advance(0.1));
+            if let Err(e) = step {
+                failure = Some(e.to_string());
+                return;
+            }
+        }
+        std::hint::black_box(&sim);
+    });
+    match failure {
+        Some(e) => Err(e),
+        None => Ok(1.0 / seconds),
+    }
+}
+
+/// The real-time factor of a whole simulated mission run (no telemetry files): its mission
+/// time over the wall time of the run, and the run's outcome.
+pub fn door_run_realtime_factor(mission: &Path) -> Result<(f64, String), LaunchError> {
+    let t = Instant::now();
+    let (_, summary) = run_in_sim(mission, &SimRun::default(), &mut |_| {})?;
+    let wall_s = t.elapsed().as_secs_f64();
+    Ok((summary.duration_s / wall_s, summary.outcome))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn root() -> &'static Path {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+    }
+
+    #[test]
+    fn the_json_report_keeps_its_keys_and_adds_the_simulator_figures() {
+        let r = BenchReport {
+            control_step_us: 1.0,
+            select_5_ms: 1.0,
+            select_all_phase1_ms: 1.0,
+            select_all_phase2_ms: 1.0,
+            modes_phase1: 1,
+            modes_phase2: 1,
+            threads: 1,
+            parallel: false,
+            repeats: 1,
+            sim_realtime_factor: Some(1.0),
+            door_run_realtime_factor: None,
+        };
+        let v = serde_json::to_value(&r).unwrap();
+        let keys: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
+        for k in [
+            "control_step_us",
+            "select_5_ms",
+            "select_all_phase1_ms",
+            "select_all_phase2_ms",
+            "modes_phase1",
+            "modes_phase2",
+            "threads",
+            "sim_realtime_factor",
+            "door_run_realtime_factor",
+        ] {
+            assert!(keys.contains(&k), "{k} missing from {keys:?}");
+        }
+        assert!(v["door_run_realtime_factor"].is_null());
+    }
+
+    #[test]
+    fn the_simulator_and_whole_run_factors_are_measured() {
+        let robot = Robot::load(&root().join("missions/robots/paper_snake15.yaml")).unwrap();
+        let world = World::load(&root().join("missions/worlds/paper_door.yaml")).unwrap();
+        let f = sim_realtime_factor(&robot, &world, 1).unwrap();
+        assert!(f.is_finite() && f > 0.0, "{f}");
+        let (f, outcome) =
+            door_run_realtime_factor(&root().join("missions/tail_transport.yaml")).unwrap();
+        assert!(f.is_finite() && f > 0.0, "{f}");
+        assert_eq!(outcome, "passed");
     }
 }
