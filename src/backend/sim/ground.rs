@@ -6,8 +6,10 @@
 //! centroid: among the planes through three points that lie below (or on) every point, the one
 //! highest at the centroid's `(x, y)`. (This is a 3-variable linear programme — maximise the
 //! plane height at the centroid subject to every point lying above the plane — whose optimum is
-//! a vertex, i.e. a plane through three points; with `2n` points, brute force over the
-//! `C(2n, 3)` triples is fast enough and has no special cases.) The rigid correction then
+//! a vertex, i.e. a plane through three points. [`support_plane`] finds it by the simplex
+//! method in a few `O(2n)` pivots and scores the triples near its facet as the brute force over
+//! all `C(2n, 3)` triples ([`support_plane_exhaustive`], the reference and fallback) does.)
+//! The rigid correction then
 //! rotates the whole body about the plane's point above the centroid, by the smallest rotation
 //! that makes the plane horizontal, and shifts it vertically so that the plane is at height `r`
 //! (the axle-end points of the supporting wheels are at wheel-radius height).
