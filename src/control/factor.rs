@@ -283,14 +283,46 @@ impl Factored {
             } else {
                 (long, short)
             };
-            // Column-major storage: column c of `out` gains (cof·row_vec[c])·col_vec.
-            for (c, r) in row_vec.iter().enumerate() {
+            #[cfg(test)]
+            if reference::COLUMN_VIEWS.with(std::cell::Cell::get) {
+                for (c, r) in row_vec.iter().enumerate() {
+                    let f = cof * r;
+                    for (o, v) in out.column_mut(c).iter_mut().zip(col_vec) {
+                        *o += f * v;
+                    }
+                }
+                continue;
+            }
+            // Column-major storage: column c of `out` gains (cof·row_vec[c])·col_vec, written
+            // through the slice of each column (the same operations in the same order as
+            // through nalgebra's column views, without their per-element indexing).
+            let column_len = col_vec.len();
+            for (column, r) in out.as_mut_slice().chunks_exact_mut(column_len).zip(row_vec) {
                 let f = cof * r;
-                for (o, v) in out.column_mut(c).iter_mut().zip(col_vec) {
+                for (o, v) in column.iter_mut().zip(col_vec) {
                     *o += f * v;
                 }
             }
         }
+    }
+}
+
+/// The adjugate factor written through nalgebra's column views, kept as the reference the
+/// tests compare with.
+#[cfg(test)]
+pub(crate) mod reference {
+    thread_local! {
+        /// While set, adjugate factors on this thread are written through column views.
+        pub(crate) static COLUMN_VIEWS: std::cell::Cell<bool> =
+            const { std::cell::Cell::new(false) };
+    }
+
+    /// Runs `f` with the reference adjugate factor on this thread.
+    pub(crate) fn with_column_views<T>(f: impl FnOnce() -> T) -> T {
+        COLUMN_VIEWS.with(|c| c.set(true));
+        let out = f();
+        COLUMN_VIEWS.with(|c| c.set(false));
+        out
     }
 }
 
@@ -428,6 +460,41 @@ mod tests {
         warm.refactor(&sample(12, 18, 0.5));
         cold.factor(&sample(12, 18, 0.5));
         assert_eq!(warm.sweeps, cold.sweeps);
+    }
+
+    #[test]
+    fn the_slice_adjugate_factor_is_bit_identical_to_the_column_view_one() {
+        // Wide, tall, square and rank-deficient shapes, both Gram sides, including the shapes
+        // of the paper robot's matrices (12 × 18 and 12 × 6 in phase 1, 14 × 18 in phase 2).
+        let mut rank_deficient = sample(5, 8, 0.4);
+        let combo = rank_deficient.row(0) + 2.0 * rank_deficient.row(1);
+        rank_deficient.row_mut(4).copy_from(&combo);
+        let mut shapes = vec![rank_deficient.clone(), rank_deficient.transpose()];
+        for (r, c) in [
+            (12, 18),
+            (12, 6),
+            (14, 18),
+            (14, 6),
+            (17, 6),
+            (6, 6),
+            (2, 9),
+        ] {
+            for seed in 0..4 {
+                shapes.push(sample(r, c, 0.3 + seed as f64));
+            }
+        }
+        let (mut fast, mut slow) = (MatX::zeros(0, 0), MatX::zeros(0, 0));
+        for m in &shapes {
+            let mut f = Factored::new();
+            f.factor(m);
+            for by_rows in [true, false] {
+                f.adjugate_factor(by_rows, &mut fast);
+                reference::with_column_views(|| f.adjugate_factor(by_rows, &mut slow));
+                let bits = |x: &MatX| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&fast), bits(&slow), "{:?} {by_rows}", m.shape());
+                assert_eq!(fast.shape(), m.shape());
+            }
+        }
     }
 
     #[test]
