@@ -56,6 +56,8 @@ struct CheckArgs {
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 enum BackendChoice {
     Sim,
+    /// The rigid-body simulator (docs/physics.md).
+    Physics,
     Dynamixel,
 }
 
@@ -356,7 +358,10 @@ fn print_summary(s: &serpens::telemetry::Summary) {
 }
 
 fn run(args: &RunArgs) -> Result<(), Failure> {
-    use serpens::mission::launch::{run_in_sim, run_on_dynamixel, LaunchError, SimRun};
+    use serpens::backend::physics::PhysicsParams;
+    use serpens::mission::launch::{
+        run_in_physics, run_in_sim, run_on_dynamixel, LaunchError, SimRun,
+    };
     use serpens::mission::runtime::Progress;
     // Checked first, as `serpens check` does: a mission with errors does not start.
     checked(&args.mission)?;
@@ -396,6 +401,12 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
     };
     let launched = match (args.backend, &args.port) {
         (BackendChoice::Sim, _) => run_in_sim(&args.mission, &opts, &mut progress),
+        (BackendChoice::Physics, _) => run_in_physics(
+            &args.mission,
+            &opts,
+            PhysicsParams::default(),
+            &mut progress,
+        ),
         (BackendChoice::Dynamixel, Some(port)) => {
             run_on_dynamixel(&args.mission, port, args.baud, &opts, &mut progress)
         }

@@ -118,6 +118,146 @@ pub struct RobotFile {
     pub servos: ServoSpec,
     #[serde(default)]
     pub mode_sets: std::collections::BTreeMap<String, ModeSetSpec>,
+    /// Masses and friction for the physics backend; every field has a default.
+    #[serde(default)]
+    pub physics: Option<PhysicsSpec>,
+}
+
+/// Default mass of one link (kg): an XM540-W270-R (165 g, ROBOTIS e-Manual) plus 35 g of frame
+/// and shell; 30 links and 30 wheels of the paper robot make 6.3 kg.
+pub const DEFAULT_LINK_MASS_KG: f64 = 0.2;
+/// Default mass of one wheel (kg), two per pair.
+pub const DEFAULT_WHEEL_MASS_KG: f64 = 0.01;
+/// Default width of one wheel (m).
+pub const DEFAULT_WHEEL_WIDTH_M: f64 = 0.015;
+/// Default distance between the mid-planes of a pair's two wheels (m): the kinematic
+/// simulator's track width.
+pub const DEFAULT_WHEEL_TRACK_M: f64 = 0.1;
+/// Default wheel–floor friction coefficient (silicone tyres, "sufficiently large", Sec. 2).
+pub const DEFAULT_WHEEL_FRICTION: f64 = 1.0;
+/// Default friction coefficient of the smooth outer shell against the door and walls.
+pub const DEFAULT_BODY_FRICTION: f64 = 0.3;
+/// Default pull (N) above which the hook slips off the knob.
+pub const DEFAULT_HOOK_PULL_OFF_N: f64 = 15.0;
+
+/// The robot's physical properties as written (the `physics:` section, `docs/robot-file.md`).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhysicsSpec {
+    #[serde(default)]
+    pub link_mass_kg: Option<f64>,
+    #[serde(default)]
+    pub wheel_mass_kg: Option<f64>,
+    #[serde(default)]
+    pub wheel_width_m: Option<f64>,
+    #[serde(default)]
+    pub wheel_track_m: Option<f64>,
+    #[serde(default)]
+    pub wheel_friction: Option<f64>,
+    #[serde(default)]
+    pub body_friction: Option<f64>,
+    #[serde(default)]
+    pub hook_pull_off_n: Option<f64>,
+}
+
+/// The robot's validated physical properties, used by the physics backend only.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotPhysics {
+    /// Mass of each of the `2n` links (kg), servo and frame, spread over the link's capsule.
+    pub link_mass_kg: f64,
+    /// Mass of each of the `2n` wheels (kg).
+    pub wheel_mass_kg: f64,
+    /// Width of each wheel (m).
+    pub wheel_width_m: f64,
+    /// Distance between the mid-planes of a pair's two wheels (m).
+    pub wheel_track_m: f64,
+    /// Wheel–floor friction coefficient.
+    pub wheel_friction: f64,
+    /// Friction coefficient of the body shell against the door leaf and walls.
+    pub body_friction: f64,
+    /// Pull (N) above which the hook slips off the knob.
+    pub hook_pull_off_n: f64,
+}
+
+impl Default for RobotPhysics {
+    fn default() -> Self {
+        RobotPhysics {
+            link_mass_kg: DEFAULT_LINK_MASS_KG,
+            wheel_mass_kg: DEFAULT_WHEEL_MASS_KG,
+            wheel_width_m: DEFAULT_WHEEL_WIDTH_M,
+            wheel_track_m: DEFAULT_WHEEL_TRACK_M,
+            wheel_friction: DEFAULT_WHEEL_FRICTION,
+            body_friction: DEFAULT_BODY_FRICTION,
+            hook_pull_off_n: DEFAULT_HOOK_PULL_OFF_N,
+        }
+    }
+}
+
+impl RobotPhysics {
+    /// Total mass of the robot (kg): `2n` links and `2n` wheels.
+    pub fn total_mass_kg(&self, n: usize) -> f64 {
+        2.0 * n as f64 * (self.link_mass_kg + self.wheel_mass_kg)
+    }
+}
+
+/// Validates the `physics:` section; `number` checks one field by its path.
+fn physics_of(
+    spec: Option<&PhysicsSpec>,
+    number: &dyn Fn(&str, f64, Range) -> Result<f64, RobotError>,
+) -> Result<RobotPhysics, RobotError> {
+    let d = RobotPhysics::default();
+    let Some(s) = spec else {
+        return Ok(d);
+    };
+    let field = |name: &str, v: Option<f64>, default: f64, range: Range| {
+        number(&format!("physics.{name}"), v.unwrap_or(default), range)
+    };
+    let wheel_track_m = field(
+        "wheel_track_m",
+        s.wheel_track_m,
+        d.wheel_track_m,
+        Range::Positive,
+    )?;
+    Ok(RobotPhysics {
+        link_mass_kg: field(
+            "link_mass_kg",
+            s.link_mass_kg,
+            d.link_mass_kg,
+            Range::Positive,
+        )?,
+        wheel_mass_kg: field(
+            "wheel_mass_kg",
+            s.wheel_mass_kg,
+            d.wheel_mass_kg,
+            Range::Positive,
+        )?,
+        // The two wheels of a pair must not overlap.
+        wheel_width_m: field(
+            "wheel_width_m",
+            s.wheel_width_m,
+            d.wheel_width_m,
+            Range::Open(0.0, wheel_track_m),
+        )?,
+        wheel_track_m,
+        wheel_friction: field(
+            "wheel_friction",
+            s.wheel_friction,
+            d.wheel_friction,
+            Range::OpenClosed(0.0, 10.0),
+        )?,
+        body_friction: field(
+            "body_friction",
+            s.body_friction,
+            d.body_friction,
+            Range::OpenClosed(0.0, 10.0),
+        )?,
+        hook_pull_off_n: field(
+            "hook_pull_off_n",
+            s.hook_pull_off_n,
+            d.hook_pull_off_n,
+            Range::Positive,
+        )?,
+    })
 }
 
 /// A validated robot description.
@@ -158,6 +298,8 @@ pub struct Robot {
     pub baud: u32,
     /// Named mode sets with their phase.
     pub mode_sets: Vec<(String, ModelPhase, Vec<Mode>)>,
+    /// Masses and friction (physics backend only).
+    pub physics: RobotPhysics,
 }
 
 /// An error in a robot file.
@@ -362,6 +504,7 @@ impl Robot {
             }
             mode_sets.push((name, phase, modes));
         }
+        let physics = physics_of(f.physics.as_ref(), &number)?;
         Ok(Robot {
             name: f.name,
             n,
@@ -382,6 +525,7 @@ impl Robot {
             directions,
             baud,
             mode_sets,
+            physics,
         })
     }
 

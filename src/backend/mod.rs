@@ -20,6 +20,7 @@
 
 pub mod dynamixel;
 pub mod lift;
+pub mod physics;
 pub mod sim;
 pub mod step_limit;
 
@@ -149,6 +150,25 @@ pub struct SimTruth {
     pub events: Vec<sim::PlantEvent>,
     /// The first time the robot was found passed (s).
     pub passed_at_s: Option<f64>,
+    /// Forces, where the backend computes them (the physics backend); `None` in the kinematic
+    /// simulator, which has none.
+    pub forces: Option<ForceTruth>,
+}
+
+/// Forces of a rigid-body simulation at the end of the last internal step.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct ForceTruth {
+    /// Pull of the hook on the knob (N); 0 while free.
+    pub hook_pull_n: f64,
+    /// Contact force of the door leaf (and knob) on the body (N, normal, summed over links).
+    pub door_push_n: f64,
+    /// Floor's normal force on every wheel pair (N), head to tail, both wheels summed.
+    pub wheel_normal_n: Vec<f64>,
+    /// Side slip of every wheel pair (m/s): the largest speed of its two wheel centres along
+    /// the axle, head to tail (0 for a pair off the floor).
+    pub wheel_slip_m_s: Vec<f64>,
+    /// Torque of every servo on its joint (N·m), joint k at index k−1.
+    pub joint_torque_n_m: Vec<f64>,
 }
 
 /// One robot: a simulator or a servo bus.

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 
 use thiserror::Error;
 
+use crate::backend::physics::{PhysicsBackend, PhysicsParams};
 use crate::backend::sim::{Posture, SimBackend, SimParams, World};
 use crate::mission::runtime::{self, Progress, RunSetup, StartPosture};
 use crate::mission::script::NativeFunctions;
@@ -245,6 +246,51 @@ pub fn run_in_sim_with(
         opts,
         opts.realtime,
         functions.clone(),
+    );
+    let telemetry_path = setup.telemetry_path.clone();
+    let summary = runtime::run(&mission, &robot, &mut backend, setup, progress)?;
+    write_report_if(&telemetry_path, &opts.out_dir)?;
+    Ok((mission, summary))
+}
+
+/// Loads a mission and runs it to the end on the physics backend (`docs/physics.md`) with
+/// `params`; of `opts`, everything but `sim` is used. The mission file is the same as for the
+/// kinematic simulator.
+pub fn run_in_physics(
+    path: &Path,
+    opts: &SimRun,
+    params: PhysicsParams,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<(Mission, Summary), LaunchError> {
+    let mission = Mission::load(path)?;
+    let world_path = opts.world.clone().or_else(|| mission.world_path.clone());
+    let Prepared {
+        robot,
+        world,
+        frames,
+        posture,
+        start,
+        operator,
+    } = prepare(&mission, world_path.as_deref(), opts)?;
+    let mut backend = PhysicsBackend::new(
+        &robot,
+        Some(world.clone()),
+        Some(posture),
+        PhysicsParams {
+            realtime: false,
+            cycle_s: mission.params.t_s,
+            ..params
+        },
+    )
+    .map_err(|e| LaunchError::World(e.to_string()))?;
+    let setup = run_setup(
+        frames,
+        &world,
+        start,
+        operator,
+        opts,
+        opts.realtime,
+        NativeFunctions::default(),
     );
     let telemetry_path = setup.telemetry_path.clone();
     let summary = runtime::run(&mission, &robot, &mut backend, setup, progress)?;

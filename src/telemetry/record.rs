@@ -126,6 +126,24 @@ pub struct TruthRecord {
     /// Collisions that began during the last control cycle.
     #[serde(default)]
     pub collision_onsets: Vec<CollisionNote>,
+    /// Forces, from a rigid-body backend (`--backend physics`); absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub forces: Option<ForceRecord>,
+}
+
+/// Forces of a rigid-body backend at the end of the control cycle.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ForceRecord {
+    /// Pull of the hook on the knob (N).
+    pub hook_pull_n: f64,
+    /// Contact force of the door leaf on the body (N).
+    pub door_push_n: f64,
+    /// Floor's normal force on every wheel pair (N), head to tail.
+    pub wheel_normal_n: Vec<f64>,
+    /// Side slip of every wheel pair (m/s), head to tail.
+    pub wheel_slip_m_s: Vec<f64>,
+    /// Servo torque of every joint (N·m), joint k at index k−1.
+    pub joint_torque_n_m: Vec<f64>,
 }
 
 /// One collision onset: when, which link, with what, how deep.

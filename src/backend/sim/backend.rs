@@ -484,6 +484,7 @@ impl Backend for SimBackend {
             collision_log: self.collision_log.clone(),
             events: self.events.clone(),
             passed_at_s: self.passed_at_s,
+            forces: None,
         })
     }
 }

@@ -54,6 +54,8 @@ pub enum KnobLoss {
     TooFast,
     OffArc,
     Separated,
+    /// The hook pulled harder than its pull-off force (physics backend only).
+    PulledOff,
 }
 
 /// What the door did in one step.

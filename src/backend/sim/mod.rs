@@ -95,4 +95,7 @@ pub enum PlantEventKind {
     LeafBlocked,
     /// The robot passed the door (first time).
     Passed,
+    /// The rigid-body simulation blew up (physics backend only; also a
+    /// [`crate::backend::Fault::Plant`]).
+    Unstable,
 }

@@ -10,8 +10,8 @@ use crate::control::joint_input::StepOutput;
 use crate::kinematics::{Chain, Geometry, Mode};
 use crate::mission::StateView;
 use crate::telemetry::record::{
-    CollisionNote, Header, Line, Poses, SelectionRecord, Summary, TargetRecord, TickRecord,
-    TruthRecord,
+    CollisionNote, ForceRecord, Header, Line, Poses, SelectionRecord, Summary, TargetRecord,
+    TickRecord, TruthRecord,
 };
 use crate::telemetry::TelemetryWriter;
 
@@ -156,6 +156,13 @@ fn truth_record(tr: &SimTruth, g: &Geometry, psi: &[f64], state: &StateView) -> 
         slip_m_s: tr.slip_m_s,
         door_contact: tr.door_contact,
         hook_engaged: tr.hook_engaged,
+        forces: tr.forces.as_ref().map(|f| ForceRecord {
+            hook_pull_n: f.hook_pull_n,
+            door_push_n: f.door_push_n,
+            wheel_normal_n: f.wheel_normal_n.clone(),
+            wheel_slip_m_s: f.wheel_slip_m_s.clone(),
+            joint_torque_n_m: f.joint_torque_n_m.clone(),
+        }),
         collision_onsets: tr
             .collision_log
             .iter()
