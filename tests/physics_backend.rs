@@ -1,18 +1,26 @@
 //! The physics backend (`docs/physics.md`): the robot at rest carries its weight on its
-//! wheels, the servos hold and run out of torque where they should, the door's spring and
-//! stops, the hook's latch, determinism, and an unstable simulation reported as a fault.
+//! wheels, the servos follow and run out of torque where they should, the door's spring and
+//! stops, determinism, and an unstable simulation reported as a fault.
 
 use std::path::Path;
 
 use serpens::backend::physics::{PhysicsBackend, PhysicsParams};
 use serpens::backend::sim::World;
-use serpens::backend::{Backend, Command};
+use serpens::backend::{Backend, Command, Fault};
 use serpens::kinematics::Mode;
+use serpens::math::DVec3;
 use serpens::robot::Robot;
 
+fn manifest(rel: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
+}
+
 fn robot() -> Robot {
-    Robot::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/robots/paper_snake15.yaml"))
-        .unwrap()
+    Robot::load(&manifest("missions/robots/paper_snake15.yaml")).unwrap()
+}
+
+fn all_grounded() -> Mode {
+    "G".repeat(15).parse().unwrap()
 }
 
 fn hold(b: &mut PhysicsBackend, goals: &[f64], mode: &Mode, seconds: f64) {
@@ -28,24 +36,300 @@ fn hold(b: &mut PhysicsBackend, goals: &[f64], mode: &Mode, seconds: f64) {
 }
 
 #[test]
-fn probe() {
+fn at_rest_the_floor_carries_the_robots_weight_on_every_wheel() {
     let r = robot();
     let mut b = PhysicsBackend::new(&r, None, None, PhysicsParams::default()).unwrap();
-    let mode: Mode = "G".repeat(15).parse().unwrap();
-    let goals = vec![0.0; 29];
-    let t0 = std::time::Instant::now();
-    hold(&mut b, &goals, &mode, 1.0);
-    eprintln!("1 s in {:?}", t0.elapsed());
+    hold(&mut b, &[0.0; 29], &all_grounded(), 1.0);
     let t = b.sim_truth().unwrap();
-    let f = t.forces.clone().unwrap();
-    eprintln!("head {:?}", t.head_pose);
+    let f = t.forces.as_ref().unwrap();
+    // 30 links of 0.2 kg and 30 wheels of 0.01 kg (the robot file's defaults).
+    let weight_n = 6.3 * 9.81;
+    let total: f64 = f.wheel_normal_n.iter().sum();
     eprintln!(
-        "normal {:?} sum {}",
-        f.wheel_normal_n,
-        f.wheel_normal_n.iter().sum::<f64>()
+        "floor force {total:.3} N for a weight of {weight_n:.3} N: {:?}",
+        f.wheel_normal_n
     );
-    eprintln!("torque {:?}", f.joint_torque_n_m);
-    eprintln!("joints {:?}", t.joints_rad);
-    eprintln!("heights {:?}", t.wheel_heights_m);
-    eprintln!("grounded {:?} events {:?}", t.grounded, t.events);
+    assert!((total - weight_n).abs() < 0.02 * weight_n, "{total}");
+    assert!(t.grounded.iter().all(|g| *g), "{:?}", t.grounded);
+    // At rest: no slip, the axles at the wheel radius to within the contact's allowed
+    // penetration (0.5 mm), the joints near their goals.
+    assert!(t.slip_m_s < 1e-3, "{}", t.slip_m_s);
+    for h in &t.wheel_heights_m {
+        assert!((h - 0.04).abs() < 5e-4, "{h}");
+    }
+    assert!(
+        t.joints_rad.iter().all(|q| q.abs() < 0.02),
+        "{:?}",
+        t.joints_rad
+    );
+}
+
+/// Statics of the paper robot's head part (links 1–6, wheel pairs 1 and 2 on joints 2 and 4)
+/// held up by the pitch joints 2, 4, 6 above a level base, each a PD servo of gain `k` about
+/// its goal (`goal6` for joint 6, 0 for joints 2 and 4), solved by fixed point in the vertical
+/// plane: each joint's torque is the weight ahead of it times its horizontal distance, and
+/// `ψ = goal − τ/k`. Returns `([ψ2, ψ4, ψ6], [τ2, τ4, τ6])`.
+fn head_statics(r: &Robot, k: f64, goal6: f64) -> ([f64; 3], [f64; 3]) {
+    let (m_link, m_wheel) = (r.physics.link_mass_kg, 2.0 * r.physics.wheel_mass_kg);
+    let l = r.link_length_m;
+    let mut psi = [0.0, 0.0, goal6];
+    let mut tau = [0.0; 3];
+    for _ in 0..200 {
+        // Elevation of links 5–6, 3–4 and 1–2; a positive pitch raises the part ahead.
+        let e = [psi[2] + psi[1] + psi[0], psi[2] + psi[1], psi[2]];
+        // Horizontal positions ahead of joint 6: joint 4, joint 2.
+        let j4 = 2.0 * l * e[2].cos();
+        let j2 = j4 + 2.0 * l * e[1].cos();
+        // (mass, x) of links 6, 5 | 4, 3 | 2, 1 and the wheel pairs on joints 4 and 2.
+        let masses = [
+            (m_link, 0.5 * l * e[2].cos()),
+            (m_link, 1.5 * l * e[2].cos()),
+            (m_wheel, j4),
+            (m_link, j4 + 0.5 * l * e[1].cos()),
+            (m_link, j4 + 1.5 * l * e[1].cos()),
+            (m_wheel, j2),
+            (m_link, j2 + 0.5 * l * e[0].cos()),
+            (m_link, j2 + 1.5 * l * e[0].cos()),
+        ];
+        let about = |x0: f64, from: usize| -> f64 {
+            masses[from..]
+                .iter()
+                .map(|(m, x)| 9.81 * m * (x - x0))
+                .sum()
+        };
+        tau = [about(j2, 6), about(j4, 3), about(0.0, 0)];
+        psi = [-tau[0] / k, -tau[1] / k, goal6 - tau[2] / k];
+    }
+    (psi, tau)
+}
+
+#[test]
+fn a_raised_head_sags_by_its_torque_over_the_servo_gain_and_a_weak_servo_cannot_raise_it() {
+    let r = robot();
+    let mode: Mode = "LLGGGGGGGGGGGGG".parse().unwrap();
+    let mut goals = vec![0.0; 29];
+    goals[5] = 0.5;
+    let params = PhysicsParams::default();
+    let mut b = PhysicsBackend::new(&r, None, None, params).unwrap();
+    assert!((b.robot_mass_kg() - 6.3).abs() < 1e-9);
+    hold(&mut b, &goals, &mode, 3.0);
+    let (psi, tau) = head_statics(&r, params.servo_stiffness_n_m_per_rad, 0.5);
+    let measured = b.read_joints().unwrap().positions_rad;
+    let t = b.sim_truth().unwrap();
+    let torque = &t.forces.as_ref().unwrap().joint_torque_n_m;
+    for (i, joint) in [2usize, 4, 6].into_iter().enumerate() {
+        let (q, tq) = (measured[joint - 1], torque[joint - 1]);
+        eprintln!(
+            "joint {joint}: statics {:.4} rad at {:.3} N·m; measured {q:.4} rad at {tq:.3} N·m",
+            psi[i], tau[i]
+        );
+    }
+    // Joint 6 carries the head: its reading within quantisation (0.8 mrad) plus 1 mrad of the
+    // statics, its torque within 5 % (docs/physics.md: joints 2 and 4 still ring after 3 s).
+    assert!(
+        (measured[5] - psi[2]).abs() < 2e-3,
+        "{} vs {}",
+        measured[5],
+        psi[2]
+    );
+    assert!((torque[5] - tau[2]).abs() < 0.05 * tau[2], "{}", torque[5]);
+    // The head part's wheels are off the floor; the first base pair carries the head.
+    eprintln!("grounded {:?}", t.grounded);
+    assert!(
+        !t.grounded[0] && !t.grounded[1] && t.grounded[2],
+        "{:?}",
+        t.grounded
+    );
+
+    // A servo of 1 N·m stalls under the same head part: it lags far behind its goal, at its
+    // stall torque, and the readings show it.
+    let weak = PhysicsParams {
+        stall_torque_n_m: 1.0,
+        ..params
+    };
+    let mut b = PhysicsBackend::new(&r, None, None, weak).unwrap();
+    hold(&mut b, &goals, &mode, 1.5);
+    let measured = b.read_joints().unwrap().positions_rad[5];
+    let torque = b.sim_truth().unwrap().forces.unwrap().joint_torque_n_m[5];
+    eprintln!("weak servo: joint 6 at {measured:.4} rad, {torque:.3} N·m");
+    assert!(measured < 0.1, "{measured}");
+    assert!((torque - 1.0).abs() < 1e-9, "{torque}");
+}
+
+/// A short run with moving yaw joints on the door world, as a string that prints every f64
+/// exactly, and the readings.
+fn wiggle() -> (String, Vec<Vec<f64>>) {
+    let r = robot();
+    let w = World::load(&manifest("missions/worlds/paper_door.yaml")).unwrap();
+    let mut b = PhysicsBackend::new(&r, Some(w), None, PhysicsParams::default()).unwrap();
+    let mode: Mode = "LLGGGLGGLLGGLLG".parse().unwrap();
+    let mut readings = Vec::new();
+    for c in 0..10 {
+        readings.push(b.read_joints().unwrap().positions_rad);
+        let goals: Vec<f64> = (1..=r.joint_count())
+            .map(|k| {
+                if k % 2 == 1 {
+                    0.3 * (0.5 * k as f64 - 0.4 * c as f64).sin()
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        b.command(Command {
+            goals_rad: &goals,
+            mode: &mode,
+        })
+        .unwrap();
+        b.advance(0.1).unwrap();
+    }
+    (format!("{:?}", b.sim_truth().unwrap()), readings)
+}
+
+#[test]
+fn identical_runs_are_bit_identical() {
+    let (a, ra) = wiggle();
+    let (b, rb) = wiggle();
+    assert!(a.contains("forces: Some"), "{a}");
+    assert_eq!(a, b);
+    assert_eq!(ra, rb);
+    // The run moved: the readings are not all the start posture.
+    assert_ne!(ra[0], ra[9]);
+}
+
+#[test]
+fn a_blown_up_simulation_is_a_plant_fault_with_finite_truth_and_no_panic() {
+    let r = robot();
+    let mut b = PhysicsBackend::new(&r, None, None, PhysicsParams::default()).unwrap();
+    hold(&mut b, &[0.0; 29], &all_grounded(), 0.2);
+    assert!(b.take_faults().is_empty());
+    let before = b.sim_truth().unwrap();
+    // A kick far beyond anything the robot can do.
+    b.kick_head(DVec3::new(0.0, 0.0, 1e4), DVec3::ZERO);
+    hold(&mut b, &[0.0; 29], &all_grounded(), 0.3);
+    let faults = b.take_faults();
+    assert_eq!(faults.len(), 1, "{faults:?}");
+    assert!(
+        matches!(&faults[0], Fault::Plant(m) if m.contains("physics unstable")),
+        "{faults:?}"
+    );
+    assert!(b.unstable());
+    let t = b.sim_truth().unwrap();
+    // The last good state: finite, and it serialises (telemetry stays readable).
+    assert!(t.head_pose.iter().all(|v| v.is_finite()));
+    assert!(t
+        .forces
+        .as_ref()
+        .unwrap()
+        .wheel_normal_n
+        .iter()
+        .all(|v| v.is_finite()));
+    let json = serde_json::to_string(&t.forces).unwrap();
+    assert!(!json.contains("null"), "{json}");
+    // It stopped one step after the kick, at the state before it.
+    assert!(
+        (t.time_s - before.time_s - 0.005).abs() < 1e-9,
+        "{}",
+        t.time_s
+    );
+    assert_eq!(t.head_pose, before.head_pose);
+    // More commands are refused by nothing and do not panic; no second fault.
+    hold(&mut b, &[0.0; 29], &all_grounded(), 0.2);
+    assert!(b.take_faults().is_empty());
+}
+
+/// Closing time (s) of the world file's door from `from_rad` at rest, by RK4 of
+/// `I θ̈ = −(F_c ρ_k + k θ) − c θ̇` at 0.1 ms, independent of both simulators.
+fn closing_time_s(w: &World, from_rad: f64) -> f64 {
+    let d = w.door.as_ref().unwrap();
+    let acc = |th: f64, om: f64| {
+        -(d.closing_force_n * d.knob_distance_m
+            + d.stiffness_n_m_per_rad * th
+            + d.damping_n_m_s_per_rad * om)
+            / d.inertia_kg_m2
+    };
+    let (mut th, mut om, mut t) = (from_rad, 0.0, 0.0);
+    let h = 1e-4;
+    while th > 0.0 {
+        let (k1t, k1o) = (om, acc(th, om));
+        let (k2t, k2o) = (
+            om + 0.5 * h * k1o,
+            acc(th + 0.5 * h * k1t, om + 0.5 * h * k1o),
+        );
+        let (k3t, k3o) = (
+            om + 0.5 * h * k2o,
+            acc(th + 0.5 * h * k2t, om + 0.5 * h * k2o),
+        );
+        let (k4t, k4o) = (om + h * k3o, acc(th + h * k3t, om + h * k3o));
+        th += h / 6.0 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t);
+        om += h / 6.0 * (k1o + 2.0 * k2o + 2.0 * k3o + k4o);
+        t += h;
+    }
+    t
+}
+
+#[test]
+fn the_door_closes_from_sixty_degrees_on_its_spring_and_stays_on_its_stop() {
+    let r = robot();
+    let mut w = World::load(&manifest("missions/worlds/paper_door.yaml")).unwrap();
+    let from = 60f64.to_radians();
+    w.door.as_mut().unwrap().initial_opening_rad = from;
+    let expected = closing_time_s(&w, from);
+    let mut b = PhysicsBackend::new(&r, Some(w), None, PhysicsParams::default()).unwrap();
+    let mut t_closed = None;
+    for _ in 0..160 {
+        b.command(Command {
+            goals_rad: &[0.0; 29],
+            mode: &all_grounded(),
+        })
+        .unwrap();
+        b.advance(0.01).unwrap();
+        let t = b.sim_truth().unwrap();
+        if t_closed.is_none() && t.door_angle_rad.unwrap() < 1e-3 {
+            t_closed = Some(t.time_s);
+        }
+    }
+    let t_closed = t_closed.expect("the door closed");
+    eprintln!("closed in {t_closed:.3} s; RK4 of the hinge law: {expected:.3} s");
+    assert!(
+        (t_closed - expected).abs() < 0.03,
+        "{t_closed} vs {expected}"
+    );
+    // On the closed stop, pressed by the preload: within the stop's softness, not bouncing.
+    let angle = b.sim_truth().unwrap().door_angle_rad.unwrap();
+    assert!(angle.abs() < 2e-3, "{angle}");
+}
+
+#[test]
+fn robot_files_with_zero_negative_or_non_finite_masses_or_friction_are_refused() {
+    let text = std::fs::read_to_string(manifest("missions/robots/paper_snake15.yaml")).unwrap();
+    let ok = format!("{text}physics:\n  link_mass_kg: 0.25\n  wheel_friction: 0.8\n");
+    let r = Robot::from_yaml_str(&ok, Path::new("r.yaml")).unwrap();
+    assert_eq!(r.physics.link_mass_kg, 0.25);
+    assert_eq!(r.physics.wheel_friction, 0.8);
+    assert_eq!(r.physics.body_friction, 0.3, "the default");
+    for (field, value) in [
+        ("link_mass_kg", "0"),
+        ("link_mass_kg", ".nan"),
+        ("wheel_mass_kg", "-0.01"),
+        ("wheel_friction", "0"),
+        ("wheel_friction", ".inf"),
+        ("body_friction", "0"),
+        ("hook_pull_off_n", "0"),
+        ("wheel_width_m", "0.2"),
+    ] {
+        let bad = format!("{text}physics:\n  {field}: {value}\n");
+        let err = Robot::from_yaml_str(&bad, Path::new("r.yaml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains(&format!("physics.{field}")),
+            "{field}={value}: {err}"
+        );
+        assert!(err.starts_with("r.yaml: "), "{err}");
+    }
+    let unknown = format!("{text}physics:\n  link_mass: 0.2\n");
+    let err = Robot::from_yaml_str(&unknown, Path::new("r.yaml"))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("link_mass"), "{err}");
 }

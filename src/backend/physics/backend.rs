@@ -193,6 +193,20 @@ impl PhysicsBackend {
         self.time_s
     }
 
+    /// The robot's mass as rapier has it (kg): every link and wheel body.
+    pub fn robot_mass_kg(&self) -> f64 {
+        let b = &self.physics.bodies;
+        let links: f64 = self.bodies.links.iter().map(|h| b[*h].mass()).sum();
+        let wheels: f64 = self
+            .bodies
+            .wheels
+            .iter()
+            .flatten()
+            .map(|h| b[*h].mass())
+            .sum();
+        links + wheels
+    }
+
     /// Has the simulation blown up (and stopped)?
     pub fn unstable(&self) -> bool {
         self.unstable

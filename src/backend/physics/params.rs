@@ -26,7 +26,9 @@ pub struct PhysicsParams {
     /// Position gain of the servos' PD law (N·m/rad). Default 60: the stall torque at a
     /// 10° error. Usual range 20–200.
     pub servo_stiffness_n_m_per_rad: f64,
-    /// Velocity gain of the servos' PD law (N·m·s/rad). Default 0.5; 0.1–5.
+    /// Velocity gain of the servos' PD law (N·m·s/rad). Default 0.5; usual range 0.1–5
+    /// (`docs/physics.md`: the raised head rings for seconds at this value; 3.37, the slope of
+    /// the torque–speed line, made the head-part joints vibrate in a first trial).
     pub servo_damping_n_m_s_per_rad: f64,
     /// Gravity (m/s², downward). Default 9.81.
     pub gravity_m_s2: f64,
