@@ -333,3 +333,33 @@ fn robot_files_with_zero_negative_or_non_finite_masses_or_friction_are_refused()
         .to_string();
     assert!(err.contains("link_mass"), "{err}");
 }
+
+#[test]
+fn the_same_mission_twice_writes_bit_identical_telemetry() {
+    use serpens::mission::launch::{run_in_physics, SimRun};
+    let run = |tag: &str| {
+        let out = std::env::temp_dir().join(format!(
+            "serpens-physics-determinism-{tag}-{}",
+            std::process::id()
+        ));
+        let opts = SimRun {
+            out_dir: Some(out.clone()),
+            time_limit_s: Some(0.6),
+            ..Default::default()
+        };
+        run_in_physics(
+            &manifest("missions/tail_transport.yaml"),
+            &opts,
+            PhysicsParams::default(),
+            &mut |_| {},
+        )
+        .unwrap();
+        let text = std::fs::read_to_string(out.join("telemetry.jsonl")).unwrap();
+        std::fs::remove_dir_all(&out).ok();
+        text
+    };
+    let (a, b) = (run("a"), run("b"));
+    assert!(a.contains("\"forces\":{"), "the telemetry has the forces");
+    assert!(a.lines().count() > 5);
+    assert_eq!(a, b);
+}
