@@ -363,3 +363,81 @@ fn the_same_mission_twice_writes_bit_identical_telemetry() {
     assert!(a.lines().count() > 5);
     assert_eq!(a, b);
 }
+
+/// The door world with its knob moved onto the hook tip of the door mission's start posture,
+/// and that posture.
+fn knob_on_the_hook(r: &Robot) -> (World, serpens::backend::sim::Posture) {
+    let mut w = World::load(&manifest("missions/worlds/paper_door.yaml")).unwrap();
+    let mut joints = vec![0.0; 29];
+    joints[1] = -0.3;
+    joints[3] = -0.3;
+    joints[5] = 0.75;
+    for k in [15usize, 17, 19] {
+        joints[k - 1] = 60f64.to_radians();
+    }
+    // door_pass.yaml's start, from the door frame (hinge at the origin, along +y) to the world.
+    let posture = serpens::backend::sim::Posture {
+        base_x_m: 0.66,
+        base_y_m: 0.42,
+        base_yaw_rad: std::f64::consts::PI,
+        joints_rad: Some(joints),
+    };
+    let b = PhysicsBackend::new(
+        r,
+        Some(w.clone()),
+        Some(posture.clone()),
+        PhysicsParams::default(),
+    )
+    .unwrap();
+    let hook = b.sim_truth().unwrap().hook_tip_m;
+    let d = w.door.as_mut().unwrap();
+    // Along is +y, the outside normal +x at the closed leaf.
+    d.knob_distance_m = hook[1];
+    d.knob_standoff_m = hook[0] - 0.5 * d.thickness_m;
+    d.knob_height_m = hook[2];
+    (w, posture)
+}
+
+#[test]
+fn the_hook_latches_on_capture_and_lets_go_when_the_head_drops_off_the_knobs_height() {
+    use serpens::backend::sim::{KnobLoss, PlantEventKind};
+    let r = robot();
+    let (w, posture) = knob_on_the_hook(&r);
+    let knob_z = w.door.as_ref().unwrap().knob_height_m;
+    let mut b =
+        PhysicsBackend::new(&r, Some(w), Some(posture.clone()), PhysicsParams::default()).unwrap();
+    let goals = posture.joints_rad.clone().unwrap();
+    let mode: Mode = "LLGGGGGGGGGGGGG".parse().unwrap();
+    let mut lost_at = None;
+    for _ in 0..60 {
+        b.command(Command {
+            goals_rad: &goals,
+            mode: &mode,
+        })
+        .unwrap();
+        b.advance(0.005).unwrap();
+        let t = b.sim_truth().unwrap();
+        if lost_at.is_none() && !t.hook_engaged && t.time_s > 0.01 {
+            lost_at = Some((t.time_s, t.hook_tip_m[2]));
+        }
+    }
+    let events = b.sim_truth().unwrap().events;
+    eprintln!("{events:?}; lost at {lost_at:?}, knob at z = {knob_z:.4}");
+    // Captured in the first step: the tip starts on the knob.
+    assert!(
+        matches!(events[0].kind, PlantEventKind::HookEngaged),
+        "{events:?}"
+    );
+    assert!(events[0].time_s <= 0.005 + 1e-12);
+    // The raised head sags (docs/physics.md): the tip leaves the knob's height by more than
+    // the capture distance (3 cm) and the latch breaks, off the arc.
+    let (t_lost, z) = lost_at.expect("the latch broke");
+    assert!(knob_z - z > 0.03, "{z}");
+    assert!(events.iter().any(|e| e.time_s == t_lost
+        && matches!(
+            e.kind,
+            PlantEventKind::KnobLost {
+                reason: KnobLoss::OffArc
+            }
+        )));
+}
