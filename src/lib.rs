@@ -6,6 +6,7 @@
 //! - [`robot`]: the robot description file (geometry, limits, servos, mode sets).
 //! - [`kinematics`]: forward kinematics, constraint rows (Eq. 1–8), wheel modes (Sec. 4.2).
 //! - [`backend`]: the [`backend::Backend`] trait that the simulator and the Dynamixel bus implement.
+//! - [`sweep`]: robustness campaigns, one mission on many perturbed worlds, robots and starts.
 #![forbid(unsafe_code)]
 
 pub mod backend;
@@ -17,4 +18,5 @@ pub mod mission;
 pub mod number;
 pub mod perf;
 pub mod robot;
+pub mod sweep;
 pub mod telemetry;

@@ -45,6 +45,91 @@ enum Command {
     Servo(ServoCommand),
     /// Serve an emulated servo chain on a pseudo-terminal.
     Emulate(EmulateArgs),
+    /// Robustness campaigns: one mission on many perturbed worlds, robots and starts
+    /// (docs/sweeps.md).
+    #[command(subcommand)]
+    Sweep(SweepCommand),
+}
+
+#[derive(Subcommand)]
+enum SweepCommand {
+    /// Run every case on this machine (resumable: cases already done are skipped).
+    Run(SweepRunArgs),
+    /// Write DIR/report.html from DIR/cases.jsonl.
+    Report(SweepDirArgs),
+    /// Write the case list and sbatch scripts for a Slurm job array.
+    Plan(SweepPlanArgs),
+    /// Run one planned case and write its result file (what each array task runs).
+    Case(SweepCaseArgs),
+    /// Merge the result files into DIR/cases.jsonl and DIR/results.csv; list the cases that
+    /// did not run.
+    Collect(SweepDirArgs),
+}
+
+#[derive(clap::Args)]
+struct SweepDraw {
+    /// Sweep file (docs/sweeps.md).
+    sweep: PathBuf,
+    /// Output folder.
+    #[arg(long)]
+    out: PathBuf,
+    /// Number of cases (replaces the file's `samples`).
+    #[arg(long)]
+    samples: Option<u64>,
+    /// Seed of the draws (replaces the file's `seed`).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Keep telemetry and report of passed cases too (failed ones are always kept).
+    #[arg(long)]
+    keep_passed: bool,
+}
+
+#[derive(clap::Args)]
+struct SweepRunArgs {
+    #[command(flatten)]
+    draw: SweepDraw,
+    /// Cases run at once; default: the number of cores.
+    #[arg(long)]
+    jobs: Option<usize>,
+}
+
+#[derive(clap::Args)]
+struct SweepPlanArgs {
+    #[command(flatten)]
+    draw: SweepDraw,
+    /// Write sbatch scripts for Slurm (the only scheduler supported).
+    #[arg(long, required = true)]
+    slurm: bool,
+    /// At most this many array tasks at once.
+    #[arg(long)]
+    array_max: Option<u32>,
+    /// Slurm partition.
+    #[arg(long)]
+    partition: Option<String>,
+    /// Time limit of one case's task (Slurm format, e.g. 00:10:00).
+    #[arg(long)]
+    time: Option<String>,
+    /// Submit with sbatch and print the job ids.
+    #[arg(long)]
+    submit: bool,
+    /// Plan only the cases without a result in --out (after a collect listed them).
+    #[arg(long)]
+    missing: bool,
+}
+
+#[derive(clap::Args)]
+struct SweepCaseArgs {
+    /// Sweep folder written by `serpens sweep plan`.
+    dir: PathBuf,
+    /// Case index (the array task id).
+    #[arg(long)]
+    index: u64,
+}
+
+#[derive(clap::Args)]
+struct SweepDirArgs {
+    /// Sweep folder.
+    dir: PathBuf,
 }
 
 #[derive(clap::Args)]
@@ -471,6 +556,113 @@ fn export(args: &ExportArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+fn load_sweep(
+    d: &SweepDraw,
+) -> Result<(serpens::sweep::Sweep, serpens::sweep::spec::Trees), Failure> {
+    let path = d
+        .sweep
+        .canonicalize()
+        .map_err(|e| bad_input(format!("{}: {e}", d.sweep.display())))?;
+    let (mut s, trees) = serpens::sweep::Sweep::load(&path).map_err(bad_input)?;
+    if let Some(n) = d.samples {
+        if n == 0 {
+            return Err(bad_input("--samples must be at least 1"));
+        }
+        s.samples = n;
+    }
+    if let Some(seed) = d.seed {
+        s.seed = seed;
+    }
+    Ok((s, trees))
+}
+
+fn print_collected(dir: &std::path::Path, c: &serpens::sweep::store::Collected) {
+    let (passed, failed, invalid) = c.counts();
+    println!(
+        "{} cases: {passed} passed, {failed} failed, {invalid} invalid",
+        c.records.len()
+    );
+    if !c.missing.is_empty() {
+        let list: Vec<String> = c.missing.iter().map(u64::to_string).collect();
+        println!("did not run: {}", list.join(" "));
+    }
+    println!("cases: {}", dir.join("cases.jsonl").display());
+    println!("results: {}", dir.join("results.csv").display());
+}
+
+fn sweep(cmd: &SweepCommand) -> Result<(), Failure> {
+    use serpens::sweep::{local, report, slurm, store};
+    let failure = |e: serpens::sweep::SweepError| Failure {
+        code: 1,
+        message: e.to_string(),
+    };
+    match cmd {
+        SweepCommand::Run(a) => {
+            let (s, trees) = load_sweep(&a.draw)?;
+            let jobs = a
+                .jobs
+                .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            if jobs == 0 {
+                return Err(bad_input("--jobs must be at least 1"));
+            }
+            let opts = local::RunOptions {
+                jobs,
+                keep_passed: a.draw.keep_passed,
+                progress: true,
+            };
+            let c = local::run(&s, &trees, &a.draw.out, &opts).map_err(failure)?;
+            print_collected(&a.draw.out, &c);
+        }
+        SweepCommand::Report(a) => {
+            let out = report::write_report(&a.dir).map_err(bad_input)?;
+            println!("report: {}", out.display());
+        }
+        SweepCommand::Plan(a) => {
+            let (s, _) = load_sweep(&a.draw)?;
+            let opts = slurm::SlurmOptions {
+                array_max: a.array_max,
+                partition: a.partition.clone(),
+                time: a.time.clone(),
+                missing: a.missing,
+                serpens: None,
+                keep_passed: a.draw.keep_passed,
+            };
+            let p = slurm::plan(&s, &a.draw.out, &opts).map_err(bad_input)?;
+            println!("{} case(s) planned", p.indices.len());
+            println!("array: {}", p.array_script.display());
+            println!("collect: {}", p.collect_script.display());
+            if a.submit {
+                let (array, collect) = slurm::submit(&p).map_err(failure)?;
+                println!("submitted: array job {array}, collect job {collect}");
+            } else {
+                println!(
+                    "submit: id=$(sbatch --parsable {}) && sbatch --dependency=afterany:$id {}",
+                    p.array_script.display(),
+                    p.collect_script.display()
+                );
+            }
+        }
+        SweepCommand::Case(a) => {
+            let r = slurm::case(&a.dir, a.index).map_err(bad_input)?;
+            println!("case {}: {} {}", r.index, r.status.as_str(), r.reason);
+        }
+        SweepCommand::Collect(a) => {
+            let c = store::collect(&a.dir).map_err(bad_input)?;
+            print_collected(&a.dir, &c);
+            if !c.missing.is_empty() {
+                return Err(Failure {
+                    code: 1,
+                    message: format!(
+                        "{} case(s) did not run: `serpens sweep plan … --missing` plans them again",
+                        c.missing.len()
+                    ),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Maps the servo tools' result: their own exit code, or 1 on a bus or servo error.
 fn servo_exit<E: std::fmt::Display>(r: Result<i32, E>) -> Result<(), Failure> {
     match r {
@@ -509,6 +701,7 @@ fn main() -> ExitCode {
         Command::Export(a) => export(a),
         Command::Servo(cmd) => servo_exit(run_servo(cmd, &mut std::io::stdout().lock())),
         Command::Emulate(args) => servo_exit(run_emulate(args).map(|()| 0)),
+        Command::Sweep(cmd) => sweep(cmd),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

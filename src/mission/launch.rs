@@ -116,6 +116,16 @@ fn prepare(
         Some(p) => World::load(p).map_err(|e| LaunchError::World(e.to_string()))?,
         None => World::empty(),
     };
+    prepare_loaded(mission, robot, world, opts)
+}
+
+/// As [`prepare`], with the robot and the world already loaded.
+fn prepare_loaded(
+    mission: &Mission,
+    robot: Robot,
+    world: World,
+    opts: &SimRun,
+) -> Result<Prepared, LaunchError> {
     let frames = world_frames(&world);
     let posture = mission_start(mission, &world, &frames)?;
     let start = StartPosture {
@@ -217,6 +227,45 @@ pub fn run_in_sim_with(
 ) -> Result<(Mission, Summary), LaunchError> {
     let mission = Mission::load(path)?;
     let world_path = opts.world.clone().or_else(|| mission.world_path.clone());
+    let prepared = prepare(&mission, world_path.as_deref(), opts)?;
+    let summary = run_prepared_in_sim(&mission, prepared, opts, functions, progress)?;
+    Ok((mission, summary))
+}
+
+/// Runs a mission already loaded and validated on the simulator, with its robot and world given
+/// instead of read from the mission's files (`serpens sweep` changes fields of all three before
+/// validating them). `opts.world` is not used.
+pub fn run_loaded_in_sim(
+    mission: &Mission,
+    robot: Robot,
+    world: World,
+    opts: &SimRun,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<Summary, LaunchError> {
+    let prepared = prepare_loaded(mission, robot, world, opts)?;
+    run_prepared_in_sim(
+        mission,
+        prepared,
+        opts,
+        &NativeFunctions::default(),
+        progress,
+    )
+}
+
+/// Line and column (1-based; 0 when unknown) of a field path such as `vary[2].uniform` in a
+/// YAML file of the block style missions are written in: the mission loader's own index, for
+/// other YAML files that report errors by position (sweep files).
+pub fn yaml_field_position(file: &Path, text: &str, field: &str) -> (usize, usize) {
+    crate::mission::source_map::SourceMap::new(file, text).position(field)
+}
+
+fn run_prepared_in_sim(
+    mission: &Mission,
+    prepared: Prepared,
+    opts: &SimRun,
+    functions: &NativeFunctions,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<Summary, LaunchError> {
     let Prepared {
         robot,
         world,
@@ -224,7 +273,7 @@ pub fn run_in_sim_with(
         posture,
         start,
         operator,
-    } = prepare(&mission, world_path.as_deref(), opts)?;
+    } = prepared;
     let params = opts.sim.unwrap_or_default();
     let mut backend = SimBackend::new(
         &robot,
@@ -247,9 +296,9 @@ pub fn run_in_sim_with(
         functions.clone(),
     );
     let telemetry_path = setup.telemetry_path.clone();
-    let summary = runtime::run(&mission, &robot, &mut backend, setup, progress)?;
+    let summary = runtime::run(mission, &robot, &mut backend, setup, progress)?;
     write_report_if(&telemetry_path, &opts.out_dir)?;
-    Ok((mission, summary))
+    Ok(summary)
 }
 
 /// The start posture: the mission's (its base pose taken from its frame into the world), else

@@ -649,7 +649,7 @@ const REPLAY_JS: &str = r#"
 
 /// Runs first: records uncaught script errors into `#selftest`, so a headless browser's dumped
 /// DOM shows them.
-const ERROR_JS: &str = r#"
+pub(crate) const ERROR_JS: &str = r#"
 window.selftestReport=function(text){
   let pre=document.getElementById('selftest');
   if(!pre){pre=document.createElement('pre'); pre.id='selftest'; (document.body||document.documentElement).appendChild(pre);}

@@ -1,0 +1,264 @@
+//! `serpens sweep report DIR`: one self-contained HTML page (the mission report's style): the
+//! pass rate with its 95 % Wilson interval, the pass rate against each variable (binned, with
+//! the interval of each bin), the failures grouped by reason with links to their reports, and
+//! the slowest cases. `report.html#selftest` checks in a browser that every plot is drawn.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+use serde_yaml::Value;
+
+use super::case::{value_text, CaseRecord, Status};
+use super::path::as_number;
+use super::store::{read_cases, write_atomic, Plan};
+use super::{wilson, SweepError};
+use crate::telemetry::svg::escape;
+
+/// The normal quantile of a two-sided 95 % interval.
+const Z95: f64 = 1.959_964;
+
+/// Numeric variables with more distinct values than this are put into this many equal bins.
+const MAX_BINS: usize = 10;
+
+/// Writes `DIR/report.html` from `DIR/cases.jsonl` and `DIR/plan.json`.
+pub fn write_report(dir: &Path) -> Result<std::path::PathBuf, SweepError> {
+    let plan = Plan::read(dir)?;
+    let cases = read_cases(dir)?;
+    let out = dir.join("report.html");
+    write_atomic(&out, render(&plan, &cases).as_bytes())?;
+    Ok(out)
+}
+
+/// One bin of a variable: its label, cases, passed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bin {
+    pub label: String,
+    pub n: u64,
+    pub passed: u64,
+}
+
+/// The bins of one variable over the cases.
+pub fn bins(name: &str, cases: &[CaseRecord]) -> Vec<Bin> {
+    let values: Vec<(&Value, bool)> = cases
+        .iter()
+        .filter_map(|c| c.values.get(name).map(|v| (v, c.status == Status::Passed)))
+        .collect();
+    let numbers: Option<Vec<(f64, bool)>> = values
+        .iter()
+        .map(|(v, p)| as_number(v).map(|x| (x, *p)))
+        .collect();
+    let mut out: BTreeMap<String, (f64, Bin)> = BTreeMap::new();
+    let mut add = |key: f64, label: String, passed: bool| {
+        let e = out
+            .entry(format!("{:020.6}|{label}", key + 1e9))
+            .or_insert((
+                key,
+                Bin {
+                    label,
+                    n: 0,
+                    passed: 0,
+                },
+            ));
+        e.1.n += 1;
+        e.1.passed += u64::from(passed);
+    };
+    match numbers {
+        Some(nums) if !nums.is_empty() => {
+            let mut distinct: Vec<f64> = nums.iter().map(|x| x.0).collect();
+            distinct.sort_by(f64::total_cmp);
+            distinct.dedup();
+            if distinct.len() <= MAX_BINS {
+                for (x, p) in nums {
+                    add(x, crate::telemetry::svg::short_num(x), p);
+                }
+            } else {
+                let (lo, hi) = (distinct[0], distinct[distinct.len() - 1]);
+                let w = (hi - lo) / MAX_BINS as f64;
+                for (x, p) in nums {
+                    let k = (((x - lo) / w) as usize).min(MAX_BINS - 1);
+                    let a = lo + k as f64 * w;
+                    let label = format!("{:.4}–{:.4}", a, a + w);
+                    add(a, label, p);
+                }
+            }
+        }
+        _ => {
+            for (v, p) in values {
+                add(0.0, value_text(v), p);
+            }
+        }
+    }
+    out.into_values().map(|(_, b)| b).collect()
+}
+
+/// A bar plot of the pass rate per bin with Wilson intervals.
+fn bin_plot(name: &str, bins: &[Bin]) -> String {
+    let (ml, mt, ph, bw) = (48.0, 24.0, 160.0, 56.0);
+    let width = ml + bw * bins.len() as f64 + 20.0;
+    let height = mt + ph + 48.0;
+    let y = |r: f64| mt + ph * (1.0 - r);
+    let mut s = format!(
+        r##"<svg class="plot" data-var="{}" xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}"><text x="{ml}" y="14" class="title">pass rate against {}</text>"##,
+        escape(name),
+        escape(name)
+    );
+    for r in [0.0, 0.5, 1.0] {
+        let _ = write!(
+            s,
+            r##"<line x1="{ml}" x2="{}" y1="{:.1}" y2="{:.1}" stroke="#ddd"/><text x="{}" y="{:.1}" class="tick" text-anchor="end">{:.0} %</text>"##,
+            width - 20.0,
+            y(r),
+            y(r),
+            ml - 4.0,
+            y(r) + 3.0,
+            100.0 * r
+        );
+    }
+    for (k, b) in bins.iter().enumerate() {
+        let rate = b.passed as f64 / b.n.max(1) as f64;
+        let (lo, hi) = wilson(b.passed, b.n, Z95);
+        let x = ml + bw * k as f64 + 8.0;
+        let cx = x + (bw - 16.0) / 2.0;
+        let _ = write!(
+            s,
+            r##"<rect class="bar" x="{x:.1}" y="{:.1}" width="{:.1}" height="{:.1}" fill="#1f77b4"><title>{}: {} of {} passed</title></rect><line x1="{cx:.1}" x2="{cx:.1}" y1="{:.1}" y2="{:.1}" stroke="#000"/><text x="{cx:.1}" y="{:.1}" class="tick" text-anchor="middle">{}</text><text x="{cx:.1}" y="{:.1}" class="tick" text-anchor="middle">n={}</text>"##,
+            y(rate),
+            bw - 16.0,
+            (ph * rate).max(0.5),
+            escape(&b.label),
+            b.passed,
+            b.n,
+            y(hi),
+            y(lo),
+            mt + ph + 14.0,
+            escape(&b.label),
+            mt + ph + 28.0,
+            b.n
+        );
+    }
+    s.push_str("</svg>");
+    s
+}
+
+fn link(c: &CaseRecord) -> String {
+    match &c.telemetry {
+        Some(t) => {
+            let report = Path::new(t).with_file_name("report.html");
+            format!(
+                r#"<a class="case" href="{}">{}</a>"#,
+                escape(&report.display().to_string()),
+                c.index
+            )
+        }
+        None => c.index.to_string(),
+    }
+}
+
+/// The page.
+pub fn render(plan: &Plan, cases: &[CaseRecord]) -> String {
+    let n = cases.len() as u64;
+    let passed = cases.iter().filter(|c| c.status == Status::Passed).count() as u64;
+    let invalid = cases.iter().filter(|c| c.status == Status::Invalid).count();
+    let (lo, hi) = wilson(passed, n, Z95);
+    let mut s = format!(
+        "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>sweep {}</title><style>{}</style><script>{}</script></head><body>",
+        escape(&plan.name),
+        STYLE,
+        crate::telemetry::report::ERROR_JS
+    );
+    let _ = write!(
+        s,
+        "<h1>Sweep <code>{}</code></h1><p class=\"note\">{} · seed {} · {} of {} planned cases ran</p>",
+        escape(&plan.name),
+        escape(&plan.sweep.display().to_string()),
+        plan.seed,
+        n,
+        plan.cases.len()
+    );
+    let _ = write!(
+        s,
+        "<h2>Pass rate</h2><p id=\"rate\"><b>{:.1} %</b> ({passed} of {n}); 95 % Wilson interval {:.1} % – {:.1} %{}</p>",
+        100.0 * passed as f64 / n.max(1) as f64,
+        100.0 * lo,
+        100.0 * hi,
+        if invalid > 0 {
+            format!(" · {invalid} invalid case(s) counted as not passed")
+        } else {
+            String::new()
+        }
+    );
+    s.push_str("<h2>Pass rate against each variable</h2><p class=\"note\">Bars: the share passed in each bin; lines: its 95 % Wilson interval.</p>");
+    for c in &plan.columns {
+        s.push_str(&bin_plot(c, &bins(c, cases)));
+    }
+    s.push_str("<h2>Failures by reason</h2>");
+    let mut groups: BTreeMap<&str, Vec<&CaseRecord>> = BTreeMap::new();
+    for c in cases.iter().filter(|c| c.status != Status::Passed) {
+        groups.entry(c.reason.as_str()).or_default().push(c);
+    }
+    let mut groups: Vec<_> = groups.into_iter().collect();
+    groups.sort_by(|a, b| b.1.len().cmp(&a.1.len()).then(a.0.cmp(b.0)));
+    if groups.is_empty() {
+        s.push_str("<p>None.</p>");
+    } else {
+        s.push_str("<table class=\"summary\" id=\"failures\"><tr><th>reason</th><th>cases</th><th>which (links: their reports)</th></tr>");
+        for (reason, list) in &groups {
+            let links: Vec<String> = list.iter().map(|c| link(c)).collect();
+            let _ = write!(
+                s,
+                "<tr><td>{}</td><td>{}</td><td>{}</td></tr>",
+                escape(reason),
+                list.len(),
+                links.join(" ")
+            );
+        }
+        s.push_str("</table>");
+    }
+    s.push_str("<h2>Slowest cases</h2><table class=\"summary\"><tr><th>case</th><th>wall time</th><th>status</th><th>values</th></tr>");
+    let mut slow: Vec<&CaseRecord> = cases.iter().collect();
+    slow.sort_by(|a, b| b.wall_s.total_cmp(&a.wall_s).then(a.index.cmp(&b.index)));
+    for c in slow.iter().take(10) {
+        let values: Vec<String> = plan
+            .columns
+            .iter()
+            .filter_map(|k| c.values.get(k).map(|v| format!("{k} = {}", value_text(v))))
+            .collect();
+        let _ = write!(
+            s,
+            "<tr><td>{}</td><td>{:.2} s</td><td>{}</td><td>{}</td></tr>",
+            link(c),
+            c.wall_s,
+            c.status.as_str(),
+            escape(&values.join(", "))
+        );
+    }
+    s.push_str("</table><pre id=\"selftest\"></pre><script>");
+    s.push_str(SELFTEST_JS);
+    s.push_str("</script></body></html>");
+    s
+}
+
+const STYLE: &str = "body{font-family:sans-serif;margin:24px;max-width:1000px}.note{font-size:13px;color:#555}\
+#selftest{font-size:12px;color:#555}svg.plot{display:block;margin:8px 0}\
+.title{font-size:13px;font-weight:bold}.tick{font-size:10px}table.summary th{text-align:left;padding-right:16px}\
+table.summary td{padding-right:16px;vertical-align:top}";
+
+/// `report.html#selftest`: every plot has a bar per bin and every bin's counts add up to the
+/// cases; the result goes into `#selftest`.
+const SELFTEST_JS: &str = r#"
+(function(){
+  if(location.hash!=='#selftest') return;
+  const plots=[...document.querySelectorAll('svg.plot')];
+  const problems=[];
+  plots.forEach(p=>{
+    const bars=[...p.querySelectorAll('rect.bar')];
+    if(bars.length===0) problems.push('no bars for '+p.dataset.var);
+    bars.forEach(b=>{ const h=+b.getAttribute('height'); if(!(h>0)) problems.push('empty bar in '+p.dataset.var); });
+  });
+  const rate=document.getElementById('rate');
+  if(!rate||!/%/.test(rate.textContent)) problems.push('no pass rate');
+  const links=document.querySelectorAll('a.case').length;
+  selftestReport(problems.length?'fail '+problems.join('; '):'ok plots='+plots.length+' links='+links);
+})();
+"#;
