@@ -70,7 +70,7 @@ pub fn bins(name: &str, cases: &[CaseRecord]) -> Vec<Bin> {
             distinct.dedup();
             if distinct.len() <= MAX_BINS {
                 for (x, p) in nums {
-                    add(x, crate::telemetry::svg::short_num(x), p);
+                    add(x, label(x), p);
                 }
             } else {
                 let (lo, hi) = (distinct[0], distinct[distinct.len() - 1]);
@@ -78,8 +78,7 @@ pub fn bins(name: &str, cases: &[CaseRecord]) -> Vec<Bin> {
                 for (x, p) in nums {
                     let k = (((x - lo) / w) as usize).min(MAX_BINS - 1);
                     let a = lo + k as f64 * w;
-                    let label = format!("{:.4}–{:.4}", a, a + w);
-                    add(a, label, p);
+                    add(a, format!("{}–{}", label(a), label(a + w)), p);
                 }
             }
         }
@@ -92,10 +91,30 @@ pub fn bins(name: &str, cases: &[CaseRecord]) -> Vec<Bin> {
     out.into_values().map(|(_, b)| b).collect()
 }
 
+/// A number for a bin label: three significant digits.
+fn label(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let decimals = (2 - x.abs().log10().floor() as i32).clamp(0, 9) as usize;
+    let t = format!("{x:.decimals$}");
+    if t.contains('.') {
+        t.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        t
+    }
+}
+
 /// A bar plot of the pass rate per bin with Wilson intervals.
 fn bin_plot(name: &str, bins: &[Bin]) -> String {
-    let (ml, mt, ph, bw) = (48.0, 24.0, 160.0, 56.0);
-    let width = ml + bw * bins.len() as f64 + 20.0;
+    let (ml, mt, ph) = (48.0, 24.0, 160.0);
+    // Wide bins for ranges (`a–b`), narrow ones for single values.
+    let bw = if bins.iter().any(|b| b.label.contains('–')) {
+        84.0
+    } else {
+        56.0
+    };
+    let width = (ml + bw * bins.len() as f64 + 20.0).max(420.0);
     let height = mt + ph + 48.0;
     let y = |r: f64| mt + ph * (1.0 - r);
     let mut s = format!(
@@ -107,7 +126,7 @@ fn bin_plot(name: &str, bins: &[Bin]) -> String {
         let _ = write!(
             s,
             r##"<line x1="{ml}" x2="{}" y1="{:.1}" y2="{:.1}" stroke="#ddd"/><text x="{}" y="{:.1}" class="tick" text-anchor="end">{:.0} %</text>"##,
-            width - 20.0,
+            ml + bw * bins.len() as f64,
             y(r),
             y(r),
             ml - 4.0,
@@ -262,3 +281,57 @@ const SELFTEST_JS: &str = r#"
   selftestReport(problems.length?'fail '+problems.join('; '):'ok plots='+plots.length+' links='+links);
 })();
 "#;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(i: u64, x: Value, passed: bool) -> CaseRecord {
+        CaseRecord {
+            index: i,
+            values: [("x".to_string(), x)].into_iter().collect(),
+            status: if passed {
+                Status::Passed
+            } else {
+                Status::Failed
+            },
+            reason: String::new(),
+            error: None,
+            summary: None,
+            wall_s: 0.0,
+            telemetry: None,
+        }
+    }
+
+    #[test]
+    fn bins_count_every_case_once() {
+        // 100 values in [0, 1): ten equal bins of ten, passed below 0.5.
+        let cases: Vec<CaseRecord> = (0..100)
+            .map(|i| record(i, Value::from(i as f64 / 100.0), i < 50))
+            .collect();
+        let b = bins("x", &cases);
+        assert_eq!(b.len(), 10);
+        assert!(b.iter().all(|b| b.n == 10), "{b:?}");
+        assert_eq!(
+            b.iter().map(|b| b.passed).collect::<Vec<_>>(),
+            [10, 10, 10, 10, 10, 0, 0, 0, 0, 0]
+        );
+        assert_eq!(b[0].label, "0–0.099");
+        // Few values: one bin each, in numeric order; words: one bin per word.
+        let few: Vec<CaseRecord> = [2.0, -1.0, 2.0, 10.0]
+            .iter()
+            .enumerate()
+            .map(|(i, x)| record(i as u64, Value::from(*x), true))
+            .collect();
+        let labels: Vec<String> = bins("x", &few)
+            .into_iter()
+            .map(|b| format!("{}:{}", b.label, b.n))
+            .collect();
+        assert_eq!(labels, ["-1:1", "2:2", "10:1"]);
+        let words = [
+            record(0, Value::from("left"), true),
+            record(1, Value::from("right"), false),
+        ];
+        assert_eq!(bins("x", &words).len(), 2);
+    }
+}

@@ -383,16 +383,18 @@ fn grid_size(design: Design, vars: &[Variable]) -> u64 {
 }
 
 fn check_samples(c: &mut Checker, samples: Option<u64>, design: Design, vars: &[Variable]) -> u64 {
-    let random = vars.iter().any(|v| !matches!(v.source, Source::Values(_)));
+    let random = vars
+        .iter()
+        .position(|v| !matches!(v.source, Source::Values(_)));
     match samples {
         Some(0) => {
             c.error("samples", "must be at least 1".into());
             0
         }
         Some(n) => n,
-        None if random => {
+        None if random.is_some() => {
             c.error(
-                "samples",
+                &format!("vary[{}]", random.unwrap_or(0)),
                 "give `samples: N` (a sweep with distributions has no natural size)".into(),
             );
             0

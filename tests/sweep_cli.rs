@@ -1,0 +1,191 @@
+//! `serpens sweep` from the command line: the sweep file's errors at file:line:col, the same
+//! results whatever `--jobs`, resuming, which telemetry is kept, and the report's contents.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const SWEEP: &str = "tests/sweeps/short.yaml";
+
+fn serpens(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_serpens"))
+        .args(args)
+        .current_dir(common::root())
+        .output()
+        .expect("serpens runs")
+}
+
+fn run_sweep(out: &Path, extra: &[&str]) -> Output {
+    let o = serpens(
+        &[
+            &["sweep", "run", SWEEP, "--out", out.to_str().expect("utf-8")],
+            extra,
+        ]
+        .concat(),
+    );
+    assert!(o.status.success(), "{}", common::text(&o));
+    o
+}
+
+/// `results.csv` without its `wall_s` column (the last).
+fn without_wall_time(csv: &str) -> Vec<String> {
+    csv.lines()
+        .map(|l| l.rsplit_once(',').map_or(l, |(a, _)| a).to_string())
+        .collect()
+}
+
+fn read(p: PathBuf) -> String {
+    std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+#[test]
+fn one_job_and_two_jobs_give_the_same_results() {
+    let a = common::out_dir("sweep", "jobs1");
+    let b = common::out_dir("sweep", "jobs2");
+    run_sweep(&a, &["--jobs", "1"]);
+    run_sweep(&b, &["--jobs", "2"]);
+    let (ca, cb) = (read(a.join("results.csv")), read(b.join("results.csv")));
+    assert_eq!(without_wall_time(&ca), without_wall_time(&cb));
+    // Six cases: the small input limit fails, the negative gain is invalid, the rest pass.
+    let rows: Vec<Vec<String>> = ca
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect();
+    assert_eq!(rows.len(), 6, "{ca}");
+    for r in &rows {
+        let (u_lim, k_p, status) = (r[3].as_str(), r[4].as_str(), r[1].as_str());
+        let want = match (u_lim, k_p) {
+            (_, "-1.0") => "invalid",
+            ("0.02", _) => "failed",
+            _ => "passed",
+        };
+        assert_eq!(status, want, "{r:?}");
+        // The derived start follows the drawn shift.
+        let shift: f64 = r[5].parse().expect("shift");
+        let (x, y): (f64, f64) = (r[6].parse().expect("x"), r[7].parse().expect("y"));
+        assert!(
+            (-0.1..=0.1).contains(&shift) && x == shift && y == 2.0 * shift,
+            "{r:?}"
+        );
+    }
+    assert_eq!(read(a.join("cases.jsonl")).lines().count(), 6);
+    let _ = std::fs::remove_dir_all(&a);
+    let _ = std::fs::remove_dir_all(&b);
+}
+
+#[test]
+fn an_interrupted_sweep_resumes_and_keeps_what_was_asked() {
+    let d = common::out_dir("sweep", "resume");
+    run_sweep(&d, &["--jobs", "2"]);
+    let first = read(d.join("results.csv"));
+    let results = d.join("results");
+    // Failed and invalid cases keep their telemetry (if they ran), passed ones do not.
+    let cases = read(d.join("cases.jsonl"));
+    for line in cases.lines() {
+        let v: serde_json::Value = serde_json::from_str(line).expect("json");
+        let kept = v["telemetry"].as_str();
+        match v["status"].as_str() {
+            Some("failed") => {
+                let t = kept.expect("a failed case keeps its telemetry");
+                assert!(d.join(t).is_file() && d.join(t).with_file_name("report.html").is_file());
+            }
+            Some("passed") => assert!(kept.is_none(), "{line}"),
+            _ => {}
+        }
+    }
+    // Remove two results as if the run had stopped before them: only those run again.
+    let older = std::fs::metadata(results.join("000000.json"))
+        .and_then(|m| m.modified())
+        .expect("mtime");
+    for i in [3, 5] {
+        std::fs::remove_file(results.join(format!("{i:06}.json"))).expect("remove");
+    }
+    std::thread::sleep(std::time::Duration::from_millis(20));
+    run_sweep(&d, &["--jobs", "1", "--keep-passed"]);
+    let again = std::fs::metadata(results.join("000000.json"))
+        .and_then(|m| m.modified())
+        .expect("mtime");
+    assert_eq!(older, again, "a case already done ran again");
+    assert_eq!(
+        without_wall_time(&first),
+        without_wall_time(&read(d.join("results.csv")))
+    );
+    // Case 3 passed and ran again with --keep-passed: its telemetry is kept now.
+    assert!(d.join("runs/000003/telemetry.jsonl").is_file());
+    // Another seed in the same folder is refused.
+    let o = serpens(&[
+        "sweep",
+        "run",
+        SWEEP,
+        "--out",
+        d.to_str().unwrap(),
+        "--seed",
+        "4",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", common::text(&o));
+    assert!(
+        common::text(&o).contains("another sweep"),
+        "{}",
+        common::text(&o)
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+fn sweep_error(name: &str, text: &str) -> String {
+    let dir = common::out_dir("sweep", name);
+    std::fs::create_dir_all(&dir).expect("dir");
+    let file = dir.join("s.yaml");
+    let mission = common::root().join("tests/missions/sweep_short.yaml");
+    std::fs::write(&file, format!("mission: {}\n{text}", mission.display())).expect("write");
+    let o = serpens(&[
+        "sweep",
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        dir.join("out").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", common::text(&o));
+    let _ = std::fs::remove_dir_all(&dir);
+    String::from_utf8_lossy(&o.stderr).to_string()
+}
+
+#[test]
+fn sweep_file_errors_name_file_line_and_column() {
+    let e = sweep_error(
+        "unknown",
+        "samples: 2\nvary:\n  - field: params.u_lim\n    valuse: [1.0]\n",
+    );
+    assert!(e.contains("s.yaml:5:5:") && e.contains("valuse"), "{e}");
+    let e = sweep_error("backend", "backend: warp\n");
+    assert!(
+        e.contains("s.yaml:2:1:") && e.contains("unknown backend `warp`"),
+        "{e}"
+    );
+    let e = sweep_error("physics", "backend: physics\n");
+    assert!(
+        e.contains("s.yaml:2:1:") && e.contains("`physics` is not available"),
+        "{e}"
+    );
+    let e = sweep_error(
+        "field",
+        "vary:\n  - field: door.knob.height_m\n    values: [0.2]\n  - field: params.u_lim\n    uniform: [2.0, 1.0]\n",
+    );
+    // The world of this mission has no door; the range is the wrong way round.
+    assert!(
+        e.contains("s.yaml:3:5:") && e.contains("no field `door`"),
+        "{e}"
+    );
+    assert!(e.contains("s.yaml:6:5:") && e.contains("lo ≤ hi"), "{e}");
+    let e = sweep_error(
+        "samples",
+        "vary:\n  - field: params.u_lim\n    normal: { mean: 1.0, sd: 0.1 }\n",
+    );
+    assert!(e.contains("s.yaml:3:3:") && e.contains("samples: N"), "{e}");
+    let e = sweep_error(
+        "expr",
+        "derive:\n  - { field: params.u_lim, expr: \"1.0 +\" }\n",
+    );
+    assert!(e.contains("s.yaml:3:28:") && e.contains("Rhai"), "{e}");
+}
