@@ -15,7 +15,8 @@ pub struct TestReport {
 }
 
 /// Mission files under a path: the file itself, or every `.yaml`/`.rhai` below a folder that
-/// parses as a mission (robot and world descriptions are skipped by their folders' names).
+/// parses as a mission (robot and world descriptions, operator scripts and sweep files are
+/// skipped by their folders' names).
 pub fn mission_files(path: &Path) -> std::io::Result<Vec<PathBuf>> {
     if path.is_file() {
         return Ok(vec![path.to_path_buf()]);
@@ -33,7 +34,7 @@ pub fn mission_files(path: &Path) -> std::io::Result<Vec<PathBuf>> {
                 continue; // hidden files and folders are not missions
             }
             if p.is_dir() {
-                if !matches!(name, "robots" | "worlds" | "operator") {
+                if !matches!(name, "robots" | "worlds" | "operator" | "sweeps") {
                     dirs.push(p);
                 }
             } else if matches!(

@@ -163,6 +163,13 @@ fn load(sweep: &Sweep, trees: &Trees) -> Result<(Mission, Robot, World), CaseErr
     Ok((mission, robot, world))
 }
 
+/// Case `i`'s mission, robot and world, validated, without running it (to look at a case).
+pub fn load_case(sweep: &Sweep, trees: &Trees, i: u64) -> Result<(Mission, Robot, World), String> {
+    let case = super::draw::case(sweep, i)?;
+    let t = apply(sweep, trees, &case).map_err(|e| e.to_string())?;
+    load(sweep, &t).map_err(|e| e.to_string())
+}
+
 /// The names and values this case sets, for messages.
 fn described(case: &Case) -> String {
     let shown: Vec<String> = case
@@ -210,6 +217,12 @@ fn judge(sweep: &Sweep, mission: &Mission, s: &Summary) -> String {
         if s.collisions > m {
             return format!("more than {m} collision(s)");
         }
+    }
+    if sweep.pass.joints_below_limit && s.max_joint_ratio >= 1.0 {
+        return "a joint reached its limit".into();
+    }
+    if sweep.pass.v2_v3_positive && !(s.min_v2 > 0.0 && s.min_v3 > 0.0) {
+        return "V2 or V3 reached zero".into();
     }
     String::new()
 }

@@ -57,6 +57,12 @@ pub struct PassCriteria {
     /// At most this many collisions.
     #[serde(default)]
     pub max_collisions: Option<usize>,
+    /// Every joint stayed below its limit (`max_joint_ratio < 1`).
+    #[serde(default)]
+    pub joints_below_limit: bool,
+    /// `V2` and `V3` stayed positive (no singular configuration, Eq. 15).
+    #[serde(default)]
+    pub v2_v3_positive: bool,
 }
 
 #[derive(Debug, Clone, Deserialize)]

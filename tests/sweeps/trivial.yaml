@@ -1,0 +1,8 @@
+# Per-case overhead of `serpens sweep` (docs/performance.md): many cases of a one-cycle mission.
+#   cargo run --release -- sweep run tests/sweeps/trivial.yaml --out out/trivial --jobs 1
+mission: ../missions/sweep_trivial.yaml
+samples: 200
+seed: 1
+vary:
+  - field: "params.k_p[0]"
+    uniform: [0.0, 1.0]
