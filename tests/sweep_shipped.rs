@@ -101,3 +101,11 @@ fn door_family_draws_doors_of_the_family() {
         assert!((latch.capsule.a.y - (d.width_m + 0.03)).abs() < 1e-12);
     }
 }
+
+#[test]
+fn the_overhead_sweep_loads() {
+    let (sweep, trees) = Sweep::load(&root().join("tests/sweeps/trivial.yaml")).expect("loads");
+    assert_eq!(sweep.samples, 200);
+    let (m, _, _) = load_case(&sweep, &trees, 7).expect("case 7");
+    assert!((0.5..=1.5).contains(&m.params.k_v), "{}", m.params.k_v);
+}

@@ -4,5 +4,5 @@ mission: ../missions/sweep_trivial.yaml
 samples: 200
 seed: 1
 vary:
-  - field: "params.k_p[0]"
-    uniform: [0.0, 1.0]
+  - field: params.k_v
+    uniform: [0.5, 1.5]
