@@ -1,10 +1,9 @@
 //! The shipped sweeps load, and their cases are the documented perturbations: each case's
-//! world and start, as validated for the run, against the files as written.
+//! world and placement, as validated for the run, against the files as written.
 
 use std::path::Path;
 
 use serpens::backend::sim::World;
-use serpens::mission::Mission;
 use serpens::sweep::case::load_case;
 use serpens::sweep::Sweep;
 
@@ -21,15 +20,11 @@ fn door_sweep_changes_one_thing_at_a_time() {
         "the table of docs/door_pass.md has 34 runs"
     );
     let paper = World::load(&root().join("missions/worlds/paper_door.yaml")).expect("world");
-    let mission = Mission::load(&root().join("missions/door_pass.yaml")).expect("mission");
-    let (pd, ps) = (
-        paper.door.clone().expect("door"),
-        mission.start.clone().expect("start"),
-    );
+    let pd = paper.door.clone().expect("door");
     let mut changes = Vec::new();
     for i in 0..sweep.samples {
-        let (m, _, w) = load_case(&sweep, &trees, i).unwrap_or_else(|e| panic!("case {i}: {e}"));
-        let (d, s) = (w.door.expect("door"), m.start.expect("start"));
+        let (_, _, w) = load_case(&sweep, &trees, i).unwrap_or_else(|e| panic!("case {i}: {e}"));
+        let (d, p) = (w.door.expect("door"), w.placement_error);
         let mut changed = Vec::new();
         if d.width_m != pd.width_m {
             changed.push("width");
@@ -49,14 +44,14 @@ fn door_sweep_changes_one_thing_at_a_time() {
             );
             changed.push("spring");
         }
-        if s.base_x_m != ps.base_x_m {
-            changed.push("start_x");
+        if p.dy_m != 0.0 {
+            changed.push("placed_along");
         }
-        if s.base_y_m != ps.base_y_m {
-            changed.push("start_y");
+        if p.dx_m != 0.0 {
+            changed.push("placed_toward_wall");
         }
-        if s.base_yaw_rad != ps.base_yaw_rad {
-            changed.push("start_yaw");
+        if p.yaw_rad != 0.0 {
+            changed.push("placed_turn");
         }
         changes.push(changed.join("+"));
     }
@@ -65,9 +60,9 @@ fn door_sweep_changes_one_thing_at_a_time() {
     assert_eq!(count("width+knob_distance"), 1);
     assert_eq!(count("knob_height"), 8);
     assert_eq!(count("spring"), 3);
-    assert_eq!(count("start_x"), 7);
-    assert_eq!(count("start_y"), 5);
-    assert_eq!(count("start_yaw"), 8);
+    assert_eq!(count("placed_along"), 7);
+    assert_eq!(count("placed_toward_wall"), 5);
+    assert_eq!(count("placed_turn"), 8);
 }
 
 #[test]
@@ -76,6 +71,7 @@ fn door_family_draws_doors_of_the_family() {
         Sweep::load(&root().join("missions/sweeps/door_family.yaml")).expect("loads");
     let paper = World::load(&root().join("missions/worlds/paper_door.yaml")).expect("world");
     let pd = paper.door.clone().expect("door");
+    let (mut mirrored, mut placed) = (0, 0);
     for i in 0..40 {
         let (_, _, w) = load_case(&sweep, &trees, i).unwrap_or_else(|e| panic!("case {i}: {e}"));
         let d = w.door.expect("door");
@@ -92,14 +88,36 @@ fn door_family_draws_doors_of_the_family() {
         let k = d.stiffness_n_m_per_rad / pd.stiffness_n_m_per_rad;
         let c = d.damping_n_m_s_per_rad / pd.damping_n_m_s_per_rad;
         assert!((0.5..=2.0).contains(&k) && (0.5..=2.0).contains(&c));
-        // The latch-side wall ends 3 cm beyond the closed leaf's free edge.
-        let latch = w
-            .walls
-            .iter()
-            .find(|x| x.name == "wall_latch_side")
-            .expect("wall");
-        assert!((latch.capsule.a.y - (d.width_m + 0.03)).abs() < 1e-12);
+        assert!((d.inertia_kg_m2 - 1.5 * d.width_m * d.width_m / 3.0).abs() < 1e-12);
+        // Either hand: the leaf runs along ±y from the hinge, and each wall ends 3 cm from the
+        // closed leaf (beyond the free edge, and behind the hinge).
+        let along = d.frame.along.y;
+        assert!((along.abs() - 1.0).abs() < 1e-12 && d.frame.along.x == 0.0);
+        mirrored += (along < 0.0) as usize;
+        let hinge_y = d.frame.hinge.y;
+        let edge_y = hinge_y + along * d.width_m;
+        let wall_end = |name: &str, toward: f64| {
+            let wall = w.walls.iter().find(|x| x.name == name).expect("wall");
+            let (a, b) = (wall.capsule.a.y, wall.capsule.b.y);
+            // The end nearer the doorway.
+            if (a - toward).abs() < (b - toward).abs() {
+                a
+            } else {
+                b
+            }
+        };
+        let latch = wall_end("wall_latch_side", edge_y);
+        let hinge = wall_end("wall_hinge_side", hinge_y);
+        assert!((latch - (edge_y + along * 0.03)).abs() < 1e-12, "case {i}");
+        assert!((hinge - (hinge_y - along * 0.03)).abs() < 1e-12, "case {i}");
+        // The robot placed by hand within ±3 cm and ±3°.
+        let p = w.placement_error;
+        assert!(p.dx_m.abs() <= 0.03 && p.dy_m.abs() <= 0.03, "case {i}");
+        assert!(p.yaw_rad.abs() <= 3f64.to_radians(), "case {i}");
+        placed += (p.dx_m != 0.0 && p.dy_m != 0.0 && p.yaw_rad != 0.0) as usize;
     }
+    assert!((10..=30).contains(&mirrored), "{mirrored} of 40 mirrored");
+    assert_eq!(placed, 40);
 }
 
 #[test]

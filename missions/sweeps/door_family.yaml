@@ -4,13 +4,8 @@
 #   cargo run --release -- sweep run missions/sweeps/door_family.yaml --out out/door_family
 #   cargo run --release -- sweep report out/door_family
 #
-# Not yet addressable, so not drawn here (the world file has no such fields yet):
-# - the hinge on either side (a mirrored door): add `{ field: door.<hinge side field>,
-#   choice: [...] }` once the world file describes the handedness;
-# - the robot placed by hand, up to 3 cm in each horizontal direction and 3° in yaw off the
-#   mission's assumed start, unknown to the estimate: add `uniform` variables on the world's
-#   placement-error fields once they exist (`start.…` moves the assumed start too, so it is
-#   not the same thing).
+# The same family as `cargo run --release --example door_family` draws (src/door/family.rs),
+# with its own draws: the two give different doors of the same ranges.
 name: door_family
 mission: ../door_pass.yaml
 backend: kinematic
@@ -35,6 +30,18 @@ vary:
     uniform: [0.03, 0.05]
   - field: door.spring.closing_force_n
     uniform: [1.0, 4.0]
+  # The hinge on either side: 1 is the mirror image of the paper's door (hinge at the far end
+  # of the doorway, the leaf closing toward −y).
+  - name: mirrored
+    choice: [0, 1]
+  # The robot placed by hand: the truth starts this far from the mission's assumed start,
+  # unknown to the estimate.
+  - field: "placement_error.xy_m[0]"
+    uniform: [-0.03, 0.03]
+  - field: "placement_error.xy_m[1]"
+    uniform: [-0.03, 0.03]
+  - field: placement_error.yaw
+    uniform: [-0.05236, 0.05236]
   # Stiffness and damping of the hinge, times the paper door's.
   - name: stiffness_factor
     uniform: [0.5, 2.0]
@@ -47,6 +54,21 @@ derive:
     expr: "nominal * stiffness_factor"
   - field: door.spring.damping_n_m_s_per_rad
     expr: "nominal * damping_factor"
-  # The latch-side wall moves with the free edge: its end stays 3 cm beyond the closed leaf.
+  # A 1.5 kg leaf: m w² / 3.
+  - field: door.spring.inertia_kg_m2
+    expr: "1.5 * door_width_m * door_width_m / 3.0"
+  # The doorway: the wall ends 3 cm from the closed leaf on either side. As the paper's, the
+  # hinge is at y = 0 and the leaf spans +y; mirrored, the hinge is at y = w + 0.03 and the leaf
+  # spans −y down to 0.03.
+  - field: "door.hinge_m[1]"
+    expr: "if mirrored == 1 { door_width_m + 0.03 } else { 0.0 }"
+  - field: "door.closed_direction[1]"
+    expr: "if mirrored == 1 { -1.0 } else { 1.0 }"
+  - field: "walls[wall_hinge_side].from_m[1]"
+    expr: "if mirrored == 1 { door_width_m + 0.06 } else { -4.0 }"
+  - field: "walls[wall_hinge_side].to_m[1]"
+    expr: "if mirrored == 1 { 4.0 } else { -0.03 }"
   - field: "walls[wall_latch_side].from_m[1]"
-    expr: "door_width_m + 0.03"
+    expr: "if mirrored == 1 { -4.0 } else { door_width_m + 0.03 }"
+  - field: "walls[wall_latch_side].to_m[1]"
+    expr: "if mirrored == 1 { 0.0 } else { 4.0 }"

@@ -13,7 +13,7 @@ pass:
   sim_passed: true
   max_collisions: 0
 vary:
-  # Door width (m); the knob stays 0.42 m from the hinge.
+  # Door width (m); the knob stays 0.42 m from the hinge (the mission reads both from the world).
   - name: door_width_change_m
     values: [0.03, -0.03]
     nominal: 0.0
@@ -29,16 +29,17 @@ vary:
   - name: spring_factor
     values: [2.0, 3.0, 5.0]
     nominal: 1.0
-  # Start posture along the wall (door frame x, m): + toward the latch side, − toward the hinge.
-  - name: start_along_m
+  # The robot placed by hand off the start the mission assumes (the truth only; the estimate
+  # starts from the assumed start): along the wall (m, + toward the latch side)…
+  - name: placed_along_m
     values: [0.02, 0.04, 0.06, 0.08, -0.02, -0.04, -0.06]
     nominal: 0.0
-  # Start posture toward the wall (door frame y, m): + closer, − farther away.
-  - name: start_toward_wall_m
+  # …toward the wall (m, + closer, − farther away)…
+  - name: placed_toward_wall_m
     values: [0.02, 0.04, -0.02, -0.04, -0.08]
     nominal: 0.0
-  # Start posture turned (degrees, counter-clockwise seen from above).
-  - name: start_turn_deg
+  # …and turned about its base (degrees, counter-clockwise seen from above).
+  - name: placed_turn_deg
     values: [2.0, -2.0, 3.0, -3.0, 5.0, -5.0, 8.0, -8.0]
     nominal: 0.0
 derive:
@@ -52,9 +53,10 @@ derive:
     expr: "nominal * spring_factor"
   - field: door.spring.stiffness_n_m_per_rad
     expr: "nominal * spring_factor"
-  - field: "start.base_xy_m[0]"
-    expr: "nominal + start_along_m"
-  - field: "start.base_xy_m[1]"
-    expr: "nominal + start_toward_wall_m"
-  - field: start.base_yaw
-    expr: "nominal + start_turn_deg * PI() / 180.0"
+  # The paper door's wall runs along world y, the outside is +x.
+  - field: "placement_error.xy_m[0]"
+    expr: "-placed_toward_wall_m"
+  - field: "placement_error.xy_m[1]"
+    expr: "placed_along_m"
+  - field: placement_error.yaw
+    expr: "placed_turn_deg * PI() / 180.0"

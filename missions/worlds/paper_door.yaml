@@ -28,6 +28,9 @@ door:
   hook:
     capture_distance_m: 0.03
     max_angular_speed_rad_s: 1.5
+# Where the robot really stands relative to where a mission assumes it (the truth only; the
+# estimate starts from the assumed start). Zero here; sweeps vary it (missions/sweeps/).
+placement_error: { xy_m: [0.0, 0.0], yaw: 0.0 }
 robot_start:
   # Straight, outside, parallel to the wall, head toward +y (the hook side of the doorway).
   base_xy_m: [0.6, -0.9]
