@@ -9,6 +9,8 @@ use serde::Deserialize;
 use thiserror::Error;
 
 use crate::kinematics::mode::{Mode, ModelPhase};
+use crate::kinematics::Geometry;
+use crate::math::DVec3;
 use crate::number::{check, Range};
 
 /// An angle in a description file: a number in radians, or `{ deg: x }` / `{ rad: x }`.
@@ -181,6 +183,19 @@ pub enum RobotError {
         field: String,
         message: String,
     },
+}
+
+impl Geometry {
+    /// The geometry of a validated robot.
+    pub fn of(robot: &Robot) -> Self {
+        Geometry {
+            n: robot.n,
+            n_h: robot.n_h,
+            link_length_m: robot.link_length_m,
+            wheel_radius_m: robot.wheel_radius_m,
+            hook_offset_m: DVec3::from_array(robot.hook_offset_m),
+        }
+    }
 }
 
 impl Robot {

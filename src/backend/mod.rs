@@ -22,10 +22,13 @@ pub mod dynamixel;
 pub mod lift;
 pub mod sim;
 pub mod step_limit;
+pub mod truth;
 
 use thiserror::Error;
 
 use crate::kinematics::mode::Mode;
+
+pub use truth::{CollisionRecord, KnobLoss, Obstacle, PlantEvent, PlantEventKind, SimTruth};
 
 /// Measured joint state, joint k at index k−1.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -106,49 +109,6 @@ pub struct Command<'a> {
     pub goals_rad: &'a [f64],
     /// The wheel mode σ to realise (which base wheels to lift).
     pub mode: &'a Mode,
-}
-
-/// Ground truth that only a simulator has. The runtime passes it to tests and reports, never to
-/// a mission's logic (missions see it only under `sim_truth`).
-#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
-pub struct SimTruth {
-    /// True head pose `[x, y, z, R, P, Y]` (m, rad).
-    pub head_pose: [f64; 6],
-    /// True tail pose `[x_t, y_t, Y_t]` (m, rad).
-    pub tail_pose: [f64; 3],
-    /// True joint angles (rad), before quantisation.
-    pub joints_rad: Vec<f64>,
-    /// Grounded state of every wheel, head to tail, as the plant's geometry has it.
-    pub grounded: Vec<bool>,
-    /// Door opening angle (rad, 0 = closed), if the world has a door.
-    pub door_angle_rad: Option<f64>,
-    /// Has the robot passed (every link inside and the door closed again)?
-    pub passed: bool,
-    /// Number of collisions recorded so far.
-    pub collisions: usize,
-    /// The smallest top-view clearance between a link and a wall so far (m; negative means an
-    /// overlap), if the world has walls.
-    pub min_wall_clearance_m: Option<f64>,
-    /// Largest no-slip residual of the last internal step (m/s).
-    pub slip_m_s: f64,
-    /// Largest no-slip residual over the internal steps of the last `advance` (m/s).
-    pub max_slip_m_s: f64,
-    /// Simulated time since the backend was built (s).
-    pub time_s: f64,
-    /// Axle-centre height of every wheel pair above the ground (m), head to tail.
-    pub wheel_heights_m: Vec<f64>,
-    /// Hook tip in the world (m).
-    pub hook_tip_m: [f64; 3],
-    /// Does the hook hold the knob?
-    pub hook_engaged: bool,
-    /// Is the door leaf resting on the robot's body (intended contact)?
-    pub door_contact: bool,
-    /// Every collision recorded so far (onsets only), in time order.
-    pub collision_log: Vec<sim::CollisionRecord>,
-    /// Plant events (too few grounded wheels, ground penetration, lost knob), in time order.
-    pub events: Vec<sim::PlantEvent>,
-    /// The first time the robot was found passed (s).
-    pub passed_at_s: Option<f64>,
 }
 
 /// One robot: a simulator or a servo bus.

@@ -7,9 +7,9 @@
 //! axis); wheel pair n is `l` behind joint 2n−1 (the tail tip), axle = y of frame 2n.
 
 use crate::math::{euler_zyx, rot_zyx, DMat3, DVec3};
-use crate::robot::Robot;
 
-/// The geometry the kinematics needs from a robot description.
+/// The geometry the kinematics needs from a robot description (`Geometry::of`, in
+/// `robot.rs`: the kinematics does not depend on the robot file).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Geometry {
     /// `n`, wheel pairs.
@@ -25,17 +25,6 @@ pub struct Geometry {
 }
 
 impl Geometry {
-    /// The geometry of a validated robot.
-    pub fn of(robot: &Robot) -> Self {
-        Geometry {
-            n: robot.n,
-            n_h: robot.n_h,
-            link_length_m: robot.link_length_m,
-            wheel_radius_m: robot.wheel_radius_m,
-            hook_offset_m: DVec3::from_array(robot.hook_offset_m),
-        }
-    }
-
     /// `2n − 1`.
     pub fn joint_count(&self) -> usize {
         2 * self.n - 1

@@ -419,3 +419,21 @@ impl Mission {
         Ok(out)
     }
 }
+
+/// The minimum-jerk law `s(τ) = 10τ³ − 15τ⁴ + 6τ⁵` and `ds/dτ`, τ clamped to `[0, 1]`.
+pub fn min_jerk(tau: f64) -> (f64, f64) {
+    let t = tau.clamp(0.0, 1.0);
+    let s = t * t * t * (10.0 - 15.0 * t + 6.0 * t * t);
+    let ds = 30.0 * t * t * (1.0 - t) * (1.0 - t);
+    (s, ds)
+}
+
+/// `s(τ)` and `ds/dτ` of a time law, τ clamped to `[0, 1]` (rate 0 outside).
+pub fn time_law(law: TimeLaw, tau: f64) -> (f64, f64) {
+    match law {
+        TimeLaw::Linear if tau <= 0.0 => (0.0, 0.0),
+        TimeLaw::Linear if tau >= 1.0 => (1.0, 0.0),
+        TimeLaw::Linear => (tau, 1.0),
+        TimeLaw::MinimumJerk => min_jerk(tau),
+    }
+}

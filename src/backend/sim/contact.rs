@@ -13,6 +13,7 @@
 
 use super::capsule::Capsule;
 use super::world::Wall;
+pub use crate::backend::truth::{CollisionRecord, Obstacle};
 use crate::kinematics::Chain;
 
 /// Depth (m) an overlap must exceed to be a collision: 1 nm, far above the rounding of a
@@ -22,29 +23,6 @@ pub const OVERLAP_TOLERANCE_M: f64 = 1e-9;
 
 /// The obstacle name under which an overlap with the door leaf is recorded (as a wall).
 pub const LEAF_OBSTACLE: &str = "door leaf";
-
-/// What a link collided with.
-#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Obstacle {
-    /// A wall (or its end, a jamb), by name; the door leaf is the wall [`LEAF_OBSTACLE`].
-    Wall(String),
-    /// Another link of the robot (1-based link number).
-    Link(usize),
-}
-
-/// One recorded collision onset.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct CollisionRecord {
-    /// Simulated time (s).
-    pub time_s: f64,
-    /// Link number (1-based, link k runs from frame k's origin to frame k+1's; link 2n ends at
-    /// the tail tip).
-    pub link: usize,
-    pub with: Obstacle,
-    /// Overlap depth at the onset (m, positive).
-    pub depth_m: f64,
-}
 
 /// The link capsules of a chain, link 1 (head) to link 2n (tail).
 pub fn link_capsules(chain: &Chain, radius_m: f64, out: &mut Vec<Capsule>) {

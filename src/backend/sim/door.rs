@@ -45,16 +45,8 @@
 
 use super::capsule::{flat, point_segment_distance, Capsule};
 use super::world::DoorParams;
+pub use crate::backend::truth::KnobLoss;
 use crate::math::DVec3;
-
-/// Why the hook lost the knob.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum KnobLoss {
-    TooFast,
-    OffArc,
-    Separated,
-}
 
 /// What the door did in one step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

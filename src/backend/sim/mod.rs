@@ -28,9 +28,8 @@ use std::path::PathBuf;
 
 use thiserror::Error;
 
+pub use crate::backend::truth::{CollisionRecord, KnobLoss, Obstacle, PlantEvent, PlantEventKind};
 pub use backend::{SimBackend, SimParams};
-pub use contact::{CollisionRecord, Obstacle};
-pub use door::KnobLoss;
 pub use world::{DoorFrame, Posture, World};
 
 /// Errors of the simulator: world files, construction and commands.
@@ -66,33 +65,4 @@ impl From<SimError> for crate::backend::BackendError {
     fn from(e: SimError) -> Self {
         crate::backend::BackendError::Config(e.to_string())
     }
-}
-
-/// Something the plant noticed, logged in [`crate::backend::SimTruth::events`].
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct PlantEvent {
-    /// Simulated time (s).
-    pub time_s: f64,
-    pub kind: PlantEventKind,
-}
-
-/// The kinds of [`PlantEvent`].
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum PlantEventKind {
-    /// Fewer than two wheels grounded: the body is not supported (also raised as a
-    /// [`crate::backend::Fault::Plant`], at the onset).
-    TooFewGrounded { grounded: usize },
-    /// A frame origin, the tail tip or the hook tip went below the ground (onset; logged only).
-    GroundPenetration { depth_m: f64 },
-    /// The contact points were collinear in top view; settled by a vertical shift only.
-    NoSupportPlane,
-    /// The hook engaged the knob.
-    HookEngaged,
-    /// The hook lost the knob.
-    KnobLost { reason: KnobLoss },
-    /// The door leaf overlaps the body and no clear angle exists.
-    LeafBlocked,
-    /// The robot passed the door (first time).
-    Passed,
 }

@@ -1,4 +1,8 @@
-//! The sandboxed Rhai engine and the [`ScriptHost`] that owns a mission's compiled scripts.
+//! The script layer: the sandboxed Rhai engine (`sandbox.rs`), the [`ScriptHost`] that owns a
+//! mission's compiled scripts, and the `state` scripts see ([`state`]).
+//!
+//! It reads validated [`crate::mission::spec`] data only: never the loading and validation
+//! files ([`crate::mission::compile`]) nor the run layer.
 //!
 //! ## Sandbox
 //! The sandbox (`sandbox.rs`) starts from `Engine::new_raw()` (no functions at all) and adds only pure
@@ -15,7 +19,7 @@
 //! callback; a script over budget stops with [`ScriptError::Budget`], which names the script.
 //!
 //! ## Scope
-//! Scripts see `state` (see [`super::StateView`]), `t` (phase time, s, in target functions and
+//! Scripts see `state` (see [`state::StateView`]), `t` (phase time, s, in target functions and
 //! everywhere else) and `mem`, an object map that persists for the whole mission (hooks write
 //! into it, conditions read it). The functions of the `stdlib:` modules and of the mission
 //! script are visible to every script; those files define functions only (their top-level
@@ -28,12 +32,16 @@ use std::sync::{Arc, Mutex};
 
 use rhai::{Dynamic, Engine, Map, AST};
 
-use super::sandbox::{base_scope, runtime_error, sandbox_engine, syntax_error, Budget};
-pub use super::sandbox::{
-    check_syntax, stdlib_dir, NativeFunctions, SandboxResolver, ScriptError, ScriptLimits, API,
+pub(crate) mod sandbox;
+pub mod state;
+
+use crate::mission::spec::{ControllerSpec, Mission, Next, Script, TrajectoryKind, Trigger};
+use sandbox::{base_scope, runtime_error, sandbox_engine, syntax_error, Budget};
+pub use sandbox::{
+    check_syntax, stays_inside, stdlib_dir, NativeFunctions, SandboxResolver, ScriptError,
+    ScriptLimits, API,
 };
-use super::spec::{ControllerSpec, Mission, Next, Script, TrajectoryKind, Trigger};
-use super::state::StateView;
+use state::StateView;
 
 /// Which script of a phase.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -59,7 +67,7 @@ struct Compiled {
 pub struct ScriptHost {
     engine: Engine,
     scripts: HashMap<(usize, Slot), Compiled>,
-    transitions: Vec<Vec<super::spec::Transition>>,
+    transitions: Vec<Vec<crate::mission::spec::Transition>>,
     mem: Dynamic,
     log: Arc<Mutex<Vec<String>>>,
     budget: Arc<Budget>,
@@ -161,7 +169,7 @@ impl ScriptHost {
                 Ok(text) => {
                     let whole = Script {
                         source: text.clone(),
-                        origin: super::spec::Origin {
+                        origin: crate::mission::spec::Origin {
                             file: f.clone(),
                             line: 1,
                             column: 1,
@@ -383,7 +391,7 @@ mod tests {
             "name: m\nrobot: {}/missions/robots/paper_snake15.yaml\n{body}",
             env!("CARGO_MANIFEST_DIR")
         );
-        let (m, d) = super::super::yaml::parse_yaml(&text, &path);
+        let (m, d) = crate::mission::compile::yaml::parse_yaml(&text, &path);
         m.unwrap_or_else(|| panic!("{d:?}"))
     }
 

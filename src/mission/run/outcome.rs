@@ -3,8 +3,8 @@
 
 use std::fmt;
 
+use crate::mission::script::ScriptError;
 use crate::mission::spec::Outcome;
-use crate::mission::ScriptError;
 
 /// Why a run ended. Its `Display` is the summary's `reason`.
 #[derive(Debug, Clone, PartialEq)]

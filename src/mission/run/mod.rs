@@ -1,4 +1,9 @@
-//! The runtime: ticks a validated [`Mission`] on a [`Backend`] at the control cycle `t_s`.
+//! The run layer: ticks a validated [`Mission`] on a [`Backend`] at the control cycle `t_s`.
+//!
+//! Top of the mission's layers: it uses the script layer ([`crate::mission::script`]) and the
+//! validated data ([`crate::mission::spec`]); nothing below imports it. Its public entry points
+//! are [`run`] (any backend), [`launch`] (`serpens run` on the simulator or the bus) and
+//! [`suite`] (`serpens test`). Also published as `mission::runtime`.
 //!
 //! Each control cycle, in this order (one way, as the project's design fixes it):
 //! 1. read the backend (measured joints, hook state, faults);
@@ -21,7 +26,8 @@
 //! The loop's state is a private `Runner` (`runner.rs`) whose cycle calls one method per step;
 //! `phase.rs` holds step 3, `control_step.rs` step 5, `record.rs` the `TickRecorder` of step 7,
 //! `abort.rs` the end of a run, `outcome.rs` the typed `EndReason` and `stats.rs` the summary's
-//! statistics.
+//! statistics, `targets.rs` the target sampling of step 4 and `blend.rs` the blend-in of a
+//! phase that commands joints directly.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -29,23 +35,27 @@ use std::path::PathBuf;
 use thiserror::Error;
 
 use crate::backend::{Backend, BackendError};
-use crate::control::shape::{Curve as ShapeCurve, Profile};
+
 use crate::control::EstimateSource;
 use crate::kinematics::Chain;
+use crate::mission::operator::OperatorSource;
 use crate::mission::script::NativeFunctions;
-use crate::mission::spec::{Curve, FramePose, Mission};
-use crate::mission::OperatorSource;
+use crate::mission::spec::{FramePose, Mission};
 use crate::robot::Robot;
 use crate::telemetry::record::{RobotInfo, Summary, WorldInfo};
 use crate::telemetry::TelemetryError;
 
 mod abort;
+pub mod blend;
 mod control_step;
+pub mod launch;
 mod outcome;
 mod phase;
 mod record;
 mod runner;
 mod stats;
+pub mod suite;
+pub mod targets;
 
 use runner::Runner;
 
@@ -97,93 +107,6 @@ pub enum RuntimeError {
 pub enum Progress {
     PhaseEntered { name: String, t_s: f64 },
     Event { t_s: f64, message: String },
-}
-
-/// Converts a mission curve to the controller's backbone curve (Eq. 9), with the body's own
-/// shape taken from the joints at phase entry (head at `s = 0`).
-pub fn shape_curve(curve: &Curve, entry_joints: &[f64], link_length_m: f64) -> ShapeCurve {
-    match curve {
-        Curve::Serpenoid {
-            amplitude_per_m,
-            spatial_frequency_rad_m,
-            phase_rad,
-            bias_per_m,
-            pitch,
-        } => {
-            // κ(s) = a·sin(ωs + β) + κ₀ = −αω·sin(ωs + β) + κ₀ with α = −a/ω.
-            let w = *spatial_frequency_rad_m;
-            let alpha = if w.abs() > 0.0 {
-                -amplitude_per_m / w
-            } else {
-                0.0
-            };
-            let p = Profile::Serpenoid {
-                amplitude_rad: alpha,
-                spatial_frequency_rad_m: w,
-                phase_rad: *phase_rad,
-                bias_per_m: *bias_per_m,
-            };
-            if *pitch {
-                ShapeCurve {
-                    yaw: Profile::Zero,
-                    pitch: p,
-                    beyond: None,
-                }
-            } else {
-                ShapeCurve::planar(p)
-            }
-        }
-        Curve::Segments {
-            start_s_m,
-            segments,
-        } => {
-            // The first segment continues before its start and the last beyond its end
-            // (docs/missions.md): pad both ends with a long segment of the same curvature.
-            const PAD_M: f64 = 1.0e3;
-            let padded = |pick: fn(&crate::mission::spec::CurveSegment) -> f64| {
-                let mut v = Vec::with_capacity(segments.len() + 2);
-                if let Some(first) = segments.first() {
-                    v.push((PAD_M, pick(first)));
-                }
-                v.extend(segments.iter().map(|g| (g.length_m, pick(g))));
-                if let Some(last) = segments.last() {
-                    v.push((PAD_M, pick(last)));
-                }
-                v
-            };
-            let start = if segments.is_empty() {
-                *start_s_m
-            } else {
-                start_s_m - PAD_M
-            };
-            ShapeCurve {
-                yaw: Profile::Segments {
-                    start_m: start,
-                    segments: padded(|g| g.kappa_yaw_per_m),
-                },
-                pitch: Profile::Segments {
-                    start_m: start,
-                    segments: padded(|g| g.kappa_pitch_per_m),
-                },
-                beyond: None,
-            }
-        }
-        Curve::OwnShape { extend } => {
-            let beyond = extend
-                .as_deref()
-                .map(|c| shape_curve(c, entry_joints, link_length_m))
-                .unwrap_or_else(|| ShapeCurve::planar(Profile::Zero));
-            // The body's own *planar* shape (its yaw joints): the pitch joints are those of a
-            // body lying on the floor, so entering shape fitting lowers a raised head (and lets
-            // go of what its hook held) instead of carrying the raised head's bend backwards.
-            let planar: Vec<f64> = entry_joints
-                .iter()
-                .enumerate()
-                .map(|(k0, p)| if k0 % 2 == 0 { *p } else { 0.0 })
-                .collect();
-            ShapeCurve::own_shape(&planar, link_length_m, 0.0, beyond)
-        }
-    }
 }
 
 pub(crate) fn robot_info(robot: &Robot, mission: &Mission) -> RobotInfo {

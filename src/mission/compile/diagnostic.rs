@@ -3,6 +3,8 @@
 use std::fmt;
 use std::path::PathBuf;
 
+use crate::mission::script::ScriptError;
+
 /// How bad a diagnostic is. Errors make a mission unloadable (`serpens check` exits with 2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Severity {
@@ -43,6 +45,14 @@ impl Diagnostic {
     /// Is this an error?
     pub fn is_error(&self) -> bool {
         self.severity == Severity::Error
+    }
+}
+
+impl From<&ScriptError> for Diagnostic {
+    /// A script error as an error at its position.
+    fn from(e: &ScriptError) -> Self {
+        let (file, line, column) = e.position();
+        Diagnostic::error(file, line, column, e.message())
     }
 }
 

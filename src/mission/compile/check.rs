@@ -11,9 +11,11 @@
 use std::path::{Path, PathBuf};
 
 use super::diagnostic::Diagnostic;
-use super::script::{mission_scripts, stdlib_dir, SandboxResolver, ScriptHost, ScriptLimits, API};
-use super::spec::{Mission, Origin, Script};
-use super::state::StateView;
+use crate::mission::script::state::StateView;
+use crate::mission::script::{
+    mission_scripts, stdlib_dir, SandboxResolver, ScriptHost, ScriptLimits, API,
+};
+use crate::mission::spec::{Mission, Origin, Script};
 use rhai::Map;
 
 /// Every diagnostic of the mission at `path`, sorted by file and position. `serpens check`
@@ -40,7 +42,7 @@ pub fn has_errors(diags: &[Diagnostic]) -> bool {
 pub fn check_scripts(m: &Mission) -> Vec<Diagnostic> {
     let mut out = Vec::new();
     if let Err(errors) = ScriptHost::new(m, ScriptLimits::default()) {
-        out.extend(errors.iter().map(|e| e.to_diagnostic()));
+        out.extend(errors.iter().map(Diagnostic::from));
     }
     let mut scripts: Vec<Script> = mission_scripts(m)
         .into_iter()

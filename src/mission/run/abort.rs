@@ -5,8 +5,9 @@ use crate::backend::{Backend, Command};
 use crate::control::estimator::Estimator;
 use crate::control::ControlParams;
 use crate::kinematics::{Geometry, Mode};
-use crate::mission::spec::Outcome;
-use crate::mission::{Slot, StateView};
+use crate::mission::script::state::StateView;
+use crate::mission::script::Slot;
+use crate::mission::spec::{min_jerk, Outcome};
 use crate::telemetry::record::{Summary, TargetRecord};
 
 use super::outcome::{outcome_str, EndReason};
@@ -124,7 +125,7 @@ fn lower_head(
     let cycles = (LOWER_HEAD_S / cx.t_s).ceil() as usize;
     let start_s = *t;
     for i in 1..=cycles {
-        let s = crate::mission::trajectory::min_jerk(i as f64 / cycles as f64).0;
+        let s = min_jerk(i as f64 / cycles as f64).0;
         let mut goals = from.clone();
         for k in &head_pitch {
             goals[k - 1] = from[k - 1] * (1.0 - s);

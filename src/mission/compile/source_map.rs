@@ -17,8 +17,8 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use super::spec::{Origin, Script};
-use super::validate::Locator;
+use super::context::Locator;
+use crate::mission::spec::{Origin, Script};
 
 #[derive(Debug, Clone, Default)]
 struct Entry {

@@ -2,16 +2,18 @@
 //! `on_exit` of the phase left, then `on_enter` of the next; the phase in force runs `on_tick`
 //! once per cycle before its transitions are evaluated in order.
 
+use super::blend::Blend;
+use super::targets::{shape_curve, EntryState, TargetSampler};
 use crate::control::shape::Curve as ShapeCurve;
 use crate::kinematics::{Mode, ModelPhase};
-use crate::mission::blend::Blend;
+use crate::mission::script::state::StateView;
+use crate::mission::script::Slot;
 use crate::mission::spec::{ControllerSpec, Next};
-use crate::mission::{EntryState, Slot, StateView, TargetSampler};
 use crate::telemetry::record::PhaseSummary;
 
 use super::outcome::EndReason;
 use super::runner::{Runner, Sensed};
-use super::{shape_curve, Progress};
+use super::Progress;
 
 /// The phase in force and what it needs between ticks.
 pub(super) struct ActivePhase {

@@ -3,9 +3,9 @@
 
 use std::collections::BTreeMap;
 
+use super::context::Ctx;
 use super::raw::*;
-use super::spec::*;
-use super::validate::Ctx;
+use crate::mission::spec::*;
 use crate::number::Range;
 use crate::robot::Robot;
 
@@ -13,6 +13,51 @@ fn law(l: Option<LawRaw>) -> TimeLaw {
     match l {
         Some(LawRaw::Linear) => TimeLaw::Linear,
         Some(LawRaw::MinJerk) | None => TimeLaw::MinimumJerk,
+    }
+}
+
+/// A phase's targets as written, and the controller they are for.
+struct Written<'a> {
+    p: &'a PhaseRaw,
+    /// The field path of the targets (`phases[i].targets`).
+    tp: String,
+}
+
+impl Written<'_> {
+    /// An error for each target given that the controller takes no such target
+    /// (`[head, tail, joints, curve]`: which it takes).
+    fn allow(&self, cx: &mut Ctx, takes: [bool; 4]) {
+        let t = &self.p.targets;
+        let [head, tail, joints, curve] = takes;
+        let given = [
+            ("head", t.head.is_some(), head),
+            ("tail", t.tail.is_some(), tail),
+            ("joints", t.joints.is_some(), joints),
+            ("curve", t.curve.is_some(), curve),
+            ("speed_m_s", t.speed_m_s.is_some(), curve),
+        ];
+        for (name, present, allowed) in given {
+            if present && !allowed {
+                cx.error(
+                    &format!("{}.{name}", self.tp),
+                    format!(
+                        "controller `{}` takes no `{name}` target",
+                        self.p.controller.as_str()
+                    ),
+                );
+            }
+        }
+    }
+
+    /// An error: the controller needs a `what` target.
+    fn need(&self, cx: &mut Ctx, what: &str) {
+        cx.error(
+            &self.tp,
+            format!(
+                "controller `{}` needs a `{what}` target",
+                self.p.controller.as_str()
+            ),
+        );
     }
 }
 
@@ -24,27 +69,9 @@ pub(super) fn controller(
     params: &crate::control::ControlParams,
     frames: &BTreeMap<String, FrameSpec>,
 ) -> Option<ControllerSpec> {
-    let t = &p.targets;
-    let tp = format!("{path}.targets");
-    let allow = |cx: &mut Ctx, head: bool, tail: bool, joints: bool, curve: bool| {
-        let given = [
-            ("head", t.head.is_some(), head),
-            ("tail", t.tail.is_some(), tail),
-            ("joints", t.joints.is_some(), joints),
-            ("curve", t.curve.is_some(), curve),
-            ("speed_m_s", t.speed_m_s.is_some(), curve),
-        ];
-        for (name, present, allowed) in given {
-            if present && !allowed {
-                cx.error(
-                    &format!("{tp}.{name}"),
-                    format!(
-                        "controller `{}` takes no `{name}` target",
-                        p.controller.as_str()
-                    ),
-                );
-            }
-        }
+    let w = Written {
+        p,
+        tp: format!("{path}.targets"),
     };
     let uses_modes = matches!(
         p.controller,
@@ -56,122 +83,134 @@ pub(super) fn controller(
             "only `head_pose` and `two_point` phases select wheel modes".into(),
         );
     }
-    let need = |cx: &mut Ctx, what: &str| {
-        cx.error(
-            &tp,
-            format!(
-                "controller `{}` needs a `{what}` target",
-                p.controller.as_str()
-            ),
-        );
-    };
     match p.controller {
         ControllerName::HeadPose | ControllerName::TwoPoint => {
-            let two = p.controller == ControllerName::TwoPoint;
-            allow(cx, true, two, false, false);
-            let phase = if two {
-                crate::kinematics::ModelPhase::TwoPoint
-            } else {
-                crate::kinematics::ModelPhase::HeadPose
-            };
-            let modes = modes(
-                cx,
-                &format!("{path}.modes"),
-                p.modes.as_ref(),
-                robot,
-                params,
-                phase,
-            );
-            let head = match &t.head {
-                Some(h) => trajectory(cx, &format!("{tp}.head"), h, 6, frames),
-                None => {
-                    need(cx, "head");
-                    None
-                }
-            };
-            if two {
-                let tail = match &t.tail {
-                    Some(h) => trajectory(cx, &format!("{tp}.tail"), h, 3, frames),
-                    None => {
-                        need(cx, "tail");
-                        None
-                    }
-                };
-                Some(ControllerSpec::TwoPoint {
-                    modes: modes?,
-                    head: head?,
-                    tail: tail?,
-                })
-            } else {
-                Some(ControllerSpec::HeadPose {
-                    modes: modes?,
-                    head: head?,
-                })
-            }
+            pose_controller(cx, path, &w, robot, params, frames)
         }
-        ControllerName::ShapeFit => {
-            allow(cx, false, false, false, true);
-            let speed_m_s = match t.speed_m_s {
-                Some(v) => cx
-                    .number(&format!("{tp}.speed_m_s"), v, Range::Finite)
-                    .then_some(v),
-                None => {
-                    need(cx, "speed_m_s");
-                    None
-                }
-            };
-            let curve = match &t.curve {
-                Some(c) => curve(cx, &format!("{tp}.curve"), c, true),
-                None => {
-                    need(cx, "curve");
-                    None
-                }
-            };
-            Some(ControllerSpec::ShapeFit {
-                curve: curve?,
-                speed_m_s: speed_m_s?,
-            })
-        }
-        ControllerName::JointPose => {
-            allow(cx, false, false, true, false);
-            let Some(j) = &t.joints else {
-                need(cx, "joints");
-                return None;
-            };
-            let jp = format!("{tp}.joints");
-            let joints_rad: Vec<f64> = j.to.iter().map(|a| a.radians()).collect();
-            if let Some(r) = robot {
-                if joints_rad.len() != r.joint_count() {
-                    cx.error(
-                        &format!("{jp}.to"),
-                        format!(
-                            "need {} joint angles for robot `{}`, got {}",
-                            r.joint_count(),
-                            r.name,
-                            joints_rad.len()
-                        ),
-                    );
-                }
-            }
-            for (k, q) in joints_rad.iter().enumerate() {
-                let range = match robot {
-                    Some(r) => Range::AbsAtMost(r.joint_limit_rad(k + 1)),
-                    None => Range::Finite,
-                };
-                cx.number(&format!("{jp}.to[{k}]"), *q, range);
-            }
-            cx.number(&format!("{jp}.duration_s"), j.duration_s, Range::Positive);
-            Some(ControllerSpec::JointPose(JointTarget {
-                joints_rad,
-                duration_s: j.duration_s,
-                law: law(j.law),
-            }))
-        }
+        ControllerName::ShapeFit => shape_fit(cx, &w),
+        ControllerName::JointPose => joint_pose(cx, &w, robot),
         ControllerName::Hold => {
-            allow(cx, false, false, false, false);
+            w.allow(cx, [false; 4]);
             Some(ControllerSpec::Hold)
         }
     }
+}
+
+/// `head_pose` and `two_point`: the mode set and the head (and tail) targets.
+fn pose_controller(
+    cx: &mut Ctx,
+    path: &str,
+    w: &Written,
+    robot: Option<&Robot>,
+    params: &crate::control::ControlParams,
+    frames: &BTreeMap<String, FrameSpec>,
+) -> Option<ControllerSpec> {
+    let (p, t) = (w.p, &w.p.targets);
+    let two = p.controller == ControllerName::TwoPoint;
+    w.allow(cx, [true, two, false, false]);
+    let phase = if two {
+        crate::kinematics::ModelPhase::TwoPoint
+    } else {
+        crate::kinematics::ModelPhase::HeadPose
+    };
+    let modes = modes(
+        cx,
+        &format!("{path}.modes"),
+        p.modes.as_ref(),
+        robot,
+        params,
+        phase,
+    );
+    let head = match &t.head {
+        Some(h) => trajectory(cx, &format!("{}.head", w.tp), h, 6, frames),
+        None => {
+            w.need(cx, "head");
+            None
+        }
+    };
+    if two {
+        let tail = match &t.tail {
+            Some(h) => trajectory(cx, &format!("{}.tail", w.tp), h, 3, frames),
+            None => {
+                w.need(cx, "tail");
+                None
+            }
+        };
+        Some(ControllerSpec::TwoPoint {
+            modes: modes?,
+            head: head?,
+            tail: tail?,
+        })
+    } else {
+        Some(ControllerSpec::HeadPose {
+            modes: modes?,
+            head: head?,
+        })
+    }
+}
+
+/// `shape_fit`: the curve and the speed along it.
+fn shape_fit(cx: &mut Ctx, w: &Written) -> Option<ControllerSpec> {
+    let t = &w.p.targets;
+    w.allow(cx, [false, false, false, true]);
+    let speed_m_s = match t.speed_m_s {
+        Some(v) => cx
+            .number(&format!("{}.speed_m_s", w.tp), v, Range::Finite)
+            .then_some(v),
+        None => {
+            w.need(cx, "speed_m_s");
+            None
+        }
+    };
+    let curve = match &t.curve {
+        Some(c) => curve(cx, &format!("{}.curve", w.tp), c, true),
+        None => {
+            w.need(cx, "curve");
+            None
+        }
+    };
+    Some(ControllerSpec::ShapeFit {
+        curve: curve?,
+        speed_m_s: speed_m_s?,
+    })
+}
+
+/// `joint_pose`: the joint angles to reach and how.
+fn joint_pose(cx: &mut Ctx, w: &Written, robot: Option<&Robot>) -> Option<ControllerSpec> {
+    let t = &w.p.targets;
+    w.allow(cx, [false, false, true, false]);
+    let Some(j) = &t.joints else {
+        w.need(cx, "joints");
+        return None;
+    };
+    let jp = format!("{}.joints", w.tp);
+    let joints_rad: Vec<f64> = j.to.iter().map(|a| a.radians()).collect();
+    if let Some(r) = robot {
+        if joints_rad.len() != r.joint_count() {
+            cx.error(
+                &format!("{jp}.to"),
+                format!(
+                    "need {} joint angles for robot `{}`, got {}",
+                    r.joint_count(),
+                    r.name,
+                    joints_rad.len()
+                ),
+            );
+        }
+    }
+    for (k, q) in joints_rad.iter().enumerate() {
+        let range = match robot {
+            Some(r) => Range::AbsAtMost(r.joint_limit_rad(k + 1)),
+            None => Range::Finite,
+        };
+        cx.number(&format!("{jp}.to[{k}]"), *q, range);
+    }
+    cx.number(&format!("{jp}.duration_s"), j.duration_s, Range::Positive);
+    Some(ControllerSpec::JointPose(JointTarget {
+        joints_rad,
+        duration_s: j.duration_s,
+        law: law(j.law),
+    }))
 }
 
 fn modes(
@@ -277,109 +316,9 @@ fn trajectory(
         );
     }
     let kind = if let Some(w) = &t.waypoints {
-        let mut points = Vec::new();
-        let mut last = -f64::INFINITY;
-        for (i, p) in w.iter().enumerate() {
-            let wp = format!("{path}.waypoints[{i}]");
-            if cx.number(&format!("{wp}.t_s"), p.t_s, Range::NonNegative) && p.t_s <= last {
-                cx.error(
-                    &format!("{wp}.t_s"),
-                    format!(
-                        "waypoint times must increase, got t_s = {} after {last}",
-                        p.t_s
-                    ),
-                );
-            }
-            last = last.max(p.t_s);
-            for (k, a) in p.pose.iter().enumerate() {
-                cx.number(&format!("{wp}.pose[{k}]"), a.radians(), Range::Finite);
-            }
-            if p.pose.len() != dim {
-                cx.error(
-                    &wp,
-                    format!("pose needs {dim} numbers, got {}", p.pose.len()),
-                );
-            }
-            points.push(Waypoint {
-                t_s: p.t_s,
-                pose: p.pose.iter().map(|a| a.radians()).collect(),
-            });
-        }
-        if points.is_empty() {
-            cx.error(
-                &format!("{path}.waypoints"),
-                "need at least one waypoint".into(),
-            );
-        }
-        TrajectoryKind::Waypoints {
-            points,
-            law: law(t.law),
-        }
+        waypoints(cx, path, w, t.law, dim)
     } else if let Some(a) = &t.arc {
-        let ap = format!("{path}.arc");
-        let axis = a.axis.unwrap_or([0.0, 0.0, 1.0]);
-        let mut finite = true;
-        for (key, v) in [("center_m", a.center_m), ("axis", axis)] {
-            for (i, x) in v.iter().enumerate() {
-                finite &= cx.number(&format!("{ap}.{key}[{i}]"), *x, Range::Finite);
-            }
-        }
-        for (key, v) in [
-            ("from", a.from.radians()),
-            ("to", a.to.radians()),
-            ("along_axis_m", a.along_axis_m.unwrap_or(0.0)),
-        ] {
-            cx.number(&format!("{ap}.{key}"), v, Range::Finite);
-        }
-        for (i, o) in a.orientation.iter().enumerate() {
-            cx.number(
-                &format!("{ap}.orientation[{i}]"),
-                o.radians(),
-                Range::Finite,
-            );
-        }
-        if !finite {
-            return None;
-        }
-        let norm = axis.iter().map(|v| v * v).sum::<f64>().sqrt();
-        if !(norm.is_finite() && norm > 1e-9) {
-            cx.error(
-                &format!("{ap}.axis"),
-                "the axis must be a non-zero vector".into(),
-            );
-            return None;
-        }
-        if dim == 3 && (axis[0].abs() > 1e-9 || axis[1].abs() > 1e-9) {
-            cx.error(
-                &format!("{ap}.axis"),
-                "a tail arc turns about the vertical axis".into(),
-            );
-        }
-        cx.number(&format!("{ap}.radius_m"), a.radius_m, Range::Positive);
-        cx.number(&format!("{ap}.duration_s"), a.duration_s, Range::Positive);
-        let want = if dim == 6 { 3 } else { 1 };
-        if a.orientation.len() != want {
-            cx.error(
-                &format!("{ap}.orientation"),
-                format!(
-                    "need {want} angle(s) ({}), got {}",
-                    if dim == 6 { "R, P, Y" } else { "Y" },
-                    a.orientation.len()
-                ),
-            );
-        }
-        TrajectoryKind::Arc(ArcSpec {
-            center_m: a.center_m,
-            axis: [axis[0] / norm, axis[1] / norm, axis[2] / norm],
-            radius_m: a.radius_m,
-            from_rad: a.from.radians(),
-            to_rad: a.to.radians(),
-            along_axis_m: a.along_axis_m.unwrap_or(0.0),
-            orientation_rad: a.orientation.iter().map(|x| x.radians()).collect(),
-            turn: a.turn.unwrap_or(true),
-            duration_s: a.duration_s,
-            law: law(a.law),
-        })
+        arc(cx, path, a, dim)?
     } else if let Some(h) = t.hold {
         if !h {
             cx.error(
@@ -416,6 +355,123 @@ fn trajectory(
         TrajectoryKind::Teleop(axes)
     };
     Some(Trajectory { frame, kind })
+}
+
+/// Waypoints of a `dim`-component pose, in increasing time.
+fn waypoints(
+    cx: &mut Ctx,
+    path: &str,
+    w: &[WaypointRaw],
+    law_raw: Option<LawRaw>,
+    dim: usize,
+) -> TrajectoryKind {
+    let mut points = Vec::new();
+    let mut last = -f64::INFINITY;
+    for (i, p) in w.iter().enumerate() {
+        let wp = format!("{path}.waypoints[{i}]");
+        if cx.number(&format!("{wp}.t_s"), p.t_s, Range::NonNegative) && p.t_s <= last {
+            cx.error(
+                &format!("{wp}.t_s"),
+                format!(
+                    "waypoint times must increase, got t_s = {} after {last}",
+                    p.t_s
+                ),
+            );
+        }
+        last = last.max(p.t_s);
+        for (k, a) in p.pose.iter().enumerate() {
+            cx.number(&format!("{wp}.pose[{k}]"), a.radians(), Range::Finite);
+        }
+        if p.pose.len() != dim {
+            cx.error(
+                &wp,
+                format!("pose needs {dim} numbers, got {}", p.pose.len()),
+            );
+        }
+        points.push(Waypoint {
+            t_s: p.t_s,
+            pose: p.pose.iter().map(|a| a.radians()).collect(),
+        });
+    }
+    if points.is_empty() {
+        cx.error(
+            &format!("{path}.waypoints"),
+            "need at least one waypoint".into(),
+        );
+    }
+    TrajectoryKind::Waypoints {
+        points,
+        law: law(law_raw),
+    }
+}
+
+/// An arc about an axis (a tail arc turns about the vertical); `None` when its centre or axis
+/// is unusable.
+fn arc(cx: &mut Ctx, path: &str, a: &ArcRaw, dim: usize) -> Option<TrajectoryKind> {
+    let ap = format!("{path}.arc");
+    let axis = a.axis.unwrap_or([0.0, 0.0, 1.0]);
+    let mut finite = true;
+    for (key, v) in [("center_m", a.center_m), ("axis", axis)] {
+        for (i, x) in v.iter().enumerate() {
+            finite &= cx.number(&format!("{ap}.{key}[{i}]"), *x, Range::Finite);
+        }
+    }
+    for (key, v) in [
+        ("from", a.from.radians()),
+        ("to", a.to.radians()),
+        ("along_axis_m", a.along_axis_m.unwrap_or(0.0)),
+    ] {
+        cx.number(&format!("{ap}.{key}"), v, Range::Finite);
+    }
+    for (i, o) in a.orientation.iter().enumerate() {
+        cx.number(
+            &format!("{ap}.orientation[{i}]"),
+            o.radians(),
+            Range::Finite,
+        );
+    }
+    if !finite {
+        return None;
+    }
+    let norm = axis.iter().map(|v| v * v).sum::<f64>().sqrt();
+    if !(norm.is_finite() && norm > 1e-9) {
+        cx.error(
+            &format!("{ap}.axis"),
+            "the axis must be a non-zero vector".into(),
+        );
+        return None;
+    }
+    if dim == 3 && (axis[0].abs() > 1e-9 || axis[1].abs() > 1e-9) {
+        cx.error(
+            &format!("{ap}.axis"),
+            "a tail arc turns about the vertical axis".into(),
+        );
+    }
+    cx.number(&format!("{ap}.radius_m"), a.radius_m, Range::Positive);
+    cx.number(&format!("{ap}.duration_s"), a.duration_s, Range::Positive);
+    let want = if dim == 6 { 3 } else { 1 };
+    if a.orientation.len() != want {
+        cx.error(
+            &format!("{ap}.orientation"),
+            format!(
+                "need {want} angle(s) ({}), got {}",
+                if dim == 6 { "R, P, Y" } else { "Y" },
+                a.orientation.len()
+            ),
+        );
+    }
+    Some(TrajectoryKind::Arc(ArcSpec {
+        center_m: a.center_m,
+        axis: [axis[0] / norm, axis[1] / norm, axis[2] / norm],
+        radius_m: a.radius_m,
+        from_rad: a.from.radians(),
+        to_rad: a.to.radians(),
+        along_axis_m: a.along_axis_m.unwrap_or(0.0),
+        orientation_rad: a.orientation.iter().map(|x| x.radians()).collect(),
+        turn: a.turn.unwrap_or(true),
+        duration_s: a.duration_s,
+        law: law(a.law),
+    }))
 }
 
 fn curve(cx: &mut Ctx, path: &str, c: &CurveRaw, allow_own: bool) -> Option<Curve> {

@@ -11,7 +11,7 @@
 //! phase's goals pass unchanged. Model-based phases need no blend: their goals integrate a
 //! bounded input from the posture at entry.
 
-use crate::mission::trajectory::min_jerk;
+use crate::mission::spec::min_jerk;
 
 /// Peak of the minimum-jerk law's rate, `max ds/dτ = 15/8`.
 const MIN_JERK_PEAK_RATE: f64 = 15.0 / 8.0;

@@ -9,8 +9,8 @@ use std::path::Path;
 use super::diagnostic::Diagnostic;
 use super::raw::MissionFile;
 use super::source_map::SourceMap;
-use super::spec::Mission;
 use super::validate::validate;
+use crate::mission::spec::Mission;
 
 /// Parses and validates a YAML mission held in `text`; `path` is the file it came from (paths
 /// in the mission are relative to its folder). Returns the mission if there are no errors,

@@ -33,13 +33,15 @@ use std::sync::{Arc, Mutex};
 
 use rhai::{Array, Dynamic, EvalAltResult, Map, NativeCallContext, Position};
 
+use super::context::Locator;
 use super::diagnostic::Diagnostic;
 use super::raw::{ExpectRaw, FrameRaw, MissionFile, PhaseRaw};
-use super::sandbox::{engine_for_front, runtime_error, syntax_error};
-use super::spec::{Mission, Origin, Script};
-use super::state::dynamic_to_json;
-use super::validate::{validate, Locator};
+use super::validate::validate;
 use crate::control::ControlParams;
+use crate::mission::script::sandbox::{engine_for_front, runtime_error, syntax_error};
+use crate::mission::script::state::dynamic_to_json;
+use crate::mission::script::ScriptError;
+use crate::mission::spec::{Mission, Origin, Script};
 
 #[derive(Debug, Default)]
 struct State {
@@ -285,7 +287,7 @@ pub(crate) fn parse_rhai_partial(text: &str, path: &Path) -> (Option<Mission>, V
         },
         block_column: None,
     };
-    let diag = |e: super::script::ScriptError| e.to_diagnostic();
+    let diag = |e: ScriptError| Diagnostic::from(&e);
     let ast = match engine.compile(text) {
         Ok(a) => a,
         Err(e) => return (None, vec![diag(syntax_error(&whole, &e))]),

@@ -3,12 +3,12 @@
 
 use std::path::Path;
 
-use crate::backend::sim::Obstacle;
+use crate::backend::Obstacle;
 use crate::backend::{HookState, SimTruth};
 use crate::control::estimator::Estimator;
 use crate::control::joint_input::StepOutput;
 use crate::kinematics::{Chain, Geometry, Mode};
-use crate::mission::StateView;
+use crate::mission::script::state::StateView;
 use crate::telemetry::record::{
     CollisionNote, Header, Line, Poses, SelectionRecord, Summary, TargetRecord, TickRecord,
     TruthRecord,

@@ -3,7 +3,7 @@
 //! scripts are compiled and run.
 
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::{Component, Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
@@ -15,8 +15,7 @@ use rhai::packages::{
 use rhai::{Dynamic, Engine, EvalAltResult, Map, Position, Scope};
 use thiserror::Error;
 
-use super::spec::Script;
-use super::validate::stays_inside;
+use crate::mission::spec::{min_jerk, Script};
 
 /// Limits of every script call. Defaults suit a 10 Hz control cycle on a small computer.
 #[derive(Debug, Clone, PartialEq)]
@@ -92,12 +91,6 @@ impl ScriptError {
             ScriptError::Budget { message, .. } => format!("script stopped: {message}"),
             ScriptError::File { message, .. } => message.clone(),
         }
-    }
-
-    /// The error as a diagnostic.
-    pub fn to_diagnostic(&self) -> super::Diagnostic {
-        let (file, line, column) = self.position();
-        super::Diagnostic::error(file, line, column, self.message())
     }
 
     /// File, line and column of the error (0 when unknown).
@@ -333,10 +326,8 @@ pub(crate) fn sandbox_engine(
     e.set_module_resolver(SandboxResolver::new(mission));
     e.register_fn("deg", |x: f64| x.to_radians());
     e.register_fn("deg", |x: i64| (x as f64).to_radians());
-    e.register_fn("min_jerk", |tau: f64| super::trajectory::min_jerk(tau).0);
-    e.register_fn("min_jerk_rate", |tau: f64| {
-        super::trajectory::min_jerk(tau).1
-    });
+    e.register_fn("min_jerk", |tau: f64| min_jerk(tau).0);
+    e.register_fn("min_jerk_rate", |tau: f64| min_jerk(tau).1);
     e.register_fn("lerp", |a: f64, b: f64, s: f64| a + (b - a) * s);
     e.register_fn("clamp", |x: f64, lo: f64, hi: f64| x.max(lo).min(hi));
     e.register_fn("wrap_angle", crate::math::wrap_angle);
@@ -503,4 +494,11 @@ pub(crate) fn engine_for_front(mission: &Path, log: Arc<Mutex<Vec<String>>>) -> 
         used_call: AtomicU64::new(0),
     });
     sandbox_engine(&l, mission, log, Some(budget))
+}
+
+/// Is `rel` a plain relative path that stays inside its folder (no `..`, not absolute)?
+pub fn stays_inside(rel: &str) -> bool {
+    Path::new(rel)
+        .components()
+        .all(|c| matches!(c, Component::Normal(_) | Component::CurDir))
 }

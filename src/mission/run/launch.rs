@@ -6,11 +6,12 @@ use std::path::{Path, PathBuf};
 
 use thiserror::Error;
 
+use super::{Progress, RunSetup, StartPosture};
 use crate::backend::sim::{Posture, SimBackend, SimParams, World};
-use crate::mission::runtime::{self, Progress, RunSetup, StartPosture};
+use crate::mission::compile::MissionError;
+use crate::mission::operator::{OperatorScript, OperatorSource, SharedOperator};
 use crate::mission::script::NativeFunctions;
 use crate::mission::spec::{FramePose, Mission};
-use crate::mission::{MissionError, OperatorScript, OperatorSource, SharedOperator};
 use crate::robot::{Robot, RobotError};
 use crate::telemetry::record::{DoorInfo, SegmentInfo, Summary, WorldInfo};
 
@@ -24,7 +25,7 @@ pub enum LaunchError {
     #[error("{0}")]
     World(String),
     #[error(transparent)]
-    Runtime(#[from] runtime::RuntimeError),
+    Runtime(#[from] super::RuntimeError),
     #[error("{0}")]
     Other(String),
 }
@@ -247,7 +248,7 @@ pub fn run_in_sim_with(
         functions.clone(),
     );
     let telemetry_path = setup.telemetry_path.clone();
-    let summary = runtime::run(&mission, &robot, &mut backend, setup, progress)?;
+    let summary = super::run(&mission, &robot, &mut backend, setup, progress)?;
     write_report_if(&telemetry_path, &opts.out_dir)?;
     Ok((mission, summary))
 }
@@ -322,7 +323,7 @@ pub fn run_on_dynamixel(
         NativeFunctions::default(),
     );
     let telemetry_path = setup.telemetry_path.clone();
-    let summary = runtime::run(&mission, &robot, &mut backend, setup, progress)?;
+    let summary = super::run(&mission, &robot, &mut backend, setup, progress)?;
     write_report_if(&telemetry_path, &opts.out_dir)?;
     Ok((mission, summary))
 }

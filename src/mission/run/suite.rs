@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::mission::launch::{run_in_sim, SimRun};
+use super::launch::{run_in_sim, SimRun};
 use crate::mission::spec::Outcome;
 
 /// One line per mission and the counts.

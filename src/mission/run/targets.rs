@@ -14,31 +14,15 @@ use std::collections::BTreeMap;
 
 use thiserror::Error;
 
-use super::script::{ScriptError, ScriptHost, Slot};
-use super::spec::*;
-use super::state::StateView;
+use crate::control::shape::{Curve as ShapeCurve, Profile};
 use crate::math::{euler_zyx, rot_zyx, wrap_angle, DMat3, DVec3};
+use crate::mission::script::state::StateView;
+use crate::mission::script::{ScriptError, ScriptHost, Slot};
+use crate::mission::spec::*;
+pub use crate::mission::spec::{min_jerk, time_law};
 
 /// Time step of the forward difference that gives a Rhai target's rate when it returns none (s).
 pub const RHAI_RATE_STEP_S: f64 = 1e-3;
-
-/// The minimum-jerk law `s(τ) = 10τ³ − 15τ⁴ + 6τ⁵` and `ds/dτ`, τ clamped to `[0, 1]`.
-pub fn min_jerk(tau: f64) -> (f64, f64) {
-    let t = tau.clamp(0.0, 1.0);
-    let s = t * t * t * (10.0 - 15.0 * t + 6.0 * t * t);
-    let ds = 30.0 * t * t * (1.0 - t) * (1.0 - t);
-    (s, ds)
-}
-
-/// `s(τ)` and `ds/dτ` of a time law, τ clamped to `[0, 1]` (rate 0 outside).
-pub fn time_law(law: TimeLaw, tau: f64) -> (f64, f64) {
-    match law {
-        TimeLaw::Linear if tau <= 0.0 => (0.0, 0.0),
-        TimeLaw::Linear if tau >= 1.0 => (1.0, 0.0),
-        TimeLaw::Linear => (tau, 1.0),
-        TimeLaw::MinimumJerk => min_jerk(tau),
-    }
-}
 
 /// The robot at phase entry, in the world.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -214,8 +198,7 @@ impl TargetSampler {
     pub fn curvature(&self, s_m: f64) -> (f64, f64) {
         match &self.controller {
             ControllerSpec::ShapeFit { curve, .. } => {
-                super::runtime::shape_curve(curve, &self.entry.joints_rad, self.entry.link_length_m)
-                    .curvature(s_m)
+                shape_curve(curve, &self.entry.joints_rad, self.entry.link_length_m).curvature(s_m)
             }
             _ => (0.0, 0.0),
         }
@@ -408,6 +391,93 @@ pub fn arc(a: &ArcSpec, t: f64, dim: usize) -> (Vec<f64>, Vec<f64>) {
         vec![pos.x, pos.y, pos.z, rpy[0], rpy[1], rpy[2]],
         vec![vel.x, vel.y, vel.z, rpy_rate[0], rpy_rate[1], rpy_rate[2]],
     )
+}
+
+/// Converts a mission curve to the controller's backbone curve (Eq. 9), with the body's own
+/// shape taken from the joints at phase entry (head at `s = 0`).
+pub fn shape_curve(curve: &Curve, entry_joints: &[f64], link_length_m: f64) -> ShapeCurve {
+    match curve {
+        Curve::Serpenoid {
+            amplitude_per_m,
+            spatial_frequency_rad_m,
+            phase_rad,
+            bias_per_m,
+            pitch,
+        } => {
+            // κ(s) = a·sin(ωs + β) + κ₀ = −αω·sin(ωs + β) + κ₀ with α = −a/ω.
+            let w = *spatial_frequency_rad_m;
+            let alpha = if w.abs() > 0.0 {
+                -amplitude_per_m / w
+            } else {
+                0.0
+            };
+            let p = Profile::Serpenoid {
+                amplitude_rad: alpha,
+                spatial_frequency_rad_m: w,
+                phase_rad: *phase_rad,
+                bias_per_m: *bias_per_m,
+            };
+            if *pitch {
+                ShapeCurve {
+                    yaw: Profile::Zero,
+                    pitch: p,
+                    beyond: None,
+                }
+            } else {
+                ShapeCurve::planar(p)
+            }
+        }
+        Curve::Segments {
+            start_s_m,
+            segments,
+        } => {
+            // The first segment continues before its start and the last beyond its end
+            // (docs/missions.md): pad both ends with a long segment of the same curvature.
+            const PAD_M: f64 = 1.0e3;
+            let padded = |pick: fn(&crate::mission::spec::CurveSegment) -> f64| {
+                let mut v = Vec::with_capacity(segments.len() + 2);
+                if let Some(first) = segments.first() {
+                    v.push((PAD_M, pick(first)));
+                }
+                v.extend(segments.iter().map(|g| (g.length_m, pick(g))));
+                if let Some(last) = segments.last() {
+                    v.push((PAD_M, pick(last)));
+                }
+                v
+            };
+            let start = if segments.is_empty() {
+                *start_s_m
+            } else {
+                start_s_m - PAD_M
+            };
+            ShapeCurve {
+                yaw: Profile::Segments {
+                    start_m: start,
+                    segments: padded(|g| g.kappa_yaw_per_m),
+                },
+                pitch: Profile::Segments {
+                    start_m: start,
+                    segments: padded(|g| g.kappa_pitch_per_m),
+                },
+                beyond: None,
+            }
+        }
+        Curve::OwnShape { extend } => {
+            let beyond = extend
+                .as_deref()
+                .map(|c| shape_curve(c, entry_joints, link_length_m))
+                .unwrap_or_else(|| ShapeCurve::planar(Profile::Zero));
+            // The body's own *planar* shape (its yaw joints): the pitch joints are those of a
+            // body lying on the floor, so entering shape fitting lowers a raised head (and lets
+            // go of what its hook held) instead of carrying the raised head's bend backwards.
+            let planar: Vec<f64> = entry_joints
+                .iter()
+                .enumerate()
+                .map(|(k0, p)| if k0 % 2 == 0 { *p } else { 0.0 })
+                .collect();
+            ShapeCurve::own_shape(&planar, link_length_m, 0.0, beyond)
+        }
+    }
 }
 
 #[cfg(test)]

@@ -6,59 +6,21 @@
 //! `m.phase(..)` call and a search for inline script text.
 
 use std::collections::{BTreeMap, VecDeque};
-use std::path::{Component, Path, PathBuf};
+use std::path::{Path, PathBuf};
 
+use super::context::{Ctx, Locator};
 use super::diagnostic::Diagnostic;
 use super::raw::*;
-use super::script::stdlib_dir;
 use super::source_map::SourceMap;
-use super::spec::*;
 use super::validate_targets::controller;
 use crate::backend::sim::{SimError, World};
 use crate::control::ControlParams;
-use crate::number::{check, Range};
+use crate::mission::script::{stays_inside, stdlib_dir};
+use crate::mission::spec::*;
+use crate::number::Range;
 use crate::robot::{Robot, RobotError};
 
-/// Positions of fields and inline scripts in the mission file.
-pub(crate) trait Locator {
-    /// The mission file.
-    fn file(&self) -> &Path;
-    /// Line and column of a field path such as `phases[1].transitions[0].next`; the nearest
-    /// located ancestor when the path itself is not located; `(0, 0)` when nothing is.
-    fn locate(&self, path: &str) -> (usize, usize);
-    /// An inline script at a field path, with the origin of its first character.
-    fn script(&self, path: &str, text: &str) -> Script;
-}
-
-/// The validation context: the locator and the diagnostics so far.
-pub(super) struct Ctx<'a> {
-    pub(super) loc: &'a dyn Locator,
-    pub(super) diags: Vec<Diagnostic>,
-}
-
 impl Ctx<'_> {
-    pub(super) fn error(&mut self, path: &str, message: String) {
-        let (line, column) = self.loc.locate(path);
-        self.diags
-            .push(Diagnostic::error(self.loc.file(), line, column, message));
-    }
-    pub(super) fn warning(&mut self, path: &str, message: String) {
-        let (line, column) = self.loc.locate(path);
-        self.diags
-            .push(Diagnostic::warning(self.loc.file(), line, column, message));
-    }
-    /// Checks a number of the mission with [`check`]: an error at `path` unless it is finite
-    /// and in `range`. Returns whether it is.
-    pub(super) fn number(&mut self, path: &str, v: f64, range: Range) -> bool {
-        match check(v, range) {
-            Ok(_) => true,
-            Err(m) => {
-                let key = path.rsplit('.').next().unwrap_or(path);
-                self.error(path, format!("`{key}` {m}"));
-                false
-            }
-        }
-    }
     /// An error in another file the mission names (robot, world): at `line:column` of that
     /// file if given, else at the field path `field` placed in that file, else at the
     /// mission's own field `here`.
@@ -179,13 +141,6 @@ pub(crate) fn resolve_path(mission_file: &Path, rel: &str) -> PathBuf {
     dir.join(rel)
 }
 
-/// Is `rel` a plain relative path that stays inside its folder (no `..`, not absolute)?
-pub(crate) fn stays_inside(rel: &str) -> bool {
-    Path::new(rel)
-        .components()
-        .all(|c| matches!(c, Component::Normal(_) | Component::CurDir))
-}
-
 /// Validates a parsed mission. Returns the mission — complete only when there are no errors
 /// (an invalid controller reads as `hold`) — and every diagnostic (errors and warnings) found.
 pub(crate) fn validate(f: &MissionFile, loc: &dyn Locator) -> (Mission, Vec<Diagnostic>) {
@@ -210,8 +165,50 @@ pub(crate) fn validate(f: &MissionFile, loc: &dyn Locator) -> (Mission, Vec<Diag
     }
     let params = f.params.clone().unwrap_or_default();
     params_check(&mut cx, &params);
-    let stdlib = stdlib_dir(&file);
-    for (i, name) in f.stdlib.iter().enumerate() {
+    stdlib_check(&mut cx, &file, &f.stdlib);
+    let script_path = f.script.as_ref().map(|s| script_check(&mut cx, &file, s));
+    let frames = frames(&mut cx, f);
+    if f.phases.is_empty() {
+        cx.error("phases", "a mission needs at least one phase".into());
+    }
+    let names: Vec<&str> = f.phases.iter().map(|p| p.name.as_str()).collect();
+    let phases: Vec<Phase> = f
+        .phases
+        .iter()
+        .enumerate()
+        .map(|(i, p)| phase(&mut cx, i, p, &names, robot.as_ref(), &params, &frames))
+        .collect();
+    reachability(&mut cx, &phases);
+    let expect = f.expect.as_ref().map(|e| expect(&mut cx, e));
+    let start = f
+        .start
+        .as_ref()
+        .map(|st| start(&mut cx, st, &frames, robot.as_ref()));
+    let mission = Mission {
+        name: f.name.clone(),
+        origin: Origin {
+            file: file.clone(),
+            line: 1,
+            column: 1,
+        },
+        hardware: f.hardware,
+        robot_path,
+        world_path: f.world.as_ref().map(|w| resolve_path(&file, w)),
+        params,
+        stdlib: f.stdlib.clone(),
+        script_path,
+        frames,
+        phases,
+        expect,
+        start,
+    };
+    (mission, cx.diags)
+}
+
+/// Every `stdlib:` module names a file of `stdlib/`.
+fn stdlib_check(cx: &mut Ctx, file: &Path, names: &[String]) {
+    let stdlib = stdlib_dir(file);
+    for (i, name) in names.iter().enumerate() {
         let ok = stays_inside(name)
             && stdlib
                 .as_ref()
@@ -223,17 +220,23 @@ pub(crate) fn validate(f: &MissionFile, loc: &dyn Locator) -> (Mission, Vec<Diag
             );
         }
     }
-    let script_path = f.script.as_ref().map(|s| {
-        if !stays_inside(s) {
-            cx.error(
-                "script",
-                format!("the mission script `{s}` must be inside the mission folder"),
-            );
-        } else if !resolve_path(&file, s).is_file() {
-            cx.error("script", format!("mission script `{s}` not found"));
-        }
-        resolve_path(&file, s)
-    });
+}
+
+/// The mission script: inside the mission folder, and there.
+fn script_check(cx: &mut Ctx, file: &Path, s: &str) -> PathBuf {
+    if !stays_inside(s) {
+        cx.error(
+            "script",
+            format!("the mission script `{s}` must be inside the mission folder"),
+        );
+    } else if !resolve_path(file, s).is_file() {
+        cx.error("script", format!("mission script `{s}` not found"));
+    }
+    resolve_path(file, s)
+}
+
+/// The mission's named frames.
+fn frames(cx: &mut Ctx, f: &MissionFile) -> BTreeMap<String, FrameSpec> {
     let mut frames = BTreeMap::new();
     for (name, fr) in &f.frames {
         let path = format!("frames.{name}");
@@ -278,52 +281,61 @@ pub(crate) fn validate(f: &MissionFile, loc: &dyn Locator) -> (Mission, Vec<Diag
             ),
         }
     }
-    if f.phases.is_empty() {
-        cx.error("phases", "a mission needs at least one phase".into());
+    frames
+}
+
+/// One phase: its name, controller, hooks and transitions.
+fn phase(
+    cx: &mut Ctx,
+    i: usize,
+    p: &PhaseRaw,
+    names: &[&str],
+    robot: Option<&Robot>,
+    params: &ControlParams,
+    frames: &BTreeMap<String, FrameSpec>,
+) -> Phase {
+    let path = format!("phases[{i}]");
+    if matches!(p.name.as_str(), "done" | "abort" | "") {
+        cx.error(
+            &format!("{path}.name"),
+            format!("`{}` cannot be a phase name", p.name),
+        );
     }
-    let names: Vec<&str> = f.phases.iter().map(|p| p.name.as_str()).collect();
-    let mut phases = Vec::new();
-    for (i, p) in f.phases.iter().enumerate() {
-        let path = format!("phases[{i}]");
-        if matches!(p.name.as_str(), "done" | "abort" | "") {
-            cx.error(
-                &format!("{path}.name"),
-                format!("`{}` cannot be a phase name", p.name),
-            );
-        }
-        if names[..i].contains(&p.name.as_str()) {
-            cx.error(
-                &format!("{path}.name"),
-                format!("phase `{}` is defined twice", p.name),
-            );
-        }
-        let controller = controller(&mut cx, &path, p, robot.as_ref(), &params, &frames);
-        let hook = |cx: &mut Ctx, key: &str, s: &Option<String>| {
-            s.as_ref()
-                .map(|text| cx.loc.script(&format!("{path}.{key}"), text))
-        };
-        let hooks = Hooks {
-            on_enter: hook(&mut cx, "on_enter", &p.on_enter),
-            on_tick: hook(&mut cx, "on_tick", &p.on_tick),
-            on_exit: hook(&mut cx, "on_exit", &p.on_exit),
-            on_abort: hook(&mut cx, "on_abort", &p.on_abort),
-        };
-        let mut transitions = Vec::new();
-        for (j, t) in p.transitions.iter().enumerate() {
-            let tp = format!("{path}.transitions[{j}]");
-            if let Some(t) = transition(&mut cx, &tp, t, &names) {
-                transitions.push(t);
-            }
-        }
-        phases.push(Phase {
-            name: p.name.clone(),
-            controller: controller.unwrap_or(ControllerSpec::Hold),
-            hooks,
-            transitions,
-            origin: cx.origin(&path),
-        });
+    if names[..i].contains(&p.name.as_str()) {
+        cx.error(
+            &format!("{path}.name"),
+            format!("phase `{}` is defined twice", p.name),
+        );
     }
-    // Reachability from the first phase.
+    let controller = controller(cx, &path, p, robot, params, frames);
+    let hook = |cx: &mut Ctx, key: &str, s: &Option<String>| {
+        s.as_ref()
+            .map(|text| cx.loc.script(&format!("{path}.{key}"), text))
+    };
+    let hooks = Hooks {
+        on_enter: hook(cx, "on_enter", &p.on_enter),
+        on_tick: hook(cx, "on_tick", &p.on_tick),
+        on_exit: hook(cx, "on_exit", &p.on_exit),
+        on_abort: hook(cx, "on_abort", &p.on_abort),
+    };
+    let mut transitions = Vec::new();
+    for (j, t) in p.transitions.iter().enumerate() {
+        let tp = format!("{path}.transitions[{j}]");
+        if let Some(t) = transition(cx, &tp, t, names) {
+            transitions.push(t);
+        }
+    }
+    Phase {
+        name: p.name.clone(),
+        controller: controller.unwrap_or(ControllerSpec::Hold),
+        hooks,
+        transitions,
+        origin: cx.origin(&path),
+    }
+}
+
+/// A warning for every phase the first phase does not reach.
+fn reachability(cx: &mut Ctx, phases: &[Phase]) {
     if !phases.is_empty() {
         let mut seen = vec![false; phases.len()];
         let mut queue = VecDeque::from([0usize]);
@@ -350,76 +362,66 @@ pub(crate) fn validate(f: &MissionFile, loc: &dyn Locator) -> (Mission, Vec<Diag
             }
         }
     }
-    let expect = f.expect.as_ref().map(|e| {
-        if let Some(d) = e.max_duration_s {
-            cx.number("expect.max_duration_s", d, Range::Positive);
-        }
-        Expect {
-            outcome: match e.outcome {
-                OutcomeRaw::Passed => Outcome::Passed,
-                OutcomeRaw::Failed => Outcome::Failed,
-                OutcomeRaw::Aborted => Outcome::Aborted,
-            },
-            max_duration_s: e.max_duration_s,
-        }
-    });
-    let start = f.start.as_ref().map(|st| {
-        let frame = st.frame.clone().unwrap_or_else(|| "world".into());
-        if frame != "world" && !frames.contains_key(&frame) {
-            cx.error("start.frame", format!("unknown frame `{frame}`"));
-        }
-        let joints_rad: Vec<f64> = st.joints.iter().map(|a| a.radians()).collect();
-        if let Some(r) = &robot {
-            if joints_rad.len() != r.joint_count() {
-                cx.error(
-                    "start.joints",
-                    format!(
-                        "needs {} joint angles (2n − 1), got {}",
-                        r.joint_count(),
-                        joints_rad.len()
-                    ),
-                );
-            }
-        }
-        for (k0, a) in joints_rad.iter().enumerate() {
-            let range = match &robot {
-                Some(r) => Range::AbsAtMost(r.joint_limit_rad(k0 + 1)),
-                None => Range::Finite,
-            };
-            cx.number(&format!("start.joints[{k0}]"), *a, range);
-        }
-        let yaw = st.base_yaw.radians();
-        for (i, v) in st.base_xy_m.iter().enumerate() {
-            cx.number(&format!("start.base_xy_m[{i}]"), *v, Range::Finite);
-        }
-        cx.number("start.base_yaw", yaw, Range::Finite);
-        Start {
-            frame,
-            base_x_m: st.base_xy_m[0],
-            base_y_m: st.base_xy_m[1],
-            base_yaw_rad: yaw,
-            joints_rad,
-        }
-    });
-    let mission = Mission {
-        name: f.name.clone(),
-        origin: Origin {
-            file: file.clone(),
-            line: 1,
-            column: 1,
+}
+
+/// The expected outcome of `serpens test`.
+fn expect(cx: &mut Ctx, e: &ExpectRaw) -> Expect {
+    if let Some(d) = e.max_duration_s {
+        cx.number("expect.max_duration_s", d, Range::Positive);
+    }
+    Expect {
+        outcome: match e.outcome {
+            OutcomeRaw::Passed => Outcome::Passed,
+            OutcomeRaw::Failed => Outcome::Failed,
+            OutcomeRaw::Aborted => Outcome::Aborted,
         },
-        hardware: f.hardware,
-        robot_path,
-        world_path: f.world.as_ref().map(|w| resolve_path(&file, w)),
-        params,
-        stdlib: f.stdlib.clone(),
-        script_path,
-        frames,
-        phases,
-        expect,
-        start,
-    };
-    (mission, cx.diags)
+        max_duration_s: e.max_duration_s,
+    }
+}
+
+/// The start posture, in a named frame.
+fn start(
+    cx: &mut Ctx,
+    st: &StartRaw,
+    frames: &BTreeMap<String, FrameSpec>,
+    robot: Option<&Robot>,
+) -> Start {
+    let frame = st.frame.clone().unwrap_or_else(|| "world".into());
+    if frame != "world" && !frames.contains_key(&frame) {
+        cx.error("start.frame", format!("unknown frame `{frame}`"));
+    }
+    let joints_rad: Vec<f64> = st.joints.iter().map(|a| a.radians()).collect();
+    if let Some(r) = robot {
+        if joints_rad.len() != r.joint_count() {
+            cx.error(
+                "start.joints",
+                format!(
+                    "needs {} joint angles (2n − 1), got {}",
+                    r.joint_count(),
+                    joints_rad.len()
+                ),
+            );
+        }
+    }
+    for (k0, a) in joints_rad.iter().enumerate() {
+        let range = match robot {
+            Some(r) => Range::AbsAtMost(r.joint_limit_rad(k0 + 1)),
+            None => Range::Finite,
+        };
+        cx.number(&format!("start.joints[{k0}]"), *a, range);
+    }
+    let yaw = st.base_yaw.radians();
+    for (i, v) in st.base_xy_m.iter().enumerate() {
+        cx.number(&format!("start.base_xy_m[{i}]"), *v, Range::Finite);
+    }
+    cx.number("start.base_yaw", yaw, Range::Finite);
+    Start {
+        frame,
+        base_x_m: st.base_xy_m[0],
+        base_y_m: st.base_xy_m[1],
+        base_yaw_rad: yaw,
+        joints_rad,
+    }
 }
 
 fn transition(cx: &mut Ctx, path: &str, t: &TransitionRaw, names: &[&str]) -> Option<Transition> {

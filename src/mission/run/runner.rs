@@ -5,14 +5,15 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::time::{Duration, Instant};
 
+use super::targets::TargetSample;
 use crate::backend::{Backend, BackendError, Command, SimTruth};
 use crate::control::estimator::Estimator;
 use crate::control::joint_input::StepOutput;
 use crate::control::{ControlParams, Controller, EstimateSource};
 use crate::kinematics::{head_pose_for_base, Geometry, Mode, ModelPhase};
+use crate::mission::script::state::StateView;
+use crate::mission::script::{ScriptHost, ScriptLimits};
 use crate::mission::spec::{FramePose, Mission};
-use crate::mission::trajectory::TargetSample;
-use crate::mission::{ScriptHost, ScriptLimits, StateView};
 use crate::robot::Robot;
 use crate::telemetry::record::{Header, PhaseSummary, TargetRecord};
 

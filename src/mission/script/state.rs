@@ -2,9 +2,9 @@
 
 use rhai::{Array, Dynamic, Map};
 
-use super::operator::OperatorInput;
 use crate::backend::{HookState, SimTruth};
 use crate::control::ControlParams;
+use crate::mission::operator::OperatorInput;
 
 /// What the runtime knows at one control cycle. Built by the runtime, turned into the Rhai
 /// object map `state` by [`StateView::to_rhai`] (fields as below, numbers as floats).

@@ -3,12 +3,12 @@
 //! period; shape fitting, joint interpolation and hold take their goals from the target
 //! directly. The goals end clamped to the joint limits.
 
+use super::targets::TargetSample;
 use crate::control::joint_input::{ModelState, StepOutput, Target};
 use crate::control::EstimateSource;
 use crate::kinematics::{Mode, ModelPhase};
+use crate::mission::script::state::StateView;
 use crate::mission::spec::{ControllerSpec, TrajectoryKind};
-use crate::mission::trajectory::TargetSample;
-use crate::mission::StateView;
 use crate::telemetry::record::{ScoreRecord, SelectionRecord, TargetRecord};
 
 use super::outcome::EndReason;
