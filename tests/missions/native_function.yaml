@@ -1,5 +1,5 @@
 # A mission that calls a native Rust function, `settle_time_s()`, which the host registers
-# (`NativeFunctions`; see examples/native_function.rs and tests/mission_failures.rs). Without
+# (`NativeFunctions`; see examples/native_function.rs and tests/mission/failures.rs). Without
 # the registration the call is a script error and the mission aborts, so `serpens test`, which
 # registers nothing, is not the way to run it.
 name: native_function

@@ -5,7 +5,7 @@ Usage: python3 sdk_peer.py PTY_PATH ID [ID ...]
 Pings, reads, writes, sync-reads and sync-writes the emulated servos at 1 Mbps and prints one
 JSON object on stdout: the SDK's view of each operation ("results") and every packet the SDK
 wrote, in order, labelled by operation ("sent", hex bytes). The driving Rust test
-(tests/dynamixel_peer.rs) checks the results and compares the packets with its own codec.
+(tests/dynamixel/peer.rs) checks the results and compares the packets with its own codec.
 Exits 3 when the SDK is not installed, so the test can tell "skipped" from "failed".
 """
 

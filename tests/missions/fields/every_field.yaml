@@ -1,5 +1,5 @@
 # Every field of the mission format at least once, angles in each of their forms (a number,
-# { deg }, { rad }). tests/validation_fields.rs sets every number in this file, in
+# { deg }, { rad }). tests/cli/validation_fields.rs sets every number in this file, in
 # robots/every_field.yaml and in worlds/every_field.yaml to NaN, ±inf and a value out of its
 # range, and checks that each one is refused with its position.
 name: every_field

@@ -5,7 +5,7 @@
 //! limit, V2 and V3 positive, and the hook holding the knob from the start of the pull until the
 //! tail is through the doorway (it lets go only when the mission lowers the head in `release`).
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 

@@ -2,7 +2,7 @@
 //! of this file (the leaf from the world file's door parameters, the links from the telemetry's
 //! true body points), not the simulator's own.
 
-mod common;
+use crate::common;
 
 use serpens::backend::sim::{Obstacle, Posture, SimBackend, SimParams, World};
 use serpens::backend::{Backend, Command};

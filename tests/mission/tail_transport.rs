@@ -1,6 +1,6 @@
 //! Two-point control moving the tail while the head holds still (transport), on the simulator.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

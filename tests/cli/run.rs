@@ -1,7 +1,7 @@
 //! The `serpens run` and `serpens test` contracts: exit codes, the summary JSON keys, the files
 //! written, and the test report's lines. Every mission in `missions/` is run here.
 
-mod common;
+use crate::common;
 use common::{root, text};
 
 use std::path::PathBuf;
@@ -181,7 +181,7 @@ fn every_file_in_missions_is_listed_for_a_test() {
     for f in &found {
         assert!(
             listed.contains(f),
-            "{} is in missions/ but no test runs it: add it to MISSIONS in tests/cli_run.rs",
+            "{} is in missions/ but no test runs it: add it to MISSIONS in tests/cli/run.rs",
             f.display()
         );
     }

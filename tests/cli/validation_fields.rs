@@ -11,7 +11,7 @@
 //! files, and then [`every_number_is_refused_with_its_position`] until its range is in
 //! [`out_of_range`].
 
-mod common;
+use crate::common;
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};

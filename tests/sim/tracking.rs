@@ -3,7 +3,7 @@
 //! (moved only by the plant's wheel constraints) is compared with the target, and the head
 //! estimate (integrated through the model, Sec. 6) with the truth.
 //!
-//! Loop per control cycle `t_s`, as in `mission/runtime.rs`: read the joints → model state from
+//! Loop per control cycle `t_s`, as in `mission/run/runner.rs`: read the joints → model state from
 //! the measured joints and the estimated head pose → controller step → `goals += u·t_s` →
 //! estimate `+= (A_p⁺B_p u)·t_s` → command (goals and mode) → advance `t_s`.
 //!

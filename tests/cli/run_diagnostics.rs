@@ -1,7 +1,7 @@
 //! `serpens run` on a mission with errors prints the same `file:line:col: message` lines as
 //! `serpens check` and exits with 2, before anything runs.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::{Command, Output};

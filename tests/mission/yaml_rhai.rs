@@ -1,8 +1,8 @@
 //! A YAML mission and the same mission built by Rhai are one mission: they compile to equal
-//! `Mission`s (`tests/mission_load.rs`) and, run on the simulator, write the same telemetry,
+//! `Mission`s (`tests/mission/load.rs`) and, run on the simulator, write the same telemetry,
 //! tick for tick.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 

@@ -1,5 +1,5 @@
 //! The Dynamixel backend against the in-process emulator: start-up, cycles, refusals, faults
-//! (a non-finite goal and a lost port: `tests/dynamixel_refusals.rs`).
+//! (a non-finite goal and a lost port: `tests/dynamixel/refusals.rs`).
 
 use std::path::Path;
 

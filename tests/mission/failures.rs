@@ -1,7 +1,7 @@
 //! Failure missions (`tests/missions/`) run through the runtime on the simulator: each ends the
 //! way it should, says why, and leaves telemetry that reads and ends with a summary.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

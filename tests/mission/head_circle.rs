@@ -1,6 +1,6 @@
 //! The head-circle mission (valve turning) on the simulator: the engine is not door-specific.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 
