@@ -22,6 +22,7 @@ mod check;
 mod door_pass;
 mod failures;
 mod head_circle;
+mod layering;
 mod load;
 mod sampling;
 mod scripts;
