@@ -509,3 +509,7 @@ impl<'a> Runner<'a> {
         }
     }
 }
+
+#[cfg(test)]
+#[path = "runner_tests.rs"]
+mod tests;

@@ -1,0 +1,222 @@
+//! The runner's steps one at a time, on an in-memory backend whose joints reach every goal at
+//! once (the backend of the `Backend` trait's own example), so that what a step read, sent or
+//! wrote is known exactly.
+
+use std::path::{Path, PathBuf};
+
+use super::Runner;
+use crate::backend::{Backend, BackendError, Command, Fault, JointReading};
+use crate::kinematics::Mode;
+use crate::mission::compile::yaml::parse_yaml;
+use crate::mission::run::outcome::EndReason;
+use crate::mission::run::{Progress, RunSetup, StartPosture};
+use crate::mission::spec::Mission;
+use crate::robot::Robot;
+
+/// Joints that are wherever they were last commanded; every command kept.
+#[derive(Default)]
+struct Memory {
+    joints: Vec<f64>,
+    commands: Vec<(Vec<f64>, Mode)>,
+    faults: Vec<Fault>,
+    advanced_s: f64,
+}
+
+impl Backend for Memory {
+    fn name(&self) -> &str {
+        "memory"
+    }
+    fn enable(&mut self) -> Result<(), BackendError> {
+        Ok(())
+    }
+    fn read_joints(&mut self) -> Result<JointReading, BackendError> {
+        Ok(JointReading {
+            positions_rad: self.joints.clone(),
+            velocities_rad_s: None,
+        })
+    }
+    fn command(&mut self, c: Command<'_>) -> Result<(), BackendError> {
+        self.joints.copy_from_slice(c.goals_rad);
+        self.commands.push((c.goals_rad.to_vec(), c.mode.clone()));
+        Ok(())
+    }
+    fn advance(&mut self, dt_s: f64) -> Result<(), BackendError> {
+        self.advanced_s += dt_s;
+        Ok(())
+    }
+    fn take_faults(&mut self) -> Vec<Fault> {
+        std::mem::take(&mut self.faults)
+    }
+    fn stop(&mut self) -> Result<(), BackendError> {
+        Ok(())
+    }
+}
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A mission of the given phases on the paper robot, compiled from YAML.
+fn mission(name: &str, phases: &str) -> Mission {
+    let robot = root().join("missions/robots/paper_snake15.yaml");
+    let text = format!(
+        "name: {name}\nrobot: {}\nphases:\n{phases}",
+        robot.display()
+    );
+    let path = root().join(format!("tests/missions/{name}.yaml"));
+    let (m, d) = parse_yaml(&text, &path);
+    m.unwrap_or_else(|| panic!("mission {name}: {d:?}"))
+}
+
+const HOLD_1S: &str =
+    "  - { name: wait, controller: hold, transitions: [{ timeout_s: 1.0, next: done }] }\n";
+
+fn robot() -> Robot {
+    Robot::load(&root().join("missions/robots/paper_snake15.yaml")).expect("robot")
+}
+
+/// A bent start posture (every joint 0.1 rad), so that reading it back is not trivially zero.
+fn setup(robot: &Robot, telemetry_path: Option<PathBuf>) -> RunSetup {
+    RunSetup {
+        world_frames: Default::default(),
+        world_info: Default::default(),
+        start: StartPosture {
+            base_x_m: 0.0,
+            base_y_m: 0.0,
+            base_yaw_rad: 0.0,
+            joints_rad: vec![0.1; robot.joint_count()],
+        },
+        operator: None,
+        telemetry_path,
+        realtime: false,
+        time_limit_s: 10.0,
+        estimate_source: Default::default(),
+        functions: Default::default(),
+    }
+}
+
+fn memory(robot: &Robot) -> Memory {
+    Memory {
+        joints: vec![0.1; robot.joint_count()],
+        ..Memory::default()
+    }
+}
+
+fn no_progress() -> impl FnMut(&Progress) {
+    |_: &Progress| {}
+}
+
+#[test]
+fn read_returns_the_measured_joints_and_a_fault_ends_the_run() {
+    let (m, r) = (mission("runner_read", HOLD_1S), robot());
+    let mut b = memory(&r);
+    b.joints[3] = -0.25;
+    let want = b.joints.clone();
+    b.faults.push(Fault::Bus("cable".into()));
+    let mut p = no_progress();
+    let mut run = Runner::new(&m, &r, &mut b, setup(&r, None), &mut p).expect("runner");
+    let psi = run.read_backend().expect("read").expect("joints");
+    assert_eq!(psi, want);
+    assert!(
+        matches!(&run.end, Some(EndReason::Fault { message }) if message.contains("cable")),
+        "end: {:?}",
+        run.end
+    );
+}
+
+#[test]
+fn estimate_keeps_the_joints_and_the_tail_follows_them() {
+    let (m, r) = (mission("runner_estimate", HOLD_1S), robot());
+    let mut b = memory(&r);
+    let mut p = no_progress();
+    let mut run = Runner::new(&m, &r, &mut b, setup(&r, None), &mut p).expect("runner");
+    let psi = run.read_backend().expect("read").expect("joints");
+    let first = run.estimate(psi.clone());
+    assert_eq!(first.psi, psi);
+    assert_eq!(first.psi_model, run.g.model_part(&psi));
+    // The same joints again: the estimate stays where it was.
+    let again = run.estimate(psi.clone());
+    assert_eq!(again.tail_est, first.tail_est);
+    // Joint 1 (a yaw joint of the model) turned: the tail estimate moves.
+    let mut bent = psi.clone();
+    bent[0] += 0.2;
+    let moved = run.estimate(bent);
+    let shift: f64 = (0..3)
+        .map(|k| (moved.tail_est[k] - first.tail_est[k]).abs())
+        .sum();
+    assert!(shift > 1e-3, "the tail estimate moved by {shift}");
+}
+
+#[test]
+fn a_hold_phase_commands_its_entry_posture_all_wheels_grounded() {
+    let (m, r) = (mission("runner_command", HOLD_1S), robot());
+    let mut b = memory(&r);
+    let mut p = no_progress();
+    {
+        let mut run = Runner::new(&m, &r, &mut b, setup(&r, None), &mut p).expect("runner");
+        run.cycle().expect("cycle");
+        assert!(!run.ended(), "end: {:?}", run.end);
+    }
+    assert_eq!(b.commands.len(), 1);
+    let (goals, mode) = &b.commands[0];
+    assert_eq!(goals, &vec![0.1; r.joint_count()]);
+    assert_eq!(mode, &Mode::all_grounded(r.n));
+    assert!((b.advanced_s - m.params.t_s).abs() < 1e-12);
+}
+
+#[test]
+fn a_timeout_transition_ends_the_run_done_on_time() {
+    let (m, r) = (mission("runner_transition", HOLD_1S), robot());
+    let mut b = memory(&r);
+    let mut entered = Vec::new();
+    let mut p = |e: &Progress| {
+        if let Progress::PhaseEntered { name, .. } = e {
+            entered.push(name.clone());
+        }
+    };
+    let mut run = Runner::new(&m, &r, &mut b, setup(&r, None), &mut p).expect("runner");
+    let mut cycles = 0;
+    while !run.ended() && cycles < 1000 {
+        run.cycle().expect("cycle");
+        cycles += 1;
+    }
+    assert_eq!(run.end, Some(EndReason::Done));
+    let t_s = m.params.t_s;
+    assert!(
+        (run.t - 1.0).abs() <= t_s + 1e-9,
+        "ended at {} s, the timeout is 1 s",
+        run.t
+    );
+    drop(run);
+    assert_eq!(entered, vec!["wait".to_string()]);
+}
+
+#[test]
+fn record_writes_one_telemetry_line_per_cycle() {
+    let dir = std::env::temp_dir().join(format!("serpens-runner-record-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let path = dir.join("telemetry.jsonl");
+    let (m, r) = (mission("runner_record", HOLD_1S), robot());
+    let mut b = memory(&r);
+    let mut p = no_progress();
+    {
+        let mut run =
+            Runner::new(&m, &r, &mut b, setup(&r, Some(path.clone())), &mut p).expect("runner");
+        for _ in 0..5 {
+            run.cycle().expect("cycle");
+        }
+    }
+    let t = crate::telemetry::Telemetry::read(&path).expect("telemetry reads back");
+    assert_eq!(t.ticks.len(), 5);
+    assert_eq!(t.header.mission, "runner_record");
+    for (i, tick) in t.ticks.iter().enumerate() {
+        assert_eq!(tick.phase, "wait", "tick {i}");
+        assert_eq!(tick.joints_measured, vec![0.1; r.joint_count()], "tick {i}");
+        assert_eq!(
+            tick.joints_commanded,
+            vec![0.1; r.joint_count()],
+            "tick {i}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
