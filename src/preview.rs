@@ -19,10 +19,11 @@ use crate::backend::{Backend, Command};
 use crate::control::evaluation::threshold;
 use crate::kinematics::rank::{gram_det_columns, gram_det_rows};
 use crate::kinematics::{head_pose_for_base, Chain, Geometry, Mode, ModelPhase, ModelRows};
-use crate::mission::launch::{mission_start, world_frames, world_info, LaunchError};
-use crate::mission::runtime::body_points;
-use crate::mission::spec::{ControllerSpec, Curve, FramePose, Mission, Trajectory, TrajectoryKind};
-use crate::mission::trajectory::{arc, head_to_world, waypoints};
+use crate::mission::run::launch::{mission_start, world_frames, world_info, LaunchError};
+use crate::mission::spec::{
+    arc, head_to_world, waypoints, ControllerSpec, Curve, FramePose, Mission, Trajectory,
+    TrajectoryKind,
+};
 use crate::robot::Robot;
 use crate::telemetry::record::WorldInfo;
 use crate::telemetry::svg::escape;
@@ -257,7 +258,7 @@ pub fn preview(path: &Path, world: Option<&Path>) -> Result<Preview, LaunchError
         warnings,
         drawing: Drawing {
             world: world_info(&world),
-            body: body_points(&chain),
+            body: chain.body_points(),
             paths,
         },
     })

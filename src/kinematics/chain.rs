@@ -7,9 +7,9 @@
 //! axis); wheel pair n is `l` behind joint 2n−1 (the tail tip), axle = y of frame 2n.
 
 use crate::math::{euler_zyx, rot_zyx, DMat3, DVec3};
-use crate::robot::Robot;
 
-/// The geometry the kinematics needs from a robot description.
+/// The geometry the kinematics needs from a robot description (`Geometry::of`, in
+/// `robot.rs`: the kinematics does not depend on the robot file).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Geometry {
     /// `n`, wheel pairs.
@@ -25,17 +25,6 @@ pub struct Geometry {
 }
 
 impl Geometry {
-    /// The geometry of a validated robot.
-    pub fn of(robot: &Robot) -> Self {
-        Geometry {
-            n: robot.n,
-            n_h: robot.n_h,
-            link_length_m: robot.link_length_m,
-            wheel_radius_m: robot.wheel_radius_m,
-            hook_offset_m: DVec3::from_array(robot.hook_offset_m),
-        }
-    }
-
     /// `2n − 1`.
     pub fn joint_count(&self) -> usize {
         2 * self.n - 1
@@ -203,6 +192,14 @@ impl Chain {
     /// The head pose `p_h` the chain was built from.
     pub fn head_pose(&self) -> [f64; 6] {
         self.head_pose
+    }
+
+    /// Points of the body, head to tail: the head tip, every joint, the tail tip (m).
+    pub fn body_points(&self) -> Vec<[f64; 3]> {
+        let mut pts = vec![self.head_tip().to_array()];
+        pts.extend((1..=self.geometry().joint_count()).map(|k| self.joint_position(k).to_array()));
+        pts.push(self.tail_tip().to_array());
+        pts
     }
 
     /// `p~_t = [x_t, y_t, Y_t]`, `Y_t = atan2` of frame 2n's x axis in the world.

@@ -9,6 +9,7 @@ use std::path::PathBuf;
 
 use crate::control::ControlParams;
 use crate::kinematics::mode::{enumerate, spread_set, Mode, ModelPhase};
+use crate::math::{euler_zyx, rot_zyx, wrap_angle, DMat3, DVec3};
 use crate::robot::Robot;
 
 /// Where something was written: file, 1-based line and column (0 when unknown).
@@ -428,4 +429,166 @@ impl Mission {
         }
         Ok(out)
     }
+}
+
+/// The minimum-jerk law `s(τ) = 10τ³ − 15τ⁴ + 6τ⁵` and `ds/dτ`, τ clamped to `[0, 1]`.
+pub fn min_jerk(tau: f64) -> (f64, f64) {
+    let t = tau.clamp(0.0, 1.0);
+    let s = t * t * t * (10.0 - 15.0 * t + 6.0 * t * t);
+    let ds = 30.0 * t * t * (1.0 - t) * (1.0 - t);
+    (s, ds)
+}
+
+/// `s(τ)` and `ds/dτ` of a time law, τ clamped to `[0, 1]` (rate 0 outside).
+pub fn time_law(law: TimeLaw, tau: f64) -> (f64, f64) {
+    match law {
+        TimeLaw::Linear if tau <= 0.0 => (0.0, 0.0),
+        TimeLaw::Linear if tau >= 1.0 => (1.0, 0.0),
+        TimeLaw::Linear => (tau, 1.0),
+        TimeLaw::MinimumJerk => min_jerk(tau),
+    }
+}
+
+// Target geometry: pure functions of the data above, shared by the run layer's target
+// sampling and by tools that look at a mission before it runs (`serpens preview`).
+
+/// Head pose from a frame into the world.
+pub fn head_to_world(f: &FramePose, p: &[f64; 6]) -> [f64; 6] {
+    let (s, c) = f.yaw_rad.sin_cos();
+    [
+        f.x_m + c * p[0] - s * p[1],
+        f.y_m + s * p[0] + c * p[1],
+        f.z_m + p[2],
+        p[3],
+        p[4],
+        p[5] + f.yaw_rad,
+    ]
+}
+
+/// Head pose from the world into a frame (inverse of [`head_to_world`]).
+pub fn head_from_world(f: &FramePose, p: &[f64; 6]) -> [f64; 6] {
+    let (s, c) = f.yaw_rad.sin_cos();
+    let (dx, dy) = (p[0] - f.x_m, p[1] - f.y_m);
+    [
+        c * dx + s * dy,
+        -s * dx + c * dy,
+        p[2] - f.z_m,
+        p[3],
+        p[4],
+        p[5] - f.yaw_rad,
+    ]
+}
+
+/// Head pose rate from a frame into the world (Euler rates are unchanged by a yaw offset).
+pub fn head_rate_to_world(f: &FramePose, r: &[f64; 6]) -> [f64; 6] {
+    let (s, c) = f.yaw_rad.sin_cos();
+    [
+        c * r[0] - s * r[1],
+        s * r[0] + c * r[1],
+        r[2],
+        r[3],
+        r[4],
+        r[5],
+    ]
+}
+
+/// Waypoint interpolation; before the first waypoint (if it is after 0 s) from `entry`.
+pub fn waypoints(entry: &[f64], points: &[Waypoint], law: TimeLaw, t: f64) -> (Vec<f64>, Vec<f64>) {
+    let dim = entry.len();
+    let mut knots: Vec<(f64, &[f64])> = Vec::with_capacity(points.len() + 1);
+    if points.first().is_none_or(|p| p.t_s > 0.0) {
+        knots.push((0.0, entry));
+    }
+    knots.extend(points.iter().map(|p| (p.t_s, p.pose.as_slice())));
+    let zero = vec![0.0; dim];
+    let Some(&(t_first, p_first)) = knots.first() else {
+        return (entry.to_vec(), zero);
+    };
+    if t <= t_first || knots.len() == 1 {
+        let p = if t <= t_first {
+            p_first
+        } else {
+            knots[knots.len() - 1].1
+        };
+        return (p.to_vec(), zero);
+    }
+    for w in knots.windows(2) {
+        let ((t0, p0), (t1, p1)) = (w[0], w[1]);
+        if t <= t1 {
+            let span = t1 - t0;
+            let (s, ds) = time_law(law, (t - t0) / span);
+            let pose = p0.iter().zip(p1).map(|(a, b)| a + (b - a) * s).collect();
+            let rate = p0
+                .iter()
+                .zip(p1)
+                .map(|(a, b)| (b - a) * ds / span)
+                .collect();
+            return (pose, rate);
+        }
+    }
+    (knots[knots.len() - 1].1.to_vec(), zero)
+}
+
+fn v3(a: [f64; 3]) -> DVec3 {
+    DVec3::new(a[0], a[1], a[2])
+}
+
+/// The arc's in-plane basis: `e1` (angle 0) and `e2 = axis × e1`.
+fn arc_basis(axis: DVec3) -> (DVec3, DVec3) {
+    let reference = if axis.x.abs() > 0.9 {
+        DVec3::Y
+    } else {
+        DVec3::X
+    };
+    let e1 = (reference - axis * reference.dot(axis)).normalize();
+    (e1, axis.cross(e1))
+}
+
+/// An arc about a point: position on the circle and orientation turned with it.
+pub fn arc(a: &ArcSpec, t: f64, dim: usize) -> (Vec<f64>, Vec<f64>) {
+    let (s, ds) = time_law(a.law, t / a.duration_s);
+    let sweep = a.to_rad - a.from_rad;
+    let theta = a.from_rad + sweep * s;
+    let theta_dot = sweep * ds / a.duration_s;
+    let axis = v3(a.axis);
+    let (e1, e2) = arc_basis(axis);
+    let (sn, cs) = theta.sin_cos();
+    let pos = v3(a.center_m) + axis * a.along_axis_m + (e1 * cs + e2 * sn) * a.radius_m;
+    let vel = (e2 * cs - e1 * sn) * (a.radius_m * theta_dot);
+    let turned = if a.turn { theta - a.from_rad } else { 0.0 };
+    if dim == 3 {
+        let sign = if a.turn { axis.z.signum() } else { 0.0 };
+        let yaw0 = a.orientation_rad.first().copied().unwrap_or(0.0);
+        return (
+            vec![pos.x, pos.y, yaw0 + sign * turned],
+            vec![vel.x, vel.y, sign * theta_dot],
+        );
+    }
+    let o = |k: usize| a.orientation_rad.get(k).copied().unwrap_or(0.0);
+    let (r0, p0, y0) = (o(0), o(1), o(2));
+    let vertical = axis.x.abs() < 1e-12 && axis.y.abs() < 1e-12;
+    let (rpy, rpy_rate) = if !a.turn {
+        ([r0, p0, y0], [0.0; 3])
+    } else if vertical {
+        let sign = axis.z.signum();
+        ([r0, p0, y0 + sign * turned], [0.0, 0.0, sign * theta_dot])
+    } else {
+        let start = rot_zyx(r0, p0, y0);
+        let at = |angle: f64| {
+            let (r, p, y) = euler_zyx(&(DMat3::from_axis_angle(axis, angle) * start));
+            [r, p, y]
+        };
+        let now = at(turned);
+        let h = 1e-6;
+        let (before, after) = (at(turned - theta_dot * h), at(turned + theta_dot * h));
+        let mut rate = [0.0; 3];
+        for k in 0..3 {
+            rate[k] = wrap_angle(after[k] - before[k]) / (2.0 * h);
+        }
+        (now, rate)
+    };
+    (
+        vec![pos.x, pos.y, pos.z, rpy[0], rpy[1], rpy[2]],
+        vec![vel.x, vel.y, vel.z, rpy_rate[0], rpy_rate[1], rpy_rate[2]],
+    )
 }

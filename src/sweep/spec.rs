@@ -8,7 +8,7 @@ use serde_yaml::Value;
 
 use super::path::{as_number, FieldPath, FileKind};
 use super::SweepError;
-use crate::mission::launch::yaml_field_position;
+use crate::mission::compile::yaml_field_position;
 use crate::mission::Diagnostic;
 
 /// The file as written.

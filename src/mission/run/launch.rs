@@ -1,0 +1,477 @@
+//! Putting a mission on a backend: load the robot and world, build the simulator, the frames,
+//! the start posture and the telemetry paths — what `serpens run` and `serpens test` share.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use thiserror::Error;
+
+use super::{Progress, RunSetup, StartPosture};
+use crate::backend::physics::{PhysicsBackend, PhysicsParams};
+use crate::backend::sim::{Posture, SimBackend, SimParams, World};
+use crate::door::Door;
+use crate::mission::compile::MissionError;
+use crate::mission::operator::{OperatorScript, OperatorSource, SharedOperator};
+use crate::mission::script::state::json_to_dynamic;
+use crate::mission::script::NativeFunctions;
+use crate::mission::spec::{FramePose, Mission, MissionStart};
+use crate::robot::{Robot, RobotError};
+use crate::telemetry::record::{DoorInfo, SegmentInfo, Summary, WorldInfo};
+
+/// Anything that keeps a mission from starting.
+#[derive(Debug, Error)]
+pub enum LaunchError {
+    #[error(transparent)]
+    Mission(#[from] MissionError),
+    #[error(transparent)]
+    Robot(#[from] RobotError),
+    #[error("{0}")]
+    World(String),
+    #[error(transparent)]
+    Runtime(#[from] super::RuntimeError),
+    #[error("{0}")]
+    Other(String),
+}
+
+/// Options of one simulated run.
+#[derive(Debug, Clone, Default)]
+pub struct SimRun {
+    /// Replaces the mission's world file (perturbation studies).
+    pub world: Option<PathBuf>,
+    /// Folder for `telemetry.jsonl` and `report.html`; none: no files.
+    pub out_dir: Option<PathBuf>,
+    pub realtime: bool,
+    /// Scripted operator input (a YAML or CSV operator file).
+    pub operator: Option<PathBuf>,
+    /// Live operator input (keyboard, gamepad), instead of `operator`; the caller keeps a clone
+    /// to feed it and paces the run in real time (`realtime`).
+    pub live_operator: Option<SharedOperator>,
+    /// Simulator parameters (defaults if none).
+    pub sim: Option<SimParams>,
+    /// Mission time limit (s); default 600.
+    pub time_limit_s: Option<f64>,
+}
+
+/// The world as the telemetry draws it.
+pub fn world_info(world: &World) -> WorldInfo {
+    let segments = world
+        .walls
+        .iter()
+        .map(|w| SegmentInfo {
+            kind: w.name.clone(),
+            a: [w.capsule.a.x, w.capsule.a.y],
+            b: [w.capsule.b.x, w.capsule.b.y],
+            height_m: 1.0,
+        })
+        .collect();
+    let door = world.door.as_ref().map(|d| {
+        let f = &d.frame;
+        // Opening turns the leaf from `along` toward the outside (−inside).
+        let cross = f.along.x * (-f.inside.y) - f.along.y * (-f.inside.x);
+        DoorInfo {
+            hinge: [f.hinge.x, f.hinge.y],
+            closed_direction: [f.along.x, f.along.y],
+            opening_sign: cross.signum(),
+            width_m: d.width_m,
+            height_m: d.height_m,
+            knob_height_m: d.knob_height_m,
+        }
+    });
+    WorldInfo { segments, door }
+}
+
+/// The frames a world defines for missions: `door` (origin at the hinge on the ground, x along
+/// the closed leaf toward its free edge, y toward the inside when the door's inside normal is
+/// z × along — as in `paper_door.yaml`).
+pub fn world_frames(world: &World) -> BTreeMap<String, FramePose> {
+    let mut out = BTreeMap::new();
+    if let Some(f) = world.door_frame() {
+        out.insert(
+            "door".to_string(),
+            FramePose {
+                x_m: f.hinge.x,
+                y_m: f.hinge.y,
+                z_m: f.hinge.z,
+                yaw_rad: f.along.y.atan2(f.along.x),
+            },
+        );
+    }
+    out
+}
+
+/// What every backend's run needs from the files: the robot, the world (for frames, the report
+/// and the simulator), the start posture and the operator script.
+struct Prepared {
+    robot: Robot,
+    world: World,
+    frames: BTreeMap<String, FramePose>,
+    posture: Posture,
+    start: StartPosture,
+    operator: Option<Box<dyn OperatorSource>>,
+}
+
+fn prepare(
+    mission: &Mission,
+    world_path: Option<&Path>,
+    opts: &SimRun,
+) -> Result<Prepared, LaunchError> {
+    let robot = Robot::load(&mission.robot_path)?;
+    let world = match world_path {
+        Some(p) => World::load(p).map_err(|e| LaunchError::World(e.to_string()))?,
+        None => World::empty(),
+    };
+    prepare_loaded(mission, robot, world, opts)
+}
+
+/// As [`prepare`], with the robot and the world already loaded.
+fn prepare_loaded(
+    mission: &Mission,
+    robot: Robot,
+    world: World,
+    opts: &SimRun,
+) -> Result<Prepared, LaunchError> {
+    let frames = world_frames(&world);
+    let posture = mission_start(mission, &robot, &world, &frames)?;
+    let start = StartPosture {
+        base_x_m: posture.base_x_m,
+        base_y_m: posture.base_y_m,
+        base_yaw_rad: posture.base_yaw_rad,
+        joints_rad: posture
+            .joints_rad
+            .clone()
+            .unwrap_or_else(|| vec![0.0; robot.joint_count()]),
+    };
+    let operator: Option<Box<dyn OperatorSource>> = match (&opts.operator, &opts.live_operator) {
+        (Some(_), Some(_)) => {
+            return Err(LaunchError::Other(
+                "give a scripted operator file or a live operator, not both".into(),
+            ))
+        }
+        (Some(p), None) => Some(Box::new(
+            OperatorScript::load(p).map_err(|e| LaunchError::Other(e.to_string()))?,
+        )),
+        (None, Some(live)) => Some(Box::new(live.clone())),
+        (None, None) => None,
+    };
+    Ok(Prepared {
+        robot,
+        world,
+        frames,
+        posture,
+        start,
+        operator,
+    })
+}
+
+/// The runtime's setup for a prepared mission: telemetry in `opts.out_dir`, the time limit, the
+/// pacing and the native functions.
+fn run_setup(
+    frames: BTreeMap<String, FramePose>,
+    world: &World,
+    start: StartPosture,
+    operator: Option<Box<dyn OperatorSource>>,
+    opts: &SimRun,
+    realtime: bool,
+    functions: NativeFunctions,
+) -> RunSetup {
+    RunSetup {
+        world_frames: frames,
+        world_info: world_info(world),
+        start,
+        operator,
+        telemetry_path: opts.out_dir.as_ref().map(|d| d.join("telemetry.jsonl")),
+        realtime,
+        time_limit_s: opts.time_limit_s.unwrap_or(600.0),
+        estimate_source: Default::default(),
+        functions,
+    }
+}
+
+/// Writes `report.html` next to the telemetry, if the run had an output folder.
+fn write_report_if(
+    telemetry_path: &Option<PathBuf>,
+    out_dir: &Option<PathBuf>,
+) -> Result<(), LaunchError> {
+    if let (Some(t), Some(d)) = (telemetry_path, out_dir) {
+        crate::telemetry::report::write_report(t, &d.join("report.html"))
+            .map_err(|e| LaunchError::Other(e.to_string()))?;
+    }
+    Ok(())
+}
+
+/// Loads a mission, builds its simulator and runs it to the end.
+///
+/// ```
+/// use std::path::Path;
+/// use serpens::mission::launch::{run_in_sim, SimRun};
+///
+/// let mission = Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/tail_transport.yaml");
+/// let out = std::env::temp_dir().join(format!("serpens-doc-run-in-sim-{}", std::process::id()));
+/// let opts = SimRun { out_dir: Some(out.clone()), ..Default::default() };
+/// let (m, summary) = run_in_sim(&mission, &opts, &mut |_| {})?;
+/// assert_eq!((m.name.as_str(), summary.outcome.as_str()), ("tail_transport", "passed"));
+/// assert!(out.join("telemetry.jsonl").exists() && out.join("report.html").exists());
+/// # std::fs::remove_dir_all(&out).ok();
+/// # Ok::<(), serpens::mission::launch::LaunchError>(())
+/// ```
+pub fn run_in_sim(
+    path: &Path,
+    opts: &SimRun,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<(Mission, Summary), LaunchError> {
+    run_in_sim_with(path, opts, &NativeFunctions::default(), progress)
+}
+
+/// As [`run_in_sim`], with native Rust functions the mission's scripts may call.
+pub fn run_in_sim_with(
+    path: &Path,
+    opts: &SimRun,
+    functions: &NativeFunctions,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<(Mission, Summary), LaunchError> {
+    let mission = Mission::load(path)?;
+    let world_path = opts.world.clone().or_else(|| mission.world_path.clone());
+    let prepared = prepare(&mission, world_path.as_deref(), opts)?;
+    let summary = run_prepared_in_sim(&mission, prepared, opts, functions, progress)?;
+    Ok((mission, summary))
+}
+
+/// Runs a mission already loaded and validated on the simulator, with its robot and world given
+/// instead of read from the mission's files (`serpens sweep` changes fields of all three before
+/// validating them). `opts.world` is not used.
+pub fn run_loaded_in_sim(
+    mission: &Mission,
+    robot: Robot,
+    world: World,
+    opts: &SimRun,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<Summary, LaunchError> {
+    let prepared = prepare_loaded(mission, robot, world, opts)?;
+    run_prepared_in_sim(
+        mission,
+        prepared,
+        opts,
+        &NativeFunctions::default(),
+        progress,
+    )
+}
+
+fn run_prepared_in_sim(
+    mission: &Mission,
+    prepared: Prepared,
+    opts: &SimRun,
+    functions: &NativeFunctions,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<Summary, LaunchError> {
+    let Prepared {
+        robot,
+        world,
+        frames,
+        posture,
+        start,
+        operator,
+    } = prepared;
+    let params = opts.sim.unwrap_or_default();
+    let mut backend = SimBackend::new(
+        &robot,
+        Some(world.clone()),
+        Some(posture),
+        SimParams {
+            realtime: false,
+            cycle_s: mission.params.t_s,
+            ..params
+        },
+    )
+    .map_err(|e| LaunchError::World(e.to_string()))?;
+    report_door(&world, progress);
+    let functions = door_functions(&world, &robot).and(functions);
+    let setup = run_setup(
+        frames,
+        &world,
+        start,
+        operator,
+        opts,
+        opts.realtime,
+        functions,
+    );
+    let telemetry_path = setup.telemetry_path.clone();
+    let summary = super::run(mission, &robot, &mut backend, setup, progress)?;
+    write_report_if(&telemetry_path, &opts.out_dir)?;
+    Ok(summary)
+}
+
+/// Loads a mission and runs it to the end on the physics backend (`docs/physics.md`) with
+/// `params`; of `opts`, everything but `sim` is used. The mission file is the same as for the
+/// kinematic simulator.
+pub fn run_in_physics(
+    path: &Path,
+    opts: &SimRun,
+    params: PhysicsParams,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<(Mission, Summary), LaunchError> {
+    let mission = Mission::load(path)?;
+    let world_path = opts.world.clone().or_else(|| mission.world_path.clone());
+    let Prepared {
+        robot,
+        world,
+        frames,
+        posture,
+        start,
+        operator,
+    } = prepare(&mission, world_path.as_deref(), opts)?;
+    let mut backend = PhysicsBackend::new(
+        &robot,
+        Some(world.clone()),
+        Some(posture),
+        PhysicsParams {
+            realtime: false,
+            cycle_s: mission.params.t_s,
+            ..params
+        },
+    )
+    .map_err(|e| LaunchError::World(e.to_string()))?;
+    report_door(&world, progress);
+    let functions = door_functions(&world, &robot);
+    let setup = run_setup(
+        frames,
+        &world,
+        start,
+        operator,
+        opts,
+        opts.realtime,
+        functions,
+    );
+    let telemetry_path = setup.telemetry_path.clone();
+    let summary = super::run(&mission, &robot, &mut backend, setup, progress)?;
+    write_report_if(&telemetry_path, &opts.out_dir)?;
+    Ok((mission, summary))
+}
+
+/// The start posture: the mission's (its base pose taken from its frame into the world, or the
+/// door library's for `robot` and the world's door), else the world's, else straight at the
+/// origin.
+pub fn mission_start(
+    mission: &Mission,
+    robot: &Robot,
+    world: &World,
+    frames: &BTreeMap<String, FramePose>,
+) -> Result<Posture, LaunchError> {
+    let st = match &mission.start {
+        None => return Ok(world.start.clone().unwrap_or_default()),
+        Some(MissionStart::Door { hook_gap_m }) => {
+            let door = Door::of_world(world).ok_or_else(|| {
+                LaunchError::World(
+                    "`start: { door }` needs a world with a door (give the world or the measured \
+                     door file with --world)"
+                        .into(),
+                )
+            })?;
+            return crate::door::start_posture(&door, robot, *hook_gap_m)
+                .map_err(|e| LaunchError::World(e.to_string()));
+        }
+        Some(MissionStart::Posture(st)) => st,
+    };
+    let resolved = mission
+        .resolve_frames(frames)
+        .map_err(|f| LaunchError::World(format!("the world has no frame `{f}`")))?;
+    let f = resolved
+        .get(&st.frame)
+        .ok_or_else(|| LaunchError::World(format!("unknown frame `{}`", st.frame)))?;
+    let (s, c) = f.yaw_rad.sin_cos();
+    Ok(Posture {
+        base_x_m: f.x_m + c * st.base_x_m - s * st.base_y_m,
+        base_y_m: f.y_m + s * st.base_x_m + c * st.base_y_m,
+        base_yaw_rad: st.base_yaw_rad + f.yaw_rad,
+        joints_rad: Some(st.joints_rad.clone()),
+    })
+}
+
+/// Tells the run's progress which door it uses (if its world has one).
+fn report_door(world: &World, progress: &mut dyn FnMut(&Progress)) {
+    if let Some(d) = Door::of_world(world) {
+        progress(&Progress::Event {
+            t_s: 0.0,
+            message: d.summary_line(),
+        });
+    }
+}
+
+/// The functions scripts call for the run's door and robot: `door()` (the world's door, see
+/// [`crate::door::DoorDescription`]; an error in a world without one) and `robot()` (`n`, `n_h`,
+/// `link_length_m`, `wheel_radius_m`, `body_radius_m`, `hook_offset_m`, `length_m`).
+pub fn door_functions(world: &World, robot: &Robot) -> NativeFunctions {
+    let door = Door::of_world(world)
+        .map(|d| serde_json::to_value(d.describe()).unwrap_or(serde_json::Value::Null));
+    let robot = serde_json::json!({
+        "n": robot.n,
+        "n_h": robot.n_h,
+        "link_length_m": robot.link_length_m,
+        "wheel_radius_m": robot.wheel_radius_m,
+        "body_radius_m": robot.body_radius_m,
+        "hook_offset_m": robot.hook_offset_m,
+        "length_m": 2.0 * robot.n as f64 * robot.link_length_m,
+    });
+    NativeFunctions::new().with(move |engine: &mut rhai::Engine| {
+        let door = door.clone();
+        engine.register_fn(
+            "door",
+            move || -> Result<rhai::Dynamic, Box<rhai::EvalAltResult>> {
+                match &door {
+                    Some(d) => Ok(json_to_dynamic(d)),
+                    None => Err("door(): the run's world has no door".into()),
+                }
+            },
+        );
+        let robot = robot.clone();
+        engine.register_fn("robot", move || json_to_dynamic(&robot));
+    })
+}
+
+/// Loads a mission and runs it on a Dynamixel bus at `port` (a serial device such as
+/// `/dev/ttyUSB0`, or the pty `serpens emulate` prints), paced in real time.
+///
+/// The bus runs at `baud` if given, else at the robot file's `servos.baud`. The start posture
+/// (the mission's, else its world file's, else straight at the origin) is the origin of the head
+/// estimate: put the robot there before starting. The world file (`opts.world`, else the
+/// mission's) only places the mission's frames, describes the measured door (`door()`, the door
+/// start) and draws the report; there is no ground truth. Of `opts`, `world`, `out_dir`,
+/// `operator`, `live_operator` and `time_limit_s` are used (`sim` and `realtime` are simulation
+/// options).
+#[cfg(unix)]
+pub fn run_on_dynamixel(
+    path: &Path,
+    port: &str,
+    baud: Option<u32>,
+    opts: &SimRun,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<(Mission, Summary), LaunchError> {
+    use crate::backend::dynamixel::{DynamixelBackend, DynamixelOptions};
+    let mission = Mission::load(path)?;
+    let Prepared {
+        mut robot,
+        world,
+        frames,
+        posture: _,
+        start,
+        operator,
+    } = prepare(
+        &mission,
+        opts.world.as_deref().or(mission.world_path.as_deref()),
+        opts,
+    )?;
+    if let Some(b) = baud {
+        robot.baud = b;
+    }
+    // The servos' Bus Watchdog must outlast the host's silences, about a control cycle: the
+    // backend sizes it for the mission's cycle (five cycles, see `watchdog_for_cycle_s`).
+    let options = DynamixelOptions::for_cycle(mission.params.t_s);
+    let mut backend = DynamixelBackend::open(robot.clone(), port, options)
+        .map_err(|e| LaunchError::Other(format!("{port}: {e}")))?;
+    report_door(&world, progress);
+    let functions = door_functions(&world, &robot);
+    let setup = run_setup(frames, &world, start, operator, opts, true, functions);
+    let telemetry_path = setup.telemetry_path.clone();
+    let summary = super::run(&mission, &robot, &mut backend, setup, progress)?;
+    write_report_if(&telemetry_path, &opts.out_dir)?;
+    Ok((mission, summary))
+}

@@ -1,0 +1,236 @@
+//! The door-passing mission on the simulator: the paper's experiment end to end.
+//!
+//! What a successful run must show, checked on the simulator's truth: every link inside and the
+//! door closed again (`passed`), no collision with walls or door frame, every joint within its
+//! limit, V2 and V3 positive, and the hook holding the knob from the start of the pull until the
+//! tail is through the doorway (it lets go only when the mission lowers the head in `release`).
+
+use crate::common;
+
+use std::path::{Path, PathBuf};
+
+use serpens::mission::launch::{run_in_sim, SimRun};
+use serpens::telemetry::{Summary, Telemetry};
+
+fn run(mission: &str, operator: Option<&str>, world: Option<PathBuf>) -> (Summary, Telemetry) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = std::env::temp_dir().join(format!(
+        "serpens-{mission}-{}-{}",
+        std::process::id(),
+        world.is_some()
+    ));
+    let opts = SimRun {
+        out_dir: Some(out.clone()),
+        operator: operator.map(|o| root.join(o)),
+        world,
+        ..Default::default()
+    };
+    let (_, summary) = run_in_sim(&root.join(mission), &opts, &mut |_| {}).expect("mission runs");
+    let t = Telemetry::read(&out.join("telemetry.jsonl")).expect("telemetry reads");
+    let _ = std::fs::remove_dir_all(&out);
+    (summary, t)
+}
+
+/// Runs a copy of the door mission with one line replaced, written next to the original so
+/// that its relative robot and world paths resolve.
+fn run_variant(name: &str, from: &str, to: &str) -> (Summary, Telemetry) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("missions/door_pass.yaml")).expect("mission");
+    assert!(text.contains(from), "{from}");
+    let path = root
+        .join("missions")
+        .join(format!(".{name}-{}.yaml", std::process::id()));
+    std::fs::write(&path, text.replacen(from, to, 1)).expect("write mission");
+    let out = std::env::temp_dir().join(format!("serpens-{name}-{}", std::process::id()));
+    let opts = SimRun {
+        out_dir: Some(out.clone()),
+        ..Default::default()
+    };
+    let result = run_in_sim(&path, &opts, &mut |_| {});
+    let _ = std::fs::remove_file(&path);
+    let (_, summary) = result.expect("mission runs");
+    let t = Telemetry::read(&out.join("telemetry.jsonl")).expect("telemetry");
+    let _ = std::fs::remove_dir_all(&out);
+    (summary, t)
+}
+
+/// Asserts a clean pass, on the simulator's truth.
+pub fn assert_passed_cleanly(summary: &Summary, t: &Telemetry) {
+    assert_eq!(summary.outcome, "passed", "{}", summary.reason);
+    let last = t
+        .ticks
+        .last()
+        .and_then(|k| k.truth.as_ref())
+        .expect("truth");
+    assert!(last.passed, "not every link is inside with the door closed");
+    assert!(
+        last.door_angle_rad.unwrap_or(1.0).abs() < 0.02,
+        "the door is not closed"
+    );
+    assert_eq!(summary.collisions, 0, "collisions");
+    assert!(summary.max_joint_ratio < 1.0, "a joint reached its limit");
+    assert!(
+        summary.min_v2 > 0.0 && summary.min_v3 > 0.0,
+        "V2 {} V3 {}",
+        summary.min_v2,
+        summary.min_v3
+    );
+    // The hook keeps the knob for the whole pull (as the backend reports it and by the truth).
+    let pull: Vec<_> = t.ticks.iter().filter(|k| k.phase == "pull").collect();
+    assert!(!pull.is_empty() && pull.iter().all(|k| k.hook == "engaged"));
+    assert!(pull
+        .iter()
+        .skip(1)
+        .all(|k| k.truth.as_ref().is_some_and(|tr| tr.hook_engaged)));
+    // The door rests on the body while it pushes through.
+    assert!(t
+        .ticks
+        .iter()
+        .filter(|k| k.phase == "push")
+        .any(|k| k.truth.as_ref().is_some_and(|tr| tr.door_contact)));
+    let opened = pull
+        .last()
+        .and_then(|k| k.truth.as_ref())
+        .and_then(|tr| tr.door_angle_rad)
+        .expect("door");
+    assert!(
+        opened.to_degrees() > 35.0,
+        "door opened only {:.1}°",
+        opened.to_degrees()
+    );
+    // The hook keeps the knob through phase 2 until the tail is at the doorway: the first tick
+    // after the pull without the knob is in `release`, or in `enter` with the true tail tip
+    // within the mission's 15 cm of the wall plane (x = 0; the door then comes to rest on the
+    // tail arm, the planned hand-over).
+    let released = t
+        .ticks
+        .iter()
+        .find(|k| k.phase != "reach" && k.phase != "pull" && k.hook != "engaged")
+        .expect("release");
+    let tail = released.truth.as_ref().expect("truth").poses.tail;
+    assert!(
+        released.phase == "release" || released.phase == "enter",
+        "the hook let go during {} at t = {:.1} s, the tail at x = {:.2} m",
+        released.phase,
+        released.t,
+        tail[0]
+    );
+    assert!(
+        tail[0] < 0.15,
+        "the hook let go with the tail at x = {:.2} m (not at the doorway)",
+        tail[0]
+    );
+    // No servo goal jumps, and the mission's own goals do not either: lowering the raised head
+    // on entering `release` is a ramp, not a step.
+    common::assert_no_joint_jumps(t, "missions/robots/paper_snake15.yaml");
+}
+
+#[test]
+fn the_robot_opens_the_door_and_passes() {
+    let (summary, t) = run("missions/door_pass.yaml", None, None);
+    let names: Vec<&str> = summary.phases.iter().map(|p| p.name.as_str()).collect();
+    assert_eq!(names, ["reach", "pull", "enter", "release", "push"]);
+    assert_passed_cleanly(&summary, &t);
+}
+
+#[test]
+fn the_teleoperated_variant_passes_under_a_scripted_operator() {
+    let (summary, t) = run(
+        "missions/door_pass_teleop.yaml",
+        Some("missions/operator/door_pass_teleop.yaml"),
+        None,
+    );
+    assert_passed_cleanly(&summary, &t);
+}
+
+#[test]
+fn yaml_and_rhai_door_missions_write_identical_telemetry() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut texts = Vec::new();
+    for m in ["missions/door_pass.yaml", "missions/door_pass.rhai"] {
+        let out = std::env::temp_dir().join(format!(
+            "serpens-door-front-{}-{}",
+            std::process::id(),
+            texts.len()
+        ));
+        let opts = SimRun {
+            out_dir: Some(out.clone()),
+            ..Default::default()
+        };
+        let (_, summary) = run_in_sim(&root.join(m), &opts, &mut |_| {}).expect("mission runs");
+        assert_eq!(summary.outcome, "passed", "{m}");
+        texts.push(std::fs::read_to_string(out.join("telemetry.jsonl")).expect("telemetry"));
+        let _ = std::fs::remove_dir_all(&out);
+    }
+    assert!(texts[0].lines().count() > 700);
+    assert!(
+        texts[0] == texts[1],
+        "the YAML and Rhai door missions differ"
+    );
+}
+
+/// A copy of the paper door with some lines replaced, written to a temp file.
+fn perturbed_world(name: &str, replace: &[(&str, &str)]) -> PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut text =
+        std::fs::read_to_string(root.join("missions/worlds/paper_door.yaml")).expect("world");
+    for (from, to) in replace {
+        assert!(text.contains(from), "{from}");
+        text = text.replacen(from, to, 1);
+    }
+    let path =
+        std::env::temp_dir().join(format!("serpens-world-{name}-{}.yaml", std::process::id()));
+    std::fs::write(&path, text).expect("write world");
+    path
+}
+
+#[test]
+fn the_robot_passes_from_offset_starts() {
+    // Placed by hand 2 cm toward the hinge, 2 cm closer to the wall, 2° turned: the world's
+    // placement error moves the truth only, the estimate starts where the mission assumes.
+    // The family measurement in docs/door_pass.md draws up to ±3 cm and ±3°.
+    for (name, error) in [
+        ("toward_hinge", "xy_m: [0.0, -0.02]"),
+        ("closer", "xy_m: [-0.02, 0.0]"),
+        ("turned", "yaw: { deg: 2 }"),
+    ] {
+        let world = perturbed_world(
+            name,
+            &[(
+                "robot_start:",
+                &format!("placement_error: {{ {error} }}\nrobot_start:"),
+            )],
+        );
+        let (summary, t) = run("missions/door_pass.yaml", None, Some(world.clone()));
+        let _ = std::fs::remove_file(&world);
+        eprintln!("placement error: {name}");
+        assert_passed_cleanly(&summary, &t);
+    }
+}
+
+#[test]
+fn collisions_are_reported_with_link_and_wall() {
+    // With the tail's way into the gap moved 21 cm toward the latch jamb (1 cm from the free
+    // edge instead of 22), the body scrapes it on its way through: every collision the summary
+    // counts is in the telemetry with its link and the wall.
+    let (summary, t) = run_variant(
+        "grazing",
+        "on_enter: mem.door = door_reach_enter(mem, state)",
+        "on_enter: 'mem.door = door_reach_enter(mem, state, #{ tail_path: \
+         [[8.0, 0.08, -0.25], [14.0, -0.01, -0.06], [22.0, -0.27, 0.25]] })'",
+    );
+    assert!(summary.collisions > 0, "expected the jamb to be grazed");
+    let onsets: Vec<_> = t
+        .ticks
+        .iter()
+        .filter_map(|k| k.truth.as_ref())
+        .flat_map(|tr| tr.collision_onsets.clone())
+        .collect();
+    assert_eq!(onsets.len(), summary.collisions);
+    assert!(
+        onsets
+            .iter()
+            .all(|c| c.with == "wall wall_latch_side" && c.depth_m > 0.0 && c.link >= 1),
+        "{onsets:?}"
+    );
+}
