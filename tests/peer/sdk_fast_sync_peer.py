@@ -6,7 +6,7 @@ Usage: python3 sdk_fast_sync_peer.py PTY_PATH ID [ID ...]
 Fast-sync-reads ID(7) (one byte, each servo's own id) and Present Position(132) (four bytes) of
 the emulated servos and prints one JSON object on stdout: the SDK's results and every packet the
 SDK wrote (hex), labelled by operation. The driving Rust test
-(tests/dynamixel_fast_sync_peer.rs) checks the results and compares the packets with its codec.
+(tests/dynamixel/fast_sync_peer.rs) checks the results and compares the packets with its codec.
 Exits 3 when the SDK is not installed, 4 when it has no Fast Sync Read.
 """
 

@@ -68,7 +68,7 @@ fn a_sweep_on_slurm_gives_the_local_results() {
         if std::env::var("SERPENS_REQUIRE_SLURM").as_deref() == Ok("1") {
             panic!("SERPENS_REQUIRE_SLURM=1 but no Slurm cluster answers (run .ci/slurm-up)");
         }
-        eprintln!("SKIPPED sweep_slurm: no Slurm cluster (see .ci/slurm-up)");
+        eprintln!("SKIPPED sweep slurm: no Slurm cluster (see .ci/slurm-up)");
         return;
     }
     let local = common::out_dir("slurm", "local");
