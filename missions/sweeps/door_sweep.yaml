@@ -1,6 +1,6 @@
 # Where the door-passing mission breaks: each case changes one thing of the paper's door or of
-# the robot's placement (unknown to the mission), the rest as in the files (the table "Where it breaks" in docs/door_pass.md
-# is this sweep's results.csv). Format: docs/sweeps.md.
+# the robot's placement (unknown to the mission), the rest as in the files (the table "Where it
+# breaks" in docs/door_pass.md is this sweep's results.csv). Format: docs/sweeps.md.
 #
 #   cargo run --release -- sweep run missions/sweeps/door_sweep.yaml --out out/door_sweep
 name: door_sweep
