@@ -491,7 +491,10 @@ pub(crate) mod tests {
     fn with_placement(error: &str) -> Result<World, SimError> {
         let text = std::fs::read_to_string(paper_door_path()).unwrap();
         let written = "placement_error: { xy_m: [0.0, 0.0], yaw: 0.0 }";
-        assert!(text.contains(written), "paper_door.yaml writes a zero placement error");
+        assert!(
+            text.contains(written),
+            "paper_door.yaml writes a zero placement error"
+        );
         let text = text.replace(written, &format!("placement_error: {error}"));
         World::from_yaml_str(&text, Path::new("w.yaml"))
     }
