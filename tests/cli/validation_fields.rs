@@ -288,6 +288,12 @@ fn out_of_range(format: &str, field: &str) -> Option<Option<f64>> {
             "servos.zero_offsets[].deg" => v(200.0),
             "servos.directions[]" => v(0.0),
             "mode_sets.s1.phase" | "mode_sets.s2.phase" => v(3.0),
+            "physics.link_mass_kg"
+            | "physics.wheel_mass_kg"
+            | "physics.wheel_width_m"
+            | "physics.wheel_track_m"
+            | "physics.hook_pull_off_n" => v(0.0),
+            "physics.wheel_friction" | "physics.body_friction" => v(11.0),
             _ => None,
         },
         "world" => match field {

@@ -19,6 +19,14 @@ servos:
   zero_offsets: [{ deg: 1 }, { rad: -0.01 }, 0.02, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
   directions: [1, -1, 1, -1, 1, -1, 1, -1, 1, -1, 1, -1, 1, -1, 1, -1, 1, -1, 1, -1, 1, -1, 1, -1, 1, -1, 1, -1, 1]
   baud: 1000000
+physics:
+  link_mass_kg: 0.2
+  wheel_mass_kg: 0.01
+  wheel_width_m: 0.015
+  wheel_track_m: 0.1
+  wheel_friction: 1.0
+  body_friction: 0.3
+  hook_pull_off_n: 15.0
 mode_sets:
   # Table 3 of the paper.
   s1:
