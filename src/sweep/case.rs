@@ -10,9 +10,11 @@ use serde_yaml::Value;
 
 use super::draw::Case;
 use super::path::FileKind;
-use super::spec::{Sweep, Trees};
+use super::spec::{BackendKind, Sweep, Trees};
+use crate::backend::physics::PhysicsParams;
 use crate::backend::sim::World;
-use crate::mission::launch::{run_loaded_in_sim, SimRun};
+use crate::mission::launch::{run_loaded_in_physics, run_loaded_in_sim, SimRun};
+
 use crate::mission::{Mission, MissionError};
 use crate::robot::Robot;
 use crate::telemetry::Summary;
@@ -244,9 +246,19 @@ pub fn run_case(sweep: &Sweep, trees: &Trees, i: u64, dir: &Path, keep_passed: b
             time_limit_s: sweep.time_limit_s,
             ..Default::default()
         };
-        run_loaded_in_sim(&mission, robot, world, &opts, &mut |_| {})
-            .map(|s| (mission, s))
-            .map_err(|e| CaseError::Run(e.to_string()))
+        match sweep.backend {
+            BackendKind::Kinematic => run_loaded_in_sim(&mission, robot, world, &opts, &mut |_| {}),
+            BackendKind::Physics => run_loaded_in_physics(
+                &mission,
+                robot,
+                world,
+                &opts,
+                PhysicsParams::default(),
+                &mut |_| {},
+            ),
+        }
+        .map(|s| (mission, s))
+        .map_err(|e| CaseError::Run(e.to_string()))
     });
     let mut record = CaseRecord {
         index: i,

@@ -143,17 +143,18 @@ pub struct Derived {
 pub enum BackendKind {
     /// The kinematic simulator (`backend/sim`).
     Kinematic,
+    /// The rigid-body simulator (`backend/physics`, `docs/physics.md`) with its default
+    /// parameters.
+    Physics,
 }
 
-/// Backend names a sweep file may give; those without a [`BackendKind`] are not in this build.
+/// Backend names a sweep file may give.
 pub const BACKEND_NAMES: [&str; 2] = ["kinematic", "physics"];
 
 fn backend_of(name: &str) -> Result<BackendKind, String> {
     match name {
         "kinematic" => Ok(BackendKind::Kinematic),
-        "physics" => {
-            Err("backend `physics` is not available in this build (available: kinematic)".into())
-        }
+        "physics" => Ok(BackendKind::Physics),
         other => Err(format!(
             "unknown backend `{other}` (known: {})",
             BACKEND_NAMES.join(", ")

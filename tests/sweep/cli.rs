@@ -163,11 +163,6 @@ fn sweep_file_errors_name_file_line_and_column() {
         e.contains("s.yaml:2:1:") && e.contains("unknown backend `warp`"),
         "{e}"
     );
-    let e = sweep_error("physics", "backend: physics\n");
-    assert!(
-        e.contains("s.yaml:2:1:") && e.contains("`physics` is not available"),
-        "{e}"
-    );
     let e = sweep_error(
         "field",
         "vary:\n  - field: door.knob.height_m\n    values: [0.2]\n  - field: params.u_lim\n    uniform: [2.0, 1.0]\n",
@@ -188,4 +183,48 @@ fn sweep_file_errors_name_file_line_and_column() {
         "derive:\n  - { field: params.u_lim, expr: \"1.0 +\" }\n",
     );
     assert!(e.contains("s.yaml:3:28:") && e.contains("Rhai"), "{e}");
+}
+
+#[test]
+fn a_sweep_runs_its_cases_on_the_backend_it_names() {
+    let mission = common::root().join("tests/missions/sweep_trivial.yaml");
+    let headers: Vec<String> = ["kinematic", "physics"]
+        .iter()
+        .map(|backend| {
+            let dir = common::out_dir("sweep", &format!("backend-{backend}"));
+            std::fs::create_dir_all(&dir).expect("dir");
+            let file = dir.join("s.yaml");
+            std::fs::write(
+                &file,
+                format!(
+                    "mission: {}\nbackend: {backend}\nsamples: 2\nseed: 4\nvary:\n  - field: params.k_v\n    uniform: [0.5, 1.5]\n",
+                    mission.display()
+                ),
+            )
+            .expect("write");
+            let out = dir.join("out");
+            let o = serpens(&[
+                "sweep",
+                "run",
+                file.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+                "--keep-passed",
+            ]);
+            assert!(o.status.success(), "{}", common::text(&o));
+            let cases = read(out.join("cases.jsonl"));
+            assert_eq!(cases.lines().count(), 2);
+            let mut kept = Vec::new();
+            for line in cases.lines() {
+                let v: serde_json::Value = serde_json::from_str(line).expect("json");
+                assert_eq!(v["status"], "passed", "{backend}: {line}");
+                kept.push(v["telemetry"].as_str().expect("kept telemetry").to_string());
+            }
+            let telemetry = read(out.join(&kept[0]));
+            let header: serde_json::Value =
+                serde_json::from_str(telemetry.lines().next().expect("header")).expect("json");
+            header["backend"].as_str().expect("backend").to_string()
+        })
+        .collect();
+    assert_eq!(headers, ["sim", "physics"]);
 }

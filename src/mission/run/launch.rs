@@ -311,6 +311,31 @@ pub fn run_in_physics(
 ) -> Result<(Mission, Summary), LaunchError> {
     let mission = Mission::load(path)?;
     let world_path = opts.world.clone().or_else(|| mission.world_path.clone());
+    let prepared = prepare(&mission, world_path.as_deref(), opts)?;
+    let summary = run_prepared_in_physics(&mission, prepared, opts, params, progress)?;
+    Ok((mission, summary))
+}
+
+/// [`run_loaded_in_sim`] on the physics backend with `params`.
+pub fn run_loaded_in_physics(
+    mission: &Mission,
+    robot: Robot,
+    world: World,
+    opts: &SimRun,
+    params: PhysicsParams,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<Summary, LaunchError> {
+    let prepared = prepare_loaded(mission, robot, world, opts)?;
+    run_prepared_in_physics(mission, prepared, opts, params, progress)
+}
+
+fn run_prepared_in_physics(
+    mission: &Mission,
+    prepared: Prepared,
+    opts: &SimRun,
+    params: PhysicsParams,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<Summary, LaunchError> {
     let Prepared {
         robot,
         world,
@@ -318,7 +343,7 @@ pub fn run_in_physics(
         posture,
         start,
         operator,
-    } = prepare(&mission, world_path.as_deref(), opts)?;
+    } = prepared;
     let mut backend = PhysicsBackend::new(
         &robot,
         Some(world.clone()),
@@ -342,9 +367,9 @@ pub fn run_in_physics(
         functions,
     );
     let telemetry_path = setup.telemetry_path.clone();
-    let summary = super::run(&mission, &robot, &mut backend, setup, progress)?;
+    let summary = super::run(mission, &robot, &mut backend, setup, progress)?;
     write_report_if(&telemetry_path, &opts.out_dir)?;
-    Ok((mission, summary))
+    Ok(summary)
 }
 
 /// The start posture: the mission's (its base pose taken from its frame into the world, or the
