@@ -80,9 +80,10 @@ fn a_seeded_sample_of_the_family_passes() {
 fn placement_error_moves_the_truth_not_the_estimate() {
     let paper =
         std::fs::read_to_string(common::root().join("missions/worlds/paper_door.yaml")).unwrap();
+    assert!(paper.contains("placement_error: { xy_m: [0.0, 0.0], yaw: 0.0 }"));
     let moved = paper.replace(
-        "robot_start:",
-        "placement_error: { xy_m: [0.02, -0.03] }\nrobot_start:",
+        "placement_error: { xy_m: [0.0, 0.0], yaw: 0.0 }",
+        "placement_error: { xy_m: [0.02, -0.03] }",
     );
     let head0 = |text: &str, name: &str| {
         let world = write_world(name, text);

@@ -197,8 +197,8 @@ fn the_robot_passes_from_offset_starts() {
         let world = perturbed_world(
             name,
             &[(
-                "robot_start:",
-                &format!("placement_error: {{ {error} }}\nrobot_start:"),
+                "placement_error: { xy_m: [0.0, 0.0], yaw: 0.0 }",
+                &format!("placement_error: {{ {error} }}"),
             )],
         );
         let (summary, t) = run("missions/door_pass.yaml", None, Some(world.clone()));
