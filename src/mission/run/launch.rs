@@ -263,6 +263,28 @@ fn run_prepared_in_sim(
     functions: &NativeFunctions,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<Summary, LaunchError> {
+    let params = SimParams {
+        realtime: false,
+        cycle_s: mission.params.t_s,
+        ..opts.sim.unwrap_or_default()
+    };
+    let build = |robot: &Robot, world: &World, posture: Posture| {
+        SimBackend::new(robot, Some(world.clone()), Some(posture), params)
+            .map_err(|e| LaunchError::World(e.to_string()))
+    };
+    run_prepared(mission, prepared, opts, functions, build, progress)
+}
+
+/// Runs a prepared mission on the backend `build` makes from the robot, the world and the start
+/// posture: what every simulated run shares once its backend is chosen.
+fn run_prepared<B: crate::backend::Backend>(
+    mission: &Mission,
+    prepared: Prepared,
+    opts: &SimRun,
+    functions: &NativeFunctions,
+    build: impl FnOnce(&Robot, &World, Posture) -> Result<B, LaunchError>,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<Summary, LaunchError> {
     let Prepared {
         robot,
         world,
@@ -271,18 +293,7 @@ fn run_prepared_in_sim(
         start,
         operator,
     } = prepared;
-    let params = opts.sim.unwrap_or_default();
-    let mut backend = SimBackend::new(
-        &robot,
-        Some(world.clone()),
-        Some(posture),
-        SimParams {
-            realtime: false,
-            cycle_s: mission.params.t_s,
-            ..params
-        },
-    )
-    .map_err(|e| LaunchError::World(e.to_string()))?;
+    let mut backend = build(&robot, &world, posture)?;
     report_door(&world, progress);
     let functions = door_functions(&world, &robot).and(functions);
     let setup = run_setup(
@@ -336,40 +347,17 @@ fn run_prepared_in_physics(
     params: PhysicsParams,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<Summary, LaunchError> {
-    let Prepared {
-        robot,
-        world,
-        frames,
-        posture,
-        start,
-        operator,
-    } = prepared;
-    let mut backend = PhysicsBackend::new(
-        &robot,
-        Some(world.clone()),
-        Some(posture),
-        PhysicsParams {
-            realtime: false,
-            cycle_s: mission.params.t_s,
-            ..params
-        },
-    )
-    .map_err(|e| LaunchError::World(e.to_string()))?;
-    report_door(&world, progress);
-    let functions = door_functions(&world, &robot);
-    let setup = run_setup(
-        frames,
-        &world,
-        start,
-        operator,
-        opts,
-        opts.realtime,
-        functions,
-    );
-    let telemetry_path = setup.telemetry_path.clone();
-    let summary = super::run(mission, &robot, &mut backend, setup, progress)?;
-    write_report_if(&telemetry_path, &opts.out_dir)?;
-    Ok(summary)
+    let params = PhysicsParams {
+        realtime: false,
+        cycle_s: mission.params.t_s,
+        ..params
+    };
+    let build = |robot: &Robot, world: &World, posture: Posture| {
+        PhysicsBackend::new(robot, Some(world.clone()), Some(posture), params)
+            .map_err(|e| LaunchError::World(e.to_string()))
+    };
+    let none = NativeFunctions::default();
+    run_prepared(mission, prepared, opts, &none, build, progress)
 }
 
 /// The start posture: the mission's (its base pose taken from its frame into the world, or the
