@@ -87,29 +87,7 @@ impl PhysicsBackend {
         let posture = posture.or_else(|| world.start.clone()).unwrap_or_default();
         let geometry = Geometry::of(robot);
         let joints = geometry.joint_count();
-        let psi = posture
-            .joints_rad
-            .clone()
-            .unwrap_or_else(|| vec![0.0; joints]);
-        if psi.len() != joints {
-            return Err(PhysicsError::Posture(format!(
-                "need {joints} joint angles, got {}",
-                psi.len()
-            )));
-        }
-        let values = [posture.base_x_m, posture.base_y_m, posture.base_yaw_rad];
-        if psi.iter().chain(&values).any(|v| !v.is_finite()) {
-            return Err(PhysicsError::Posture("non-finite value".into()));
-        }
-        for (k, q) in psi.iter().enumerate() {
-            let lim = robot.joint_limit_rad(k + 1);
-            if q.abs() > lim {
-                return Err(PhysicsError::Posture(format!(
-                    "joint {} at {q} rad is beyond its limit {lim} rad",
-                    k + 1
-                )));
-            }
-        }
+        let psi = posture.joints_for(robot).map_err(PhysicsError::Posture)?;
         let head = head_pose_for_base(
             &geometry,
             posture.base_x_m,

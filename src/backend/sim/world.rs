@@ -165,6 +165,33 @@ pub struct Posture {
     pub joints_rad: Option<Vec<f64>>,
 }
 
+impl Posture {
+    /// All joint angles of the posture for `robot` (straight where it gives none), checked: as
+    /// many as the robot has, every value finite and every joint within its limit. The error
+    /// says which.
+    pub fn joints_for(&self, robot: &crate::robot::Robot) -> Result<Vec<f64>, String> {
+        let joints = robot.joint_count();
+        let psi = self.joints_rad.clone().unwrap_or_else(|| vec![0.0; joints]);
+        if psi.len() != joints {
+            return Err(format!("need {joints} joint angles, got {}", psi.len()));
+        }
+        let values = [self.base_x_m, self.base_y_m, self.base_yaw_rad];
+        if psi.iter().chain(&values).any(|v| !v.is_finite()) {
+            return Err("non-finite value".into());
+        }
+        for (k, q) in psi.iter().enumerate() {
+            let lim = robot.joint_limit_rad(k + 1);
+            if q.abs() > lim {
+                return Err(format!(
+                    "joint {} at {q} rad is beyond its limit {lim} rad",
+                    k + 1
+                ));
+            }
+        }
+        Ok(psi)
+    }
+}
+
 impl Default for Posture {
     /// Straight, wheel `n_h+1` at the origin, base yaw 0.
     fn default() -> Self {
