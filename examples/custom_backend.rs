@@ -39,11 +39,14 @@ impl Backend for PerfectServos {
 
     fn command(&mut self, command: Command<'_>) -> Result<(), BackendError> {
         if command.goals_rad.len() != self.joints_rad.len() {
-            return Err(BackendError::Config(format!(
-                "{} goals for {} joints",
-                command.goals_rad.len(),
-                self.joints_rad.len()
-            )));
+            return Err(BackendError::Config(
+                format!(
+                    "{} goals for {} joints",
+                    command.goals_rad.len(),
+                    self.joints_rad.len()
+                )
+                .into(),
+            ));
         }
         self.joints_rad.copy_from_slice(command.goals_rad);
         // Every backend lifts wheels the same way: the shared lift mapping.
@@ -89,7 +92,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             base_x_m: posture.base_x_m,
             base_y_m: posture.base_y_m,
             base_yaw_rad: posture.base_yaw_rad,
-            joints_rad: joints_rad.clone(),
+            joints_rad: Some(joints_rad.clone()),
         },
         operator: None,
         telemetry_path: None,

@@ -17,6 +17,7 @@ pub mod kinematics;
 pub mod math;
 pub mod mission;
 pub mod number;
+pub mod origin;
 pub mod perf;
 pub mod preview;
 pub mod robot;

@@ -192,12 +192,10 @@ pub fn preview(path: &Path, world: Option<&Path>) -> Result<Preview, LaunchError
     let robot = Robot::load(&mission.robot_path)?;
     let world_path = world.map(Path::to_path_buf).or(mission.world_path.clone());
     let world = match &world_path {
-        Some(p) => World::load(p).map_err(|e| LaunchError::World(e.to_string()))?,
+        Some(p) => World::load(p)?,
         None => World::empty(),
     };
-    let frames = mission
-        .resolve_frames(&world_frames(&world))
-        .map_err(|f| LaunchError::World(f.to_string()))?;
+    let frames = mission.resolve_frames(&world_frames(&world))?;
     let posture = mission_start(&mission, &robot, &world, &world_frames(&world))?;
     let g = Geometry::of(&robot);
     let psi = posture
@@ -224,7 +222,7 @@ pub fn preview(path: &Path, world: Option<&Path>) -> Result<Preview, LaunchError
 
     let evaluation = first_phase_evaluation(&mission, &robot, &chain);
     let contact = contact_view(&mission, &robot, &world, &posture, &evaluation)
-        .map_err(LaunchError::World)?;
+        .map_err(LaunchError::Preview)?;
     contact_warnings(&contact, &mut warnings);
 
     let reach = Reach::of(&g, robot.wheel_radius_m);
@@ -241,7 +239,7 @@ pub fn preview(path: &Path, world: Option<&Path>) -> Result<Preview, LaunchError
             })
         })
         .collect::<Result<Vec<_>, String>>()
-        .map_err(LaunchError::World)?;
+        .map_err(LaunchError::Preview)?;
 
     Ok(Preview {
         mission: mission.name.clone(),
@@ -573,9 +571,7 @@ fn sample(t: &Trajectory, frame: &FramePose, dim: usize, entry: Option<&[f64]>) 
 }
 
 fn from_world(frame: &FramePose, pose: &[f64]) -> Vec<f64> {
-    let (s, c) = frame.yaw_rad.sin_cos();
-    let (dx, dy) = (pose[0] - frame.x_m, pose[1] - frame.y_m);
-    let (x, y) = (c * dx + s * dy, -s * dx + c * dy);
+    let (x, y) = frame.point_from_world(pose[0], pose[1]);
     if pose.len() == 3 {
         vec![x, y, pose[2] - frame.yaw_rad]
     } else {

@@ -12,6 +12,7 @@ use crate::kinematics::mode::{Mode, ModelPhase};
 use crate::kinematics::Geometry;
 use crate::math::DVec3;
 use crate::number::{check, Range};
+use crate::origin::Origin;
 
 /// An angle in a description file: a number in radians, or `{ deg: x }` / `{ rad: x }`.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
@@ -312,13 +313,8 @@ pub enum RobotError {
         path: PathBuf,
         source: std::io::Error,
     },
-    #[error("{path}:{line}:{column}: {message}")]
-    Parse {
-        path: PathBuf,
-        line: usize,
-        column: usize,
-        message: String,
-    },
+    #[error("{origin}: {message}")]
+    Parse { origin: Origin, message: String },
     #[error("{path}: {field}: {message}")]
     Invalid {
         path: PathBuf,
@@ -596,9 +592,7 @@ pub fn yaml_error_parts(e: &serde_yaml::Error) -> (usize, usize, String) {
 pub fn yaml_error(path: &Path, e: &serde_yaml::Error) -> RobotError {
     let (line, column, message) = yaml_error_parts(e);
     RobotError::Parse {
-        path: path.to_path_buf(),
-        line,
-        column,
+        origin: Origin::new(path, line, column),
         message,
     }
 }
@@ -609,6 +603,55 @@ pub fn strip_location(message: &str) -> String {
     match message.rfind(" at line ") {
         Some(i) => message[..i].to_string(),
         None => message.to_string(),
+    }
+}
+
+/// The robot's placement: by its base (see [`crate::kinematics::head_pose_for_base`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Posture {
+    pub base_x_m: f64,
+    pub base_y_m: f64,
+    pub base_yaw_rad: f64,
+    /// All `2n−1` joint angles (rad); `None` = straight.
+    pub joints_rad: Option<Vec<f64>>,
+}
+
+impl Posture {
+    /// All joint angles of the posture for `robot` (straight where it gives none), checked: as
+    /// many as the robot has, every value finite and every joint within its limit. The error
+    /// says which.
+    pub fn joints_for(&self, robot: &Robot) -> Result<Vec<f64>, String> {
+        let joints = robot.joint_count();
+        let psi = self.joints_rad.clone().unwrap_or_else(|| vec![0.0; joints]);
+        if psi.len() != joints {
+            return Err(format!("need {joints} joint angles, got {}", psi.len()));
+        }
+        let values = [self.base_x_m, self.base_y_m, self.base_yaw_rad];
+        if psi.iter().chain(&values).any(|v| !v.is_finite()) {
+            return Err("non-finite value".into());
+        }
+        for (k, q) in psi.iter().enumerate() {
+            let lim = robot.joint_limit_rad(k + 1);
+            if q.abs() > lim {
+                return Err(format!(
+                    "joint {} at {q} rad is beyond its limit {lim} rad",
+                    k + 1
+                ));
+            }
+        }
+        Ok(psi)
+    }
+}
+
+impl Default for Posture {
+    /// Straight, wheel `n_h+1` at the origin, base yaw 0.
+    fn default() -> Self {
+        Posture {
+            base_x_m: 0.0,
+            base_y_m: 0.0,
+            base_yaw_rad: 0.0,
+            joints_rad: None,
+        }
     }
 }
 

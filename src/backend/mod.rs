@@ -96,8 +96,9 @@ fn silence(host_silence_s: Option<f64>) -> String {
 /// An error from a backend call.
 #[derive(Debug, Error)]
 pub enum BackendError {
+    /// The backend cannot be built or configured as asked (its own error kept as the source).
     #[error("backend configuration: {0}")]
-    Config(String),
+    Config(Box<dyn std::error::Error + Send + Sync>),
     #[error(transparent)]
     Fault(#[from] Fault),
     #[error("backend I/O: {0}")]

@@ -10,30 +10,9 @@ use std::path::PathBuf;
 use crate::control::ControlParams;
 use crate::kinematics::mode::{enumerate, spread_set, Mode, ModelPhase};
 use crate::math::{euler_zyx, rot_zyx, wrap_angle, DMat3, DVec3};
-use crate::robot::Robot;
+use crate::robot::{Posture, Robot};
 
-/// Where something was written: file, 1-based line and column (0 when unknown).
-///
-/// Provenance is diagnostic metadata only: two origins always compare equal, so a YAML mission
-/// and the Rhai mission that builds the same thing compare equal as [`Mission`]s.
-#[derive(Debug, Clone, Default)]
-pub struct Origin {
-    pub file: PathBuf,
-    pub line: usize,
-    pub column: usize,
-}
-
-impl PartialEq for Origin {
-    fn eq(&self, _other: &Self) -> bool {
-        true
-    }
-}
-
-impl std::fmt::Display for Origin {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}:{}:{}", self.file.display(), self.line, self.column)
-    }
-}
+pub use crate::origin::Origin;
 
 /// A piece of Rhai written inline (a condition, a hook or a target function) and where its first
 /// character sits in the mission file, so that Rhai's position inside it maps onto the file.
@@ -76,6 +55,39 @@ pub struct FramePose {
     pub y_m: f64,
     pub z_m: f64,
     pub yaw_rad: f64,
+}
+
+impl FramePose {
+    /// A point `(x, y)` of this frame in the world (the frame's one 2-D transform: a turn by
+    /// `yaw_rad` about z, then its origin).
+    pub fn point_to_world(&self, x: f64, y: f64) -> (f64, f64) {
+        let (s, c) = self.yaw_rad.sin_cos();
+        (self.x_m + c * x - s * y, self.y_m + s * x + c * y)
+    }
+
+    /// A world point `(x, y)` in this frame (inverse of [`FramePose::point_to_world`]).
+    pub fn point_from_world(&self, x: f64, y: f64) -> (f64, f64) {
+        let (s, c) = self.yaw_rad.sin_cos();
+        let (dx, dy) = (x - self.x_m, y - self.y_m);
+        (c * dx + s * dy, -s * dx + c * dy)
+    }
+
+    /// A direction `(x, y)` of this frame in the world (turned, not moved).
+    pub fn direction_to_world(&self, x: f64, y: f64) -> (f64, f64) {
+        let (s, c) = self.yaw_rad.sin_cos();
+        (c * x - s * y, s * x + c * y)
+    }
+
+    /// A robot posture whose base pose is given in this frame, in the world.
+    pub fn posture_to_world(&self, p: &Posture) -> Posture {
+        let (x, y) = self.point_to_world(p.base_x_m, p.base_y_m);
+        Posture {
+            base_x_m: x,
+            base_y_m: y,
+            base_yaw_rad: p.base_yaw_rad + self.yaw_rad,
+            joints_rad: p.joints_rad.clone(),
+        }
+    }
 }
 
 /// Where a named frame comes from.
@@ -386,13 +398,8 @@ pub enum MissionStart {
 pub struct Start {
     /// Frame of the base pose (`world` or a key of [`Mission::frames`]).
     pub frame: String,
-    /// Centre of wheel `n_h+1` on the ground (m), in `frame`.
-    pub base_x_m: f64,
-    pub base_y_m: f64,
-    /// Yaw of the first base link (rad), in `frame`.
-    pub base_yaw_rad: f64,
-    /// All `2n−1` joint angles (rad).
-    pub joints_rad: Vec<f64>,
+    /// The base pose in `frame`, and every joint angle (always given).
+    pub posture: Posture,
 }
 
 impl Mission {
@@ -454,42 +461,20 @@ pub fn time_law(law: TimeLaw, tau: f64) -> (f64, f64) {
 
 /// Head pose from a frame into the world.
 pub fn head_to_world(f: &FramePose, p: &[f64; 6]) -> [f64; 6] {
-    let (s, c) = f.yaw_rad.sin_cos();
-    [
-        f.x_m + c * p[0] - s * p[1],
-        f.y_m + s * p[0] + c * p[1],
-        f.z_m + p[2],
-        p[3],
-        p[4],
-        p[5] + f.yaw_rad,
-    ]
+    let (x, y) = f.point_to_world(p[0], p[1]);
+    [x, y, f.z_m + p[2], p[3], p[4], p[5] + f.yaw_rad]
 }
 
 /// Head pose from the world into a frame (inverse of [`head_to_world`]).
 pub fn head_from_world(f: &FramePose, p: &[f64; 6]) -> [f64; 6] {
-    let (s, c) = f.yaw_rad.sin_cos();
-    let (dx, dy) = (p[0] - f.x_m, p[1] - f.y_m);
-    [
-        c * dx + s * dy,
-        -s * dx + c * dy,
-        p[2] - f.z_m,
-        p[3],
-        p[4],
-        p[5] - f.yaw_rad,
-    ]
+    let (x, y) = f.point_from_world(p[0], p[1]);
+    [x, y, p[2] - f.z_m, p[3], p[4], p[5] - f.yaw_rad]
 }
 
 /// Head pose rate from a frame into the world (Euler rates are unchanged by a yaw offset).
 pub fn head_rate_to_world(f: &FramePose, r: &[f64; 6]) -> [f64; 6] {
-    let (s, c) = f.yaw_rad.sin_cos();
-    [
-        c * r[0] - s * r[1],
-        s * r[0] + c * r[1],
-        r[2],
-        r[3],
-        r[4],
-        r[5],
-    ]
+    let (x, y) = f.direction_to_world(r[0], r[1]);
+    [x, y, r[2], r[3], r[4], r[5]]
 }
 
 /// Waypoint interpolation; before the first waypoint (if it is after 0 s) from `entry`.

@@ -298,7 +298,7 @@ fn a_backend_fault_is_written_as_an_event_of_its_tick() {
                 base_x_m: 0.0,
                 base_y_m: 0.0,
                 base_yaw_rad: 0.0,
-                joints_rad: joints,
+                joints_rad: Some(joints),
             },
             operator: None,
             telemetry_path: Some(telemetry.clone()),

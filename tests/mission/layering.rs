@@ -10,7 +10,7 @@
 //! `mission/` imports through the layers' own paths, not through the re-exports of
 //! `mission/mod.rs` (the public paths kept for users).
 //!
-//! Across the crate (lowest first): `number`, `math` ← `kinematics` ← `robot` ← `control` ←
+//! Across the crate (lowest first): `number`, `math`, `origin` ← `kinematics` ← `robot` ← `control` ←
 //! `backend`, `telemetry` ← `mission` ← the commands. The files of `backend/` itself (the
 //! `Backend` trait and what every backend shares) name no backend (`sim`, `dynamixel`, …).
 
@@ -236,7 +236,7 @@ fn named_paths(src: &Source) -> Vec<ModPath> {
 /// The rank of a top-level module across the crate; `None` for modules the rules leave free.
 fn crate_rank(top: &str) -> Option<u8> {
     Some(match top {
-        "number" | "math" => 0,
+        "number" | "math" | "origin" => 0,
         "kinematics" => 1,
         "robot" => 2,
         "control" => 3,

@@ -178,7 +178,7 @@ impl DynamixelBackend<serialport::TTYPort> {
 }
 
 pub(super) fn config(message: String) -> BackendError {
-    BackendError::Config(message)
+    BackendError::Config(message.into())
 }
 
 impl<P: Port> DynamixelBackend<P> {

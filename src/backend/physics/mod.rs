@@ -39,7 +39,7 @@ pub enum PhysicsError {
 
 impl From<PhysicsError> for crate::backend::BackendError {
     fn from(e: PhysicsError) -> Self {
-        crate::backend::BackendError::Config(e.to_string())
+        crate::backend::BackendError::Config(Box::new(e))
     }
 }
 

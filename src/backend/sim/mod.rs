@@ -28,6 +28,8 @@ use std::path::PathBuf;
 
 use thiserror::Error;
 
+use crate::origin::Origin;
+
 pub use crate::backend::truth::{CollisionRecord, KnobLoss, Obstacle, PlantEvent, PlantEventKind};
 pub use backend::{SimBackend, SimParams};
 pub use world::{DoorFrame, Posture, World};
@@ -37,13 +39,8 @@ pub use world::{DoorFrame, Posture, World};
 pub enum SimError {
     #[error("{path}: cannot read world file: {message}")]
     WorldIo { path: PathBuf, message: String },
-    #[error("{path}:{line}:{column}: {message}")]
-    WorldParse {
-        path: PathBuf,
-        line: usize,
-        column: usize,
-        message: String,
-    },
+    #[error("{origin}: {message}")]
+    WorldParse { origin: Origin, message: String },
     #[error("{path}: {field}: {message}")]
     WorldInvalid {
         path: PathBuf,
@@ -63,6 +60,6 @@ pub enum SimError {
 
 impl From<SimError> for crate::backend::BackendError {
     fn from(e: SimError) -> Self {
-        crate::backend::BackendError::Config(e.to_string())
+        crate::backend::BackendError::Config(Box::new(e))
     }
 }

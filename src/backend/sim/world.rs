@@ -16,6 +16,7 @@ use super::SimError;
 use crate::math::DVec3;
 use crate::number::{check, Range};
 use crate::robot::Angle;
+pub use crate::robot::Posture;
 
 /// A wall segment in the file.
 #[derive(Debug, Clone, Deserialize)]
@@ -155,55 +156,6 @@ impl PlacementError {
     }
 }
 
-/// The robot's placement: by its base (see [`crate::kinematics::head_pose_for_base`]).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Posture {
-    pub base_x_m: f64,
-    pub base_y_m: f64,
-    pub base_yaw_rad: f64,
-    /// All `2n−1` joint angles (rad); `None` = straight.
-    pub joints_rad: Option<Vec<f64>>,
-}
-
-impl Posture {
-    /// All joint angles of the posture for `robot` (straight where it gives none), checked: as
-    /// many as the robot has, every value finite and every joint within its limit. The error
-    /// says which.
-    pub fn joints_for(&self, robot: &crate::robot::Robot) -> Result<Vec<f64>, String> {
-        let joints = robot.joint_count();
-        let psi = self.joints_rad.clone().unwrap_or_else(|| vec![0.0; joints]);
-        if psi.len() != joints {
-            return Err(format!("need {joints} joint angles, got {}", psi.len()));
-        }
-        let values = [self.base_x_m, self.base_y_m, self.base_yaw_rad];
-        if psi.iter().chain(&values).any(|v| !v.is_finite()) {
-            return Err("non-finite value".into());
-        }
-        for (k, q) in psi.iter().enumerate() {
-            let lim = robot.joint_limit_rad(k + 1);
-            if q.abs() > lim {
-                return Err(format!(
-                    "joint {} at {q} rad is beyond its limit {lim} rad",
-                    k + 1
-                ));
-            }
-        }
-        Ok(psi)
-    }
-}
-
-impl Default for Posture {
-    /// Straight, wheel `n_h+1` at the origin, base yaw 0.
-    fn default() -> Self {
-        Posture {
-            base_x_m: 0.0,
-            base_y_m: 0.0,
-            base_yaw_rad: 0.0,
-            joints_rad: None,
-        }
-    }
-}
-
 /// A wall: a vertical slab, in top view a capsule around its centre line.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Wall {
@@ -293,9 +245,7 @@ impl World {
         let file: WorldFile = serde_yaml::from_str(text).map_err(|e| {
             let (line, column, message) = crate::robot::yaml_error_parts(&e);
             SimError::WorldParse {
-                path: path.to_path_buf(),
-                line,
-                column,
+                origin: crate::origin::Origin::new(path, line, column),
                 message,
             }
         })?;

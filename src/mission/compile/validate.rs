@@ -18,7 +18,7 @@ use crate::control::ControlParams;
 use crate::mission::script::{stays_inside, stdlib_dir};
 use crate::mission::spec::*;
 use crate::number::Range;
-use crate::robot::{Robot, RobotError};
+use crate::robot::{Posture, Robot, RobotError};
 
 impl Ctx<'_> {
     /// An error in another file the mission names (robot, world): at `line:column` of that
@@ -41,11 +41,7 @@ impl Ctx<'_> {
     }
     fn origin(&self, path: &str) -> Origin {
         let (line, column) = self.loc.locate(path);
-        Origin {
-            file: self.loc.file().to_path_buf(),
-            line,
-            column,
-        }
+        Origin::new(self.loc.file(), line, column)
     }
 }
 
@@ -59,15 +55,10 @@ enum FileSpot<'a> {
 fn robot_error(cx: &mut Ctx, e: &RobotError) {
     match e {
         RobotError::Io { .. } => cx.error("robot", format!("robot file: {e}")),
-        RobotError::Parse {
-            path,
-            line,
-            column,
-            message,
-        } => cx.error_in(
+        RobotError::Parse { origin, message } => cx.error_in(
             "robot",
-            path,
-            FileSpot::Position(*line, *column),
+            &origin.file,
+            FileSpot::Position(origin.line, origin.column),
             message.clone(),
         ),
         RobotError::Invalid {
@@ -87,12 +78,12 @@ fn robot_error(cx: &mut Ctx, e: &RobotError) {
 fn world_check(cx: &mut Ctx, path: &Path) {
     match World::load(path) {
         Ok(_) => {}
-        Err(SimError::WorldParse {
-            path,
-            line,
-            column,
+        Err(SimError::WorldParse { origin, message }) => cx.error_in(
+            "world",
+            &origin.file,
+            FileSpot::Position(origin.line, origin.column),
             message,
-        }) => cx.error_in("world", &path, FileSpot::Position(line, column), message),
+        ),
         Err(SimError::WorldInvalid {
             path,
             field,
@@ -496,9 +487,11 @@ fn start(
     cx.number("start.base_yaw", yaw, Range::Finite);
     Some(MissionStart::Posture(Start {
         frame,
-        base_x_m: xy[0],
-        base_y_m: xy[1],
-        base_yaw_rad: yaw,
-        joints_rad,
+        posture: Posture {
+            base_x_m: xy[0],
+            base_y_m: xy[1],
+            base_yaw_rad: yaw,
+            joints_rad: Some(joints_rad),
+        },
     }))
 }

@@ -13,6 +13,7 @@ use serde::Deserialize;
 use thiserror::Error;
 
 use super::{OperatorInput, OperatorSource};
+use crate::origin::Origin;
 
 /// An error in a scripted operator file.
 #[derive(Debug, Error)]
@@ -22,13 +23,8 @@ pub enum OperatorError {
         path: PathBuf,
         source: std::io::Error,
     },
-    #[error("{path}:{line}:{column}: {message}")]
-    Parse {
-        path: PathBuf,
-        line: usize,
-        column: usize,
-        message: String,
-    },
+    #[error("{origin}: {message}")]
+    Parse { origin: Origin, message: String },
 }
 
 #[derive(Debug, Deserialize)]
@@ -67,9 +63,7 @@ impl OperatorScript {
         let lines: Vec<Line> = serde_yaml::from_str(text).map_err(|e| {
             let (line, column, message) = crate::robot::yaml_error_parts(&e);
             OperatorError::Parse {
-                path: path.to_path_buf(),
-                line,
-                column,
+                origin: Origin::new(path, line, column),
                 message,
             }
         })?;
@@ -93,9 +87,7 @@ impl OperatorScript {
     /// Parses the CSV form; `path` is for messages.
     pub fn from_csv(text: &str, path: &Path) -> Result<OperatorScript, OperatorError> {
         let err = |line: usize, column: usize, message: String| OperatorError::Parse {
-            path: path.to_path_buf(),
-            line,
-            column,
+            origin: Origin::new(path, line, column),
             message,
         };
         let mut rows = text
@@ -161,9 +153,7 @@ impl OperatorScript {
             if !(t.is_finite() && *t > last) {
                 let (line, column) = position(i);
                 return Err(OperatorError::Parse {
-                    path: path.to_path_buf(),
-                    line,
-                    column,
+                    origin: Origin::new(path, line, column),
                     message: format!("times must increase, got time_s = {t}"),
                 });
             }

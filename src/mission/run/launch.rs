@@ -6,17 +6,18 @@ use std::path::{Path, PathBuf};
 
 use thiserror::Error;
 
-use super::{Progress, RunSetup, StartPosture};
-use crate::backend::physics::{PhysicsBackend, PhysicsParams};
-use crate::backend::sim::{Posture, SimBackend, SimParams, World};
-use crate::door::Door;
+use super::{Progress, RunSetup};
+use crate::backend::physics::{PhysicsBackend, PhysicsError, PhysicsParams};
+use crate::backend::sim::{Posture, SimBackend, SimError, SimParams, World};
+use crate::door::{Door, DoorStartError};
 use crate::mission::compile::MissionError;
-use crate::mission::operator::{OperatorScript, OperatorSource, SharedOperator};
+use crate::mission::operator::{OperatorError, OperatorScript, OperatorSource, SharedOperator};
 use crate::mission::script::state::json_to_dynamic;
 use crate::mission::script::NativeFunctions;
-use crate::mission::spec::{FramePose, Mission, MissionStart};
+use crate::mission::spec::{FramePose, MissingFrame, Mission, MissionStart};
 use crate::robot::{Robot, RobotError};
 use crate::telemetry::record::{DoorInfo, SegmentInfo, Summary, WorldInfo};
+use crate::telemetry::TelemetryError;
 
 /// Anything that keeps a mission from starting.
 #[derive(Debug, Error)]
@@ -25,12 +26,40 @@ pub enum LaunchError {
     Mission(#[from] MissionError),
     #[error(transparent)]
     Robot(#[from] RobotError),
+    /// The world file, or the simulator built on it.
+    #[error(transparent)]
+    World(#[from] SimError),
+    #[error(transparent)]
+    Physics(#[from] PhysicsError),
+    #[error(transparent)]
+    MissingFrame(#[from] MissingFrame),
+    #[error("unknown frame `{0}`")]
+    UnknownFrame(String),
+    #[error(
+        "`start: {{ door }}` needs a world with a door (give the world or the measured door file \
+         with --world)"
+    )]
+    NoDoor,
+    #[error(transparent)]
+    DoorStart(#[from] DoorStartError),
+    #[error(transparent)]
+    Operator(#[from] OperatorError),
+    #[error("give a scripted operator file or a live operator, not both")]
+    TwoOperators,
+    /// The report after the run.
+    #[error(transparent)]
+    Report(#[from] TelemetryError),
+    /// The Dynamixel bus could not be opened.
+    #[error("{port}: {source}")]
+    Bus {
+        port: String,
+        source: crate::backend::BackendError,
+    },
+    /// A mission `serpens preview` cannot lay out (what and where).
     #[error("{0}")]
-    World(String),
+    Preview(String),
     #[error(transparent)]
     Runtime(#[from] super::RuntimeError),
-    #[error("{0}")]
-    Other(String),
 }
 
 /// Options of one simulated run.
@@ -106,7 +135,6 @@ struct Prepared {
     world: World,
     frames: BTreeMap<String, FramePose>,
     posture: Posture,
-    start: StartPosture,
     operator: Option<Box<dyn OperatorSource>>,
 }
 
@@ -117,7 +145,7 @@ fn prepare(
 ) -> Result<Prepared, LaunchError> {
     let robot = Robot::load(&mission.robot_path)?;
     let world = match world_path {
-        Some(p) => World::load(p).map_err(|e| LaunchError::World(e.to_string()))?,
+        Some(p) => World::load(p)?,
         None => World::empty(),
     };
     prepare_loaded(mission, robot, world, opts)
@@ -132,24 +160,9 @@ fn prepare_loaded(
 ) -> Result<Prepared, LaunchError> {
     let frames = world_frames(&world);
     let posture = mission_start(mission, &robot, &world, &frames)?;
-    let start = StartPosture {
-        base_x_m: posture.base_x_m,
-        base_y_m: posture.base_y_m,
-        base_yaw_rad: posture.base_yaw_rad,
-        joints_rad: posture
-            .joints_rad
-            .clone()
-            .unwrap_or_else(|| vec![0.0; robot.joint_count()]),
-    };
     let operator: Option<Box<dyn OperatorSource>> = match (&opts.operator, &opts.live_operator) {
-        (Some(_), Some(_)) => {
-            return Err(LaunchError::Other(
-                "give a scripted operator file or a live operator, not both".into(),
-            ))
-        }
-        (Some(p), None) => Some(Box::new(
-            OperatorScript::load(p).map_err(|e| LaunchError::Other(e.to_string()))?,
-        )),
+        (Some(_), Some(_)) => return Err(LaunchError::TwoOperators),
+        (Some(p), None) => Some(Box::new(OperatorScript::load(p)?)),
         (None, Some(live)) => Some(Box::new(live.clone())),
         (None, None) => None,
     };
@@ -158,7 +171,6 @@ fn prepare_loaded(
         world,
         frames,
         posture,
-        start,
         operator,
     })
 }
@@ -168,7 +180,7 @@ fn prepare_loaded(
 fn run_setup(
     frames: BTreeMap<String, FramePose>,
     world: &World,
-    start: StartPosture,
+    start: Posture,
     operator: Option<Box<dyn OperatorSource>>,
     opts: &SimRun,
     realtime: bool,
@@ -193,8 +205,7 @@ fn write_report_if(
     out_dir: &Option<PathBuf>,
 ) -> Result<(), LaunchError> {
     if let (Some(t), Some(d)) = (telemetry_path, out_dir) {
-        crate::telemetry::report::write_report(t, &d.join("report.html"))
-            .map_err(|e| LaunchError::Other(e.to_string()))?;
+        crate::telemetry::report::write_report(t, &d.join("report.html"))?;
     }
     Ok(())
 }
@@ -269,8 +280,12 @@ fn run_prepared_in_sim(
         ..opts.sim.unwrap_or_default()
     };
     let build = |robot: &Robot, world: &World, posture: Posture| {
-        SimBackend::new(robot, Some(world.clone()), Some(posture), params)
-            .map_err(|e| LaunchError::World(e.to_string()))
+        Ok(SimBackend::new(
+            robot,
+            Some(world.clone()),
+            Some(posture),
+            params,
+        )?)
     };
     run_prepared(mission, prepared, opts, functions, build, progress)
 }
@@ -290,16 +305,15 @@ fn run_prepared<B: crate::backend::Backend>(
         world,
         frames,
         posture,
-        start,
         operator,
     } = prepared;
-    let mut backend = build(&robot, &world, posture)?;
+    let mut backend = build(&robot, &world, posture.clone())?;
     report_door(&world, progress);
     let functions = door_functions(&world, &robot).and(functions);
     let setup = run_setup(
         frames,
         &world,
-        start,
+        posture,
         operator,
         opts,
         opts.realtime,
@@ -353,8 +367,12 @@ fn run_prepared_in_physics(
         ..params
     };
     let build = |robot: &Robot, world: &World, posture: Posture| {
-        PhysicsBackend::new(robot, Some(world.clone()), Some(posture), params)
-            .map_err(|e| LaunchError::World(e.to_string()))
+        Ok(PhysicsBackend::new(
+            robot,
+            Some(world.clone()),
+            Some(posture),
+            params,
+        )?)
     };
     let none = NativeFunctions::default();
     run_prepared(mission, prepared, opts, &none, build, progress)
@@ -372,31 +390,16 @@ pub fn mission_start(
     let st = match &mission.start {
         None => return Ok(world.start.clone().unwrap_or_default()),
         Some(MissionStart::Door { hook_gap_m }) => {
-            let door = Door::of_world(world).ok_or_else(|| {
-                LaunchError::World(
-                    "`start: { door }` needs a world with a door (give the world or the measured \
-                     door file with --world)"
-                        .into(),
-                )
-            })?;
-            return crate::door::start_posture(&door, robot, *hook_gap_m)
-                .map_err(|e| LaunchError::World(e.to_string()));
+            let door = Door::of_world(world).ok_or(LaunchError::NoDoor)?;
+            return Ok(crate::door::start_posture(&door, robot, *hook_gap_m)?);
         }
         Some(MissionStart::Posture(st)) => st,
     };
-    let resolved = mission
-        .resolve_frames(frames)
-        .map_err(|f| LaunchError::World(format!("the world has no frame `{f}`")))?;
+    let resolved = mission.resolve_frames(frames)?;
     let f = resolved
         .get(&st.frame)
-        .ok_or_else(|| LaunchError::World(format!("unknown frame `{}`", st.frame)))?;
-    let (s, c) = f.yaw_rad.sin_cos();
-    Ok(Posture {
-        base_x_m: f.x_m + c * st.base_x_m - s * st.base_y_m,
-        base_y_m: f.y_m + s * st.base_x_m + c * st.base_y_m,
-        base_yaw_rad: st.base_yaw_rad + f.yaw_rad,
-        joints_rad: Some(st.joints_rad.clone()),
-    })
+        .ok_or_else(|| LaunchError::UnknownFrame(st.frame.clone()))?;
+    Ok(f.posture_to_world(&st.posture))
 }
 
 /// Tells the run's progress which door it uses (if its world has one).
@@ -464,8 +467,7 @@ pub fn run_on_dynamixel(
         mut robot,
         world,
         frames,
-        posture: _,
-        start,
+        posture,
         operator,
     } = prepare(
         &mission,
@@ -478,11 +480,15 @@ pub fn run_on_dynamixel(
     // The servos' Bus Watchdog must outlast the host's silences, about a control cycle: the
     // backend sizes it for the mission's cycle (five cycles, see `watchdog_for_cycle_s`).
     let options = DynamixelOptions::for_cycle(mission.params.t_s);
-    let mut backend = DynamixelBackend::open(robot.clone(), port, options)
-        .map_err(|e| LaunchError::Other(format!("{port}: {e}")))?;
+    let mut backend = DynamixelBackend::open(robot.clone(), port, options).map_err(|source| {
+        LaunchError::Bus {
+            port: port.to_string(),
+            source,
+        }
+    })?;
     report_door(&world, progress);
     let functions = door_functions(&world, &robot);
-    let setup = run_setup(frames, &world, start, operator, opts, true, functions);
+    let setup = run_setup(frames, &world, posture, operator, opts, true, functions);
     let telemetry_path = setup.telemetry_path.clone();
     let summary = super::run(&mission, &robot, &mut backend, setup, progress)?;
     write_report_if(&telemetry_path, &opts.out_dir)?;

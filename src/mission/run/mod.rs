@@ -36,12 +36,14 @@ use thiserror::Error;
 
 use crate::backend::{Backend, BackendError};
 
+use crate::control::params::ParamError;
 use crate::control::EstimateSource;
 use crate::kinematics::Chain;
 use crate::mission::operator::OperatorSource;
 use crate::mission::script::NativeFunctions;
-use crate::mission::spec::{FramePose, Mission};
-use crate::robot::Robot;
+use crate::mission::script::ScriptError;
+use crate::mission::spec::{FramePose, MissingFrame, Mission};
+use crate::robot::{Posture, Robot};
 use crate::telemetry::record::{RobotInfo, Summary, WorldInfo};
 use crate::telemetry::TelemetryError;
 
@@ -59,15 +61,9 @@ pub mod targets;
 
 use runner::Runner;
 
-/// Where the robot starts: the pose of its first base link and its joint angles.
-#[derive(Debug, Clone, PartialEq)]
-pub struct StartPosture {
-    pub base_x_m: f64,
-    pub base_y_m: f64,
-    pub base_yaw_rad: f64,
-    /// All `2n−1` joint angles (rad).
-    pub joints_rad: Vec<f64>,
-}
+/// Where the robot starts (the origin of the estimate): the robot's one posture type, kept
+/// under this name for the run's public path.
+pub use crate::robot::Posture as StartPosture;
 
 /// Everything a run needs besides the mission and the backend.
 #[derive(Debug)]
@@ -77,7 +73,7 @@ pub struct RunSetup {
     /// The world for telemetry and the report.
     pub world_info: WorldInfo,
     /// The initial posture, the origin of the estimate.
-    pub start: StartPosture,
+    pub start: Posture,
     /// Operator input, sampled once per cycle: a scripted operator (`OperatorScript`, tests) or
     /// a live one (`SharedOperator`); none: no input.
     pub operator: Option<Box<dyn OperatorSource>>,
@@ -96,10 +92,30 @@ pub struct RunSetup {
 /// A run that could not go on.
 #[derive(Debug, Error)]
 pub enum RuntimeError {
-    #[error("mission {mission}: {message}")]
-    Setup { mission: String, message: String },
+    /// The run could not start.
+    #[error("mission {mission}: {cause}")]
+    Setup { mission: String, cause: SetupError },
+    /// The backend failed while the run was lowering the head after an abort.
+    #[error("backend while stopping: {0}")]
+    Backend(#[from] BackendError),
     #[error(transparent)]
     Telemetry(#[from] TelemetryError),
+}
+
+/// Why a run could not start.
+#[derive(Debug, Error)]
+pub enum SetupError {
+    #[error(transparent)]
+    Params(#[from] ParamError),
+    #[error("the world has no frame `{0}`")]
+    Frame(#[from] MissingFrame),
+    #[error("the start posture: {0}")]
+    StartPosture(String),
+    /// The mission's scripts did not compile (every error, positioned).
+    #[error("{}", .0.iter().map(ScriptError::message).collect::<Vec<_>>().join("; "))]
+    Scripts(Vec<ScriptError>),
+    #[error("backend {name}: {source}")]
+    Enable { name: String, source: BackendError },
 }
 
 /// Progress the runtime reports as it goes (phase changes, the end).
@@ -157,7 +173,7 @@ pub fn body_points(chain: &Chain) -> Vec<[f64; 3]> {
 ///         base_x_m: 0.0,
 ///         base_y_m: 0.0,
 ///         base_yaw_rad: 0.0,
-///         joints_rad: vec![0.0; robot.joint_count()],
+///         joints_rad: Some(vec![0.0; robot.joint_count()]),
 ///     },
 ///     operator: None,
 ///     telemetry_path: None,
@@ -188,12 +204,3 @@ pub fn run(
 
 /// How long the default `on_abort` takes to lower a raised head (s).
 pub const LOWER_HEAD_S: f64 = 2.0;
-
-impl From<BackendError> for RuntimeError {
-    fn from(e: BackendError) -> Self {
-        RuntimeError::Setup {
-            mission: String::new(),
-            message: e.to_string(),
-        }
-    }
-}

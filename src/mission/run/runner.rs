@@ -22,7 +22,7 @@ use super::outcome::EndReason;
 use super::phase::ActivePhase;
 use super::record::{TickInputs, TickRecorder};
 use super::stats::Stats;
-use super::{robot_info, Progress, RunSetup, RuntimeError};
+use super::{robot_info, Progress, RunSetup, RuntimeError, SetupError};
 
 /// What the backend measured this cycle.
 pub(super) struct Sensed {
@@ -86,32 +86,26 @@ impl<'a> Runner<'a> {
         setup: RunSetup,
         progress: &'a mut dyn FnMut(&Progress),
     ) -> Result<Self, RuntimeError> {
-        let setup_err = |message: String| RuntimeError::Setup {
+        let setup_err = |cause: SetupError| RuntimeError::Setup {
             mission: mission.name.clone(),
-            message,
+            cause,
         };
         let g = Geometry::of(robot);
         let params = mission.params.clone();
-        params.validate().map_err(|e| setup_err(e.to_string()))?;
+        params.validate().map_err(|e| setup_err(e.into()))?;
         let frames = mission
             .resolve_frames(&setup.world_frames)
-            .map_err(|f| setup_err(format!("the world has no frame `{f}`")))?;
-        if setup.start.joints_rad.len() != g.joint_count() {
-            return Err(setup_err(format!(
-                "the start posture has {} joints, the robot {}",
-                setup.start.joints_rad.len(),
-                g.joint_count()
-            )));
-        }
+            .map_err(|f| setup_err(f.into()))?;
+        let start_joints = setup
+            .start
+            .joints_for(robot)
+            .map_err(|e| setup_err(SetupError::StartPosture(e)))?;
         let frame_poses = frames
             .iter()
             .map(|(k, f)| (k.clone(), [f.x_m, f.y_m, f.z_m, f.yaw_rad]))
             .collect();
         let host = ScriptHost::with_functions(mission, ScriptLimits::default(), &setup.functions)
-            .map_err(|errs| {
-            let messages: Vec<String> = errs.iter().map(|e| e.message()).collect();
-            setup_err(messages.join("; "))
-        })?;
+            .map_err(|errs| setup_err(SetupError::Scripts(errs)))?;
         let header = Header {
             schema_version: crate::telemetry::record::SCHEMA_VERSION,
             mission: mission.name.clone(),
@@ -123,9 +117,12 @@ impl<'a> Runner<'a> {
             phases: mission.phases.iter().map(|p| p.name.clone()).collect(),
         };
         let recorder = TickRecorder::create(setup.telemetry_path.as_deref(), &header)?;
-        backend
-            .enable()
-            .map_err(|e| setup_err(format!("backend {}: {e}", backend.name())))?;
+        backend.enable().map_err(|source| {
+            setup_err(SetupError::Enable {
+                name: backend.name().to_string(),
+                source,
+            })
+        })?;
 
         let start = &setup.start;
         let head0 = head_pose_for_base(
@@ -133,7 +130,7 @@ impl<'a> Runner<'a> {
             start.base_x_m,
             start.base_y_m,
             start.base_yaw_rad,
-            &start.joints_rad,
+            &start_joints,
         );
         let estimator = Estimator::new(&g, head0, setup.estimate_source);
         let controller = Controller::new(&g, params.clone());
@@ -144,8 +141,8 @@ impl<'a> Runner<'a> {
         Ok(Runner {
             mission,
             robot,
-            goals: start.joints_rad.clone(),
-            last_psi: start.joints_rad.clone(),
+            goals: start_joints.clone(),
+            last_psi: start_joints,
             backend,
             progress,
             g,

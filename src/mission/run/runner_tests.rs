@@ -84,7 +84,7 @@ fn setup(robot: &Robot, telemetry_path: Option<PathBuf>) -> RunSetup {
             base_x_m: 0.0,
             base_y_m: 0.0,
             base_yaw_rad: 0.0,
-            joints_rad: vec![0.1; robot.joint_count()],
+            joints_rad: Some(vec![0.1; robot.joint_count()]),
         },
         operator: None,
         telemetry_path,
@@ -219,4 +219,110 @@ fn record_writes_one_telemetry_line_per_cycle() {
         );
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A mission with top-level `extra` lines (e.g. `params:`) before its phases.
+fn mission_with(name: &str, extra: &str, phases: &str) -> Mission {
+    let robot = root().join("missions/robots/paper_snake15.yaml");
+    let text = format!(
+        "name: {name}\nrobot: {}\n{extra}phases:\n{phases}",
+        robot.display()
+    );
+    let path = root().join(format!("tests/missions/{name}.yaml"));
+    let (m, d) = parse_yaml(&text, &path);
+    m.unwrap_or_else(|| panic!("mission {name}: {d:?}"))
+}
+
+/// Runs cycles until the mission time reaches `t_s` (or the run ends).
+fn run_until(run: &mut Runner<'_>, t_s: f64) {
+    while run.t < t_s - 1e-9 && !run.ended() {
+        run.cycle().expect("cycle");
+    }
+}
+
+#[test]
+fn targets_interpolate_from_the_pose_at_phase_entry() {
+    // One waypoint 1 s after entry, reached along the linear law: half-way at 0.5 s.
+    let goal = [0.40, 0.05, 0.20, 0.0, -0.1, 0.3];
+    let phases = format!(
+        "  - name: move\n    controller: head_pose\n    modes: s1\n    targets:\n      head:\n        \
+         frame: world\n        law: linear\n        waypoints:\n          - {{ t_s: 1.0, pose: {goal:?} }}\n    \
+         transitions: [{{ timeout_s: 2.0, next: done }}]\n"
+    );
+    let (m, r) = (mission("runner_targets", &phases), robot());
+    let mut b = memory(&r);
+    let mut p = no_progress();
+    let mut run = Runner::new(&m, &r, &mut b, setup(&r, None), &mut p).expect("runner");
+    // The phase is entered in the first cycle, before anything moved: its entry pose is the
+    // head of the start posture.
+    let g = crate::kinematics::Geometry::of(&r);
+    let entry =
+        crate::kinematics::head_pose_for_base(&g, 0.0, 0.0, 0.0, &vec![0.1; r.joint_count()]);
+    run_until(&mut run, 0.5);
+    let psi = run.read_backend().expect("read").expect("joints");
+    let sensed = run.estimate(psi);
+    let state = run.state_view(&sensed);
+    let sample = run.targets(&state).expect("a target");
+    let (head, rate) = sample.head.expect("a head target");
+    for k in 0..6 {
+        let want = entry[k] + 0.5 * (goal[k] - entry[k]);
+        assert!(
+            (head[k] - want).abs() < 1e-9,
+            "component {k}: {} against {want}",
+            head[k]
+        );
+        let want_rate = goal[k] - entry[k];
+        assert!(
+            (rate[k] - want_rate).abs() < 1e-9,
+            "rate {k}: {} against {want_rate}",
+            rate[k]
+        );
+    }
+}
+
+#[test]
+fn the_controller_step_closes_the_head_error_at_the_rate_k_p_sets() {
+    // A constant head target 2 cm above the start: with joints that reach every goal, the
+    // joint input `u = J⁺ k_p e` (Eq. 12) makes the error decay by `(1 − k_p t_s)` per cycle.
+    let r = robot();
+    let g = crate::kinematics::Geometry::of(&r);
+    let entry =
+        crate::kinematics::head_pose_for_base(&g, 0.0, 0.0, 0.0, &vec![0.1; r.joint_count()]);
+    let mut goal = entry;
+    goal[2] += 0.02;
+    let phases = format!(
+        "  - name: raise\n    controller: head_pose\n    modes: s1\n    targets:\n      head:\n        \
+         frame: world\n        waypoints:\n          - {{ t_s: 0.0, pose: {goal:?} }}\n    \
+         transitions: [{{ timeout_s: 5.0, next: done }}]\n"
+    );
+    let m = mission_with("runner_control", "params: { k_p: [0.5] }\n", &phases);
+    let (k_p, t_s) = (0.5, m.params.t_s);
+    let mut b = memory(&r);
+    let mut p = no_progress();
+    // The estimate follows the joints the backend measured, so it sees what the step sent.
+    let measured = RunSetup {
+        estimate_source: crate::control::EstimateSource::Measured,
+        ..setup(&r, None)
+    };
+    let mut run = Runner::new(&m, &r, &mut b, measured, &mut p).expect("runner");
+    let error = |run: &Runner<'_>| {
+        let h = run.estimator.head_pose;
+        (0..3).map(|k| (h[k] - goal[k]).powi(2)).sum::<f64>().sqrt()
+    };
+    let e0 = error(&run);
+    assert!((e0 - 0.02).abs() < 1e-9, "start error {e0}");
+    let cycles = 10;
+    for _ in 0..cycles {
+        run.cycle().expect("cycle");
+    }
+    assert!(!run.ended(), "end: {:?}", run.end);
+    let want = e0 * (1.0 - k_p * t_s).powi(cycles);
+    let got = error(&run);
+    // The first cycle enters the phase (no step); the model is linearised about each posture,
+    // so a 2 cm move lands within a tenth of the predicted decay.
+    let one_fewer = e0 * (1.0 - k_p * t_s).powi(cycles - 1);
+    assert!(
+        got > 0.9 * want && got < 1.1 * one_fewer,
+        "error after {cycles} cycles {got} m, the law gives {want}..{one_fewer} m"
+    );
 }

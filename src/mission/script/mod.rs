@@ -36,6 +36,7 @@ pub(crate) mod sandbox;
 pub mod state;
 
 use crate::mission::spec::{ControllerSpec, Mission, Next, Script, TrajectoryKind, Trigger};
+use crate::origin::Origin;
 use sandbox::{base_scope, runtime_error, sandbox_engine, syntax_error, Budget};
 pub use sandbox::{
     check_syntax, stays_inside, stdlib_dir, NativeFunctions, SandboxResolver, ScriptError,
@@ -169,11 +170,7 @@ impl ScriptHost {
                 Ok(text) => {
                     let whole = Script {
                         source: text.clone(),
-                        origin: crate::mission::spec::Origin {
-                            file: f.clone(),
-                            line: 1,
-                            column: 1,
-                        },
+                        origin: Origin::new(f.clone(), 1, 1),
                         block_column: None,
                     };
                     match engine.compile(&text) {
@@ -298,9 +295,7 @@ impl ScriptHost {
         v.as_bool().map_err(|ty| {
             let s = &self.scripts[&(phase, Slot::When(index))].script;
             ScriptError::Runtime {
-                file: s.origin.file.clone(),
-                line: s.origin.line,
-                column: s.origin.column,
+                origin: s.origin.clone(),
                 message: format!("a condition must be true or false, got a value of type `{ty}`"),
             }
         })
@@ -346,9 +341,7 @@ impl ScriptHost {
         };
         let s = &self.scripts[&(phase, slot)].script;
         let bad = |message: String| ScriptError::Runtime {
-            file: s.origin.file.clone(),
-            line: s.origin.line,
-            column: s.origin.column,
+            origin: s.origin.clone(),
             message,
         };
         let vector = |d: &Dynamic, what: &str| -> Result<Vec<f64>, ScriptError> {
@@ -404,7 +397,10 @@ mod tests {
     #[test]
     fn the_sandbox_has_no_eval_sleep_or_unknown_variables() {
         let e = ScriptHost::new(&hook("eval(\"1\")"), ScriptLimits::default()).unwrap_err();
-        assert!(matches!(e[0], ScriptError::Syntax { line: 7, .. }), "{e:?}");
+        assert!(
+            matches!(&e[0], ScriptError::Syntax { origin, .. } if origin.line == 7),
+            "{e:?}"
+        );
         let e = ScriptHost::new(&hook("x + 1"), ScriptLimits::default()).unwrap_err();
         assert!(e[0].to_string().contains("m.yaml:7:14:"), "{}", e[0]);
         let mut h = ScriptHost::new(&hook("sleep(1)"), ScriptLimits::default()).unwrap();

@@ -16,6 +16,7 @@ use rhai::{Dynamic, Engine, EvalAltResult, Map, Position, Scope};
 use thiserror::Error;
 
 use crate::mission::spec::{min_jerk, Script};
+use crate::origin::Origin;
 
 /// Limits of every script call. Defaults suit a 10 Hz control cycle on a small computer.
 #[derive(Debug, Clone, PartialEq)]
@@ -57,27 +58,12 @@ impl Default for ScriptLimits {
 /// A script that failed. Positions are in the file the script was written in.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ScriptError {
-    #[error("{file}:{line}:{column}: Rhai syntax error: {message}")]
-    Syntax {
-        file: PathBuf,
-        line: usize,
-        column: usize,
-        message: String,
-    },
-    #[error("{file}:{line}:{column}: script error: {message}")]
-    Runtime {
-        file: PathBuf,
-        line: usize,
-        column: usize,
-        message: String,
-    },
-    #[error("{file}:{line}:{column}: script stopped: {message}")]
-    Budget {
-        file: PathBuf,
-        line: usize,
-        column: usize,
-        message: String,
-    },
+    #[error("{origin}: Rhai syntax error: {message}")]
+    Syntax { origin: Origin, message: String },
+    #[error("{origin}: script error: {message}")]
+    Runtime { origin: Origin, message: String },
+    #[error("{origin}: script stopped: {message}")]
+    Budget { origin: Origin, message: String },
     #[error("{file}: {message}")]
     File { file: PathBuf, message: String },
 }
@@ -96,15 +82,9 @@ impl ScriptError {
     /// File, line and column of the error (0 when unknown).
     pub fn position(&self) -> (&Path, usize, usize) {
         match self {
-            ScriptError::Syntax {
-                file, line, column, ..
-            }
-            | ScriptError::Runtime {
-                file, line, column, ..
-            }
-            | ScriptError::Budget {
-                file, line, column, ..
-            } => (file, *line, *column),
+            ScriptError::Syntax { origin, .. }
+            | ScriptError::Runtime { origin, .. }
+            | ScriptError::Budget { origin, .. } => (&origin.file, origin.line, origin.column),
             ScriptError::File { file, .. } => (file, 0, 0),
         }
     }
@@ -378,9 +358,7 @@ pub(crate) fn syntax_error(script: &Script, e: &rhai::ParseError) -> ScriptError
         e.position().position().unwrap_or(0),
     );
     ScriptError::Syntax {
-        file: script.origin.file.clone(),
-        line,
-        column,
+        origin: Origin::new(script.origin.file.clone(), line, column),
         message: e.err_type().to_string(),
     }
 }
@@ -409,26 +387,20 @@ pub(crate) fn runtime_error(script: &Script, e: &EvalAltResult) -> ScriptError {
             format!("{m} (in {})", context.join(" → "))
         }
     };
-    let (file, line, column) = match library {
+    let origin = match library {
         Some((src, err)) => {
             let p = deepest_position(err);
-            (
-                PathBuf::from(src),
-                p.line().unwrap_or(0),
-                p.position().unwrap_or(0),
-            )
+            Origin::new(src, p.line().unwrap_or(0), p.position().unwrap_or(0))
         }
         None => {
             let p = e.position();
             let (l, c) = script.file_position(p.line().unwrap_or(0), p.position().unwrap_or(0));
-            (script.origin.file.clone(), l, c)
+            Origin::new(script.origin.file.clone(), l, c)
         }
     };
     match inner {
         EvalAltResult::ErrorTerminated(token, _) => ScriptError::Budget {
-            file,
-            line,
-            column,
+            origin,
             message: format!(
                 "{} {}",
                 if context.is_empty() {
@@ -440,17 +412,10 @@ pub(crate) fn runtime_error(script: &Script, e: &EvalAltResult) -> ScriptError {
             ),
         },
         EvalAltResult::ErrorTooManyOperations(_) => ScriptError::Budget {
-            file,
-            line,
-            column,
+            origin,
             message: "too many operations".into(),
         },
-        _ => ScriptError::Runtime {
-            file,
-            line,
-            column,
-            message,
-        },
+        _ => ScriptError::Runtime { origin, message },
     }
 }
 
