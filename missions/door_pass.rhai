@@ -9,12 +9,13 @@ m.params(#{ k_p: [0.8] });
 m.stdlib(["door"]);
 m.start(#{ door: #{ hook_gap_m: 0.06 } });
 
-// A phase of head pose control (s1) whose head target and entry hook come from the library.
+// A phase of head pose control (Table 3's s1, or five generated modes on a robot without it) whose
+// head target and entry hook come from the library.
 fn head_phase(name, enter, target, transitions) {
     #{
         name: name,
         controller: "head_pose",
-        modes: "s1",
+        modes: #{ set: "s1", otherwise: #{ generate: 5 } },
         on_enter: "mem.door = " + enter,
         targets: #{ head: #{ rhai: target } },
         transitions: transitions,

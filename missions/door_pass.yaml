@@ -16,10 +16,11 @@ start:
   # head raised, the hook 6 cm short of the knob, the tail arm on the free-edge side.
   door: { hook_gap_m: 0.06 }
 phases:
-  # Phase 1 (head pose control, mode set s1): bring the hook to the knob…
+  # Phase 1 (head pose control, Table 3's mode set s1; a robot whose file has no s1 selects over
+  # five admissible phase-1 modes as different as possible): bring the hook to the knob…
   - name: reach
     controller: head_pose
-    modes: s1
+    modes: { set: s1, otherwise: { generate: 5 } }
     on_enter: mem.door = door_reach_enter(mem, state)
     targets:
       head: { rhai: "door_reach(t, mem.door)" }
@@ -29,7 +30,7 @@ phases:
   # …and if it has not caught it, sweep across where it should be, at two depths.
   - name: search
     controller: head_pose
-    modes: s1
+    modes: { set: s1, otherwise: { generate: 5 } }
     on_enter: mem.door = door_from(mem.door, state)
     targets:
       head: { rhai: "door_search(t, mem.door)" }
@@ -41,7 +42,7 @@ phases:
   # Pull the door open along the knob's arc about the hinge, corrected by where the hook caught.
   - name: pull
     controller: head_pose
-    modes: s1
+    modes: { set: s1, otherwise: { generate: 5 } }
     on_enter: mem.door = door_pull_enter(mem.door, state)
     targets:
       head: { rhai: "door_pull(t, mem.door)" }
@@ -54,7 +55,7 @@ phases:
   # A knob lost while pulling: the door closes; back off and reach for it again.
   - name: recapture
     controller: head_pose
-    modes: s1
+    modes: { set: s1, otherwise: { generate: 5 } }
     on_enter: mem.door = door_recapture_enter(mem.door, state)
     targets:
       head: { rhai: "door_back_off(t, mem.door)" }

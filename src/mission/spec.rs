@@ -140,6 +140,13 @@ pub enum ModeSetChoice {
     Generate(usize),
     /// Every admissible mode of the phase ([`enumerate`]).
     All,
+    /// The robot's set `name` if its file has one (for this phase), else `otherwise`: a mission
+    /// that names Table 3's sets and still runs on a robot without them. An `otherwise` of
+    /// `Generate(k)` gives at most `k` (every admissible mode if the robot has fewer).
+    Preferred {
+        name: String,
+        otherwise: Box<ModeSetChoice>,
+    },
 }
 
 impl ModeSetChoice {
@@ -152,6 +159,10 @@ impl ModeSetChoice {
                 *k,
             )),
             ModeSetChoice::All => Some(enumerate(robot.n, robot.n_h, robot.n_c, phase)),
+            ModeSetChoice::Preferred { name, otherwise } => match robot.mode_set(name) {
+                Some((_, m)) => Some(m.to_vec()),
+                None => otherwise.resolve(robot, phase),
+            },
         }
     }
 }

@@ -266,7 +266,7 @@ fn out_of_range(format: &str, field: &str) -> Option<Option<f64>> {
                 "start.base_xy_m[]" | "start.base_yaw" => any,
                 "start.joints[]" => v(4.0),
                 "start.door.hook_gap_m" => v(-1.0),
-                "phases[].modes.generate" => v(0.0),
+                "phases[].modes.generate" | "phases[].modes.otherwise.generate" => v(0.0),
                 "phases[].transitions[].timeout_s" => v(-1.0),
                 "expect.max_duration_s" => v(0.0),
                 _ => None,

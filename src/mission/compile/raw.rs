@@ -123,18 +123,24 @@ pub struct PhaseRaw {
     pub transitions: Vec<TransitionRaw>,
 }
 
-/// `s1` / `all` or `{ generate: k }`.
+/// `s1` / `all`, `{ generate: k }` or `{ set: s1, otherwise: … }`.
 #[derive(Debug, Clone)]
 pub enum ModesRaw {
     Name(String),
-    Generate(GenerateRaw),
+    Map(ModesMapRaw),
 }
 
-/// `{ generate: k }`.
+/// The map forms: `{ generate: k }`, or `{ set: name, otherwise: choice }` (the robot's set
+/// `name` if it has one, else `choice`). Which keys go together is checked in validation.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct GenerateRaw {
-    pub generate: i64,
+pub struct ModesMapRaw {
+    #[serde(default)]
+    pub generate: Option<i64>,
+    #[serde(default)]
+    pub set: Option<String>,
+    #[serde(default)]
+    pub otherwise: Option<Box<ModesRaw>>,
 }
 
 impl<'de> Deserialize<'de> for ModesRaw {
@@ -143,14 +149,16 @@ impl<'de> Deserialize<'de> for ModesRaw {
         impl<'de> serde::de::Visitor<'de> for V {
             type Value = ModesRaw;
             fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                f.write_str("a mode-set name of the robot, `all`, or `{ generate: k }`")
+                f.write_str(
+                    "a mode-set name of the robot, `all`, `{ generate: k }` or `{ set: name, otherwise: … }`",
+                )
             }
             fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<ModesRaw, E> {
                 Ok(ModesRaw::Name(v.to_string()))
             }
             fn visit_map<A: serde::de::MapAccess<'de>>(self, m: A) -> Result<ModesRaw, A::Error> {
-                GenerateRaw::deserialize(serde::de::value::MapAccessDeserializer::new(m))
-                    .map(ModesRaw::Generate)
+                ModesMapRaw::deserialize(serde::de::value::MapAccessDeserializer::new(m))
+                    .map(ModesRaw::Map)
             }
         }
         d.deserialize_any(V)

@@ -223,43 +223,122 @@ fn modes(
 ) -> Option<ModeSetChoice> {
     let choice = match m {
         None => ModeSetChoice::Generate(params.candidates),
-        Some(ModesRaw::Name(n)) if n == "all" => ModeSetChoice::All,
-        Some(ModesRaw::Name(n)) => ModeSetChoice::Named(n.clone()),
-        Some(ModesRaw::Generate(g)) => {
-            if g.generate < 1 {
-                cx.error(path, format!("`generate` needs k ≥ 1, got {}", g.generate));
+        Some(m) => mode_choice(cx, path, m)?,
+    };
+    match robot {
+        Some(robot) => check_modes(cx, path, &choice, robot, phase).then_some(choice),
+        None => Some(choice),
+    }
+}
+
+/// The choice a `modes:` value spells, before it is checked against the robot.
+fn mode_choice(cx: &mut Ctx, path: &str, m: &ModesRaw) -> Option<ModeSetChoice> {
+    match m {
+        ModesRaw::Name(n) if n == "all" => Some(ModeSetChoice::All),
+        ModesRaw::Name(n) => Some(ModeSetChoice::Named(n.clone())),
+        ModesRaw::Map(ModesMapRaw {
+            generate: Some(k),
+            set: None,
+            otherwise: None,
+        }) => {
+            if *k < 1 {
+                cx.error(path, format!("`generate` needs k ≥ 1, got {k}"));
                 return None;
             }
-            ModeSetChoice::Generate(g.generate as usize)
+            Some(ModeSetChoice::Generate(*k as usize))
         }
+        ModesRaw::Map(ModesMapRaw {
+            generate: None,
+            set: Some(name),
+            otherwise: Some(other),
+        }) => {
+            let otherwise = match other.as_ref() {
+                ModesRaw::Map(ModesMapRaw { set: Some(_), .. }) => {
+                    cx.error(
+                        &format!("{path}.otherwise"),
+                        "`otherwise` is `all` or `{ generate: k }`, not another set".into(),
+                    );
+                    return None;
+                }
+                o => mode_choice(cx, &format!("{path}.otherwise"), o)?,
+            };
+            Some(ModeSetChoice::Preferred {
+                name: name.clone(),
+                otherwise: Box::new(otherwise),
+            })
+        }
+        ModesRaw::Map(_) => {
+            cx.error(
+                path,
+                "write `{ generate: k }` or `{ set: name, otherwise: all | { generate: k } }`"
+                    .into(),
+            );
+            None
+        }
+    }
+}
+
+/// Is `choice` available on `robot` for a controller of model phase `phase`? Reports why not.
+fn check_modes(
+    cx: &mut Ctx,
+    path: &str,
+    choice: &ModeSetChoice,
+    robot: &Robot,
+    phase: crate::kinematics::ModelPhase,
+) -> bool {
+    let wrong_phase = |cx: &mut Ctx, n: &str, p: crate::kinematics::ModelPhase| {
+        cx.error(
+            path,
+            format!(
+                "mode set `{n}` is for phase {}, this controller uses phase {} modes",
+                p.number(),
+                phase.number()
+            ),
+        );
+        false
     };
-    let robot = robot?;
-    match &choice {
+    match choice {
         ModeSetChoice::Named(n) => match robot.mode_set(n) {
             None => {
                 let known: Vec<&str> = robot.mode_sets.iter().map(|(n, _, _)| n.as_str()).collect();
                 cx.error(
                     path,
                     format!(
-                        "robot `{}` has no mode set `{n}` (it has: {}; or use `all`, `{{ generate: k }}`)",
+                        "robot `{}` has no mode set `{n}` (it has: {}; or use `all`, `{{ generate: k }}`, \
+                         `{{ set: {n}, otherwise: {{ generate: k }} }}`)",
                         robot.name,
                         if known.is_empty() { "none".to_string() } else { known.join(", ") }
                     ),
                 );
-                return None;
+                false
             }
-            Some((p, _)) if p != phase => {
-                cx.error(
-                    path,
-                    format!(
-                        "mode set `{n}` is for phase {}, this controller uses phase {} modes",
-                        p.number(),
-                        phase.number()
-                    ),
-                );
-                return None;
-            }
-            Some(_) => {}
+            Some((p, _)) if p != phase => wrong_phase(cx, n, p),
+            Some(_) => true,
+        },
+        ModeSetChoice::Preferred { name, otherwise } => match robot.mode_set(name) {
+            Some((p, _)) if p != phase => wrong_phase(cx, name, p),
+            Some(_) => true,
+            // A fallback for robots without the set: up to `k` generated modes (all of them
+            // if the robot has fewer admissible), so that it fits short robots too.
+            None => match otherwise.as_ref() {
+                ModeSetChoice::Generate(_) => {
+                    let available =
+                        crate::kinematics::mode::enumerate(robot.n, robot.n_h, robot.n_c, phase)
+                            .len();
+                    if available == 0 {
+                        cx.error(
+                            &format!("{path}.otherwise"),
+                            format!(
+                                "robot `{}` has no admissible phase {} mode",
+                                robot.name,
+                                phase.number()
+                            ),
+                        );
+                    }
+                    available > 0
+                }
+                o => check_modes(cx, &format!("{path}.otherwise"), o, robot, phase),
+            },
         },
         ModeSetChoice::Generate(k) => {
             let available =
@@ -272,12 +351,12 @@ fn modes(
                         phase.number()
                     ),
                 );
-                return None;
+                return false;
             }
+            true
         }
-        ModeSetChoice::All => {}
+        ModeSetChoice::All => true,
     }
-    Some(choice)
 }
 
 const HEAD_COMPONENTS: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
