@@ -138,6 +138,9 @@ struct SweepDirArgs {
 struct CheckArgs {
     /// Mission file (.yaml or .rhai).
     mission: PathBuf,
+    /// Replace the mission's world file (the start is checked in it).
+    #[arg(long)]
+    world: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -460,12 +463,13 @@ fn preview(args: &PreviewArgs) -> Result<(), Failure> {
 
 fn check(args: &CheckArgs) -> Result<(), Failure> {
     checked(&args.mission)?;
+    start_checked(&args.mission, args.world.as_deref())?;
     println!("{}: ok", args.mission.display());
     Ok(())
 }
 
 /// Prints every diagnostic of the mission at `path` (`file:line:col: message`, on stderr);
-/// exit code 2 if any is an error. `serpens check` and `serpens run` share it.
+/// exit code 2 if any is an error. `serpens check`, `preview` and `run` share it.
 fn checked(path: &std::path::Path) -> Result<(), Failure> {
     let diags = serpens::mission::check_mission(path);
     for d in &diags {
@@ -476,6 +480,23 @@ fn checked(path: &std::path::Path) -> Result<(), Failure> {
             code: 2,
             message: format!("{}: the mission has errors", path.display()),
         });
+    }
+    Ok(())
+}
+
+/// The start of the mission at `path`, with its robot in its world (`world` replaces the
+/// mission's): exit code 2 if the robot has no start posture, a warning (on stderr) for each
+/// problem of the posture, e.g. it tips under the first phase's modes. `serpens check` and
+/// `serpens run` share it.
+fn start_checked(path: &std::path::Path, world: Option<&std::path::Path>) -> Result<(), Failure> {
+    if path.is_file() {
+        let warnings = serpens::preview::start_check(path, world).map_err(|e| Failure {
+            code: 2,
+            message: format!("{}: the start: {e}", path.display()),
+        })?;
+        for w in warnings {
+            eprintln!("{}: warning: {w}", path.display());
+        }
     }
     Ok(())
 }
@@ -514,6 +535,9 @@ fn print_summary(s: &serpens::telemetry::Summary) {
             if p { "yes" } else { "no" }
         );
     }
+    for d in &s.diagnosis {
+        println!("diagnosis (simulator truth): {d}");
+    }
 }
 
 fn run(args: &RunArgs) -> Result<(), Failure> {
@@ -524,6 +548,7 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
     use serpens::mission::runtime::Progress;
     // Checked first, as `serpens check` does: a mission with errors does not start.
     checked(&args.mission)?;
+    start_checked(&args.mission, args.world.as_deref())?;
     let console = Console::default();
     // Opened next: a live device that is not there fails before anything moves. It holds the
     // terminal (raw mode) until dropped, after the run.

@@ -49,6 +49,9 @@ pub struct Preview {
     pub evaluation: Option<EvaluationView>,
     pub phases: Vec<PhaseView>,
     pub warnings: Vec<String>,
+    /// How many of `warnings` (the first ones) are about the start posture itself.
+    #[serde(skip)]
+    start_warnings: usize,
     #[serde(skip)]
     drawing: Drawing,
 }
@@ -186,6 +189,16 @@ impl Reach {
     }
 }
 
+/// The checks of a mission's start that need its robot and world, as `serpens check` and `serpens
+/// run` make them before the start: an error if the robot has no start posture (a door start:
+/// too short for it, or its joints cannot take it), else the warnings about the start posture
+/// (a joint near its limit, a collision, a contact that differs from the first phase's modes:
+/// the start tips).
+pub fn start_check(path: &Path, world: Option<&Path>) -> Result<Vec<String>, LaunchError> {
+    let p = preview(path, world)?;
+    Ok(p.warnings[..p.start_warnings].to_vec())
+}
+
 /// Builds the preview of the mission at `path`; `world` replaces the mission's world file.
 pub fn preview(path: &Path, world: Option<&Path>) -> Result<Preview, LaunchError> {
     let mission = Mission::load(path)?;
@@ -226,6 +239,7 @@ pub fn preview(path: &Path, world: Option<&Path>) -> Result<Preview, LaunchError
     let contact = contact_view(&mission, &robot, &world, &posture, &evaluation)
         .map_err(LaunchError::World)?;
     contact_warnings(&contact, &mut warnings);
+    let start_warnings = warnings.len();
 
     let reach = Reach::of(&g, robot.wheel_radius_m);
     let mut paths = Vec::new();
@@ -256,6 +270,7 @@ pub fn preview(path: &Path, world: Option<&Path>) -> Result<Preview, LaunchError
         evaluation,
         phases,
         warnings,
+        start_warnings,
         drawing: Drawing {
             world: world_info(&world),
             body: chain.body_points(),

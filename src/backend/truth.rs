@@ -118,6 +118,66 @@ pub enum PlantEventKind {
     /// The rigid-body simulation blew up (physics backend only; also a
     /// [`crate::backend::Fault::Plant`]).
     Unstable,
+    /// The true ground contact (the settled support) of the base wheels differed from the
+    /// commanded `mode` for longer than a mode switch's transient (logged when that is clear;
+    /// `since_s`: when it began). `lifted`: wheels (1-based, from the head) the mode grounds that are off the
+    /// floor, the body tipped; `down`: wheels the mode lifts that touch it. For the diagnosis
+    /// only: the model assumes the mode's contact, so the estimate drifts.
+    ContactDiffers {
+        since_s: f64,
+        mode: String,
+        settled: String,
+        lifted: Vec<usize>,
+        down: Vec<usize>,
+    },
+}
+
+impl SimTruth {
+    /// What the truth says about a run that the robot could not know, one sentence each: the
+    /// first time the ground contact differed from the commanded mode. Empty if nothing.
+    pub fn diagnosis(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        let mut differ = self.events.iter().filter_map(|e| match &e.kind {
+            PlantEventKind::ContactDiffers {
+                since_s,
+                mode,
+                settled,
+                lifted,
+                down,
+            } => Some((*since_s, mode, settled, lifted, down)),
+            _ => None,
+        });
+        if let Some((t, mode, settled, lifted, down)) = differ.next() {
+            let wheels = |w: &[usize]| {
+                let list: Vec<String> = w.iter().map(usize::to_string).collect();
+                if w.len() == 1 {
+                    format!("wheel {}", list[0])
+                } else {
+                    format!("wheels {}", list.join(", "))
+                }
+            };
+            let mut msg = format!(
+                "true ground contact differed from the commanded mode from t = {t:.2} s: mode \
+                 {mode}, settled on {settled}"
+            );
+            if !lifted.is_empty() {
+                msg.push_str(&format!(
+                    "; {} off the ground: the robot tips with its head part raised",
+                    wheels(lifted)
+                ));
+            }
+            if !down.is_empty() {
+                msg.push_str(&format!("; {} the mode lifts on the ground", wheels(down)));
+            }
+            let more = differ.count();
+            if more > 0 {
+                msg.push_str(&format!(" ({more} more time(s) later)"));
+            }
+            msg.push_str("; the model assumes the mode's contact, so the estimate drifts");
+            out.push(msg);
+        }
+        out
+    }
 }
 
 /// Why the hook lost the knob.

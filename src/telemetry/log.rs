@@ -259,6 +259,7 @@ mod tests {
             max_estimate_error_m: None,
             sim_passed: None,
             min_wall_clearance_m: None,
+            diagnosis: Vec::new(),
         };
         assert!(w.write(&Line::Summary(s)).is_err());
         drop(w);

@@ -45,6 +45,24 @@ pub struct DoorInfo {
     pub width_m: f64,
     pub height_m: f64,
     pub knob_height_m: f64,
+    /// The rest of the door description the run used (the door library's `door()`); absent in
+    /// telemetry written before they were recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub described: Option<DoorDescribed>,
+}
+
+/// The door description a run used, beyond what drawing the door needs (m, N).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DoorDescribed {
+    /// `left` or `right`: the hinge's side seen from outside (`right`: the paper door's mirror).
+    pub hinge_side: String,
+    pub thickness_m: f64,
+    /// Knob centre from the hinge, along the closed leaf.
+    pub knob_from_hinge_m: f64,
+    /// Knob centre off the leaf's outside face.
+    pub knob_standoff_m: f64,
+    /// Closing force at the knob of the closed door.
+    pub closing_force_n: f64,
 }
 
 /// The world, for drawing.
@@ -52,6 +70,10 @@ pub struct DoorInfo {
 pub struct WorldInfo {
     pub segments: Vec<SegmentInfo>,
     pub door: Option<DoorInfo>,
+    /// The world's placement error `[dx (m), dy (m), yaw (rad)]` (the simulator's truth only),
+    /// when it is not zero.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub placement_error: Option<[f64; 3]>,
 }
 
 /// First line of a telemetry file.
@@ -230,6 +252,11 @@ pub struct Summary {
     /// (m; negative: the deepest overlap). The margin behind "no collision".
     #[serde(default)]
     pub min_wall_clearance_m: Option<f64>,
+    /// In simulation: what the truth shows that the robot could not sense and that explains a
+    /// failure (e.g. the true ground contact differed from the commanded mode), one sentence
+    /// each. Absent when empty.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub diagnosis: Vec<String>,
 }
 
 /// Any line of a telemetry file.

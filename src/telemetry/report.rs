@@ -63,6 +63,8 @@ pub fn render(tel: &Telemetry) -> String {
     );
     let _ = write!(html, "<h1>{}</h1>", escape(&title));
     html.push_str(&summary_section(tel));
+    html.push_str(&diagnosis_section(tel));
+    html.push_str(&door_section(tel));
 
     // Fig. 9(b): weighted evaluation functions and the mode raster.
     html.push_str("<h2>Evaluation functions and modes (Fig. 9(b))</h2>");
@@ -369,6 +371,79 @@ fn summary_section(tel: &Telemetry) -> String {
             "outcome",
             "no summary: the run was cut short (telemetry up to the last tick)".into(),
         ),
+    }
+    s.push_str("</table>");
+    s
+}
+
+/// What the simulator's truth shows that the robot could not sense (the summary's diagnosis);
+/// empty if nothing.
+fn diagnosis_section(tel: &Telemetry) -> String {
+    let Some(sum) = tel.summary.as_ref().filter(|s| !s.diagnosis.is_empty()) else {
+        return String::new();
+    };
+    let mut s = String::from("<h2>Diagnosis (simulator truth)</h2><ul class=\"diagnosis\">");
+    for d in &sum.diagnosis {
+        let _ = write!(s, "<li>{}</li>", escape(d));
+    }
+    s.push_str("</ul>");
+    s
+}
+
+/// The door description the run used (the door library's `door()`, from the world or the
+/// measured door file) and the world's placement error; empty without a door.
+fn door_section(tel: &Telemetry) -> String {
+    let world = &tel.header.world;
+    let Some(d) = &world.door else {
+        return String::new();
+    };
+    let mut s = String::from("<h2>Door</h2><table class=\"summary door\">");
+    let row = |s: &mut String, k: &str, v: String| {
+        let _ = write!(s, "<tr><th>{}</th><td>{}</td></tr>", escape(k), escape(&v));
+    };
+    row(
+        &mut s,
+        "hinge",
+        format!("({:.3}, {:.3}) m", d.hinge[0], d.hinge[1]),
+    );
+    if let Some(x) = &d.described {
+        row(
+            &mut s,
+            "hinge side (seen from outside)",
+            x.hinge_side.clone(),
+        );
+    }
+    row(&mut s, "leaf width", format!("{:.3} m", d.width_m));
+    row(&mut s, "leaf height", format!("{:.3} m", d.height_m));
+    match &d.described {
+        Some(x) => {
+            row(&mut s, "leaf thickness", format!("{:.3} m", x.thickness_m));
+            row(
+                &mut s,
+                "knob",
+                format!(
+                    "{:.3} m from the hinge ({:.3} m from the free edge), at {:.3} m, {:.3} m \
+                     off the leaf",
+                    x.knob_from_hinge_m,
+                    d.width_m - x.knob_from_hinge_m,
+                    d.knob_height_m,
+                    x.knob_standoff_m
+                ),
+            );
+            row(
+                &mut s,
+                "closing force at the knob",
+                format!("{:.2} N", x.closing_force_n),
+            );
+        }
+        None => row(&mut s, "knob height", format!("{:.3} m", d.knob_height_m)),
+    }
+    if let Some([dx, dy, yaw]) = world.placement_error {
+        row(
+            &mut s,
+            "placement error (simulator truth only)",
+            format!("{:+.3} m, {:+.3} m, {:+.2}°", dx, dy, yaw.to_degrees()),
+        );
     }
     s.push_str("</table>");
     s

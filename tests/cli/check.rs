@@ -30,3 +30,76 @@ fn check_exit_codes() {
     assert_eq!(code, Some(0), "{err}");
     assert!(err.is_empty(), "{err}");
 }
+
+/// `serpens check` on a copy of `missions/door_pass.yaml` whose robot is `robot_text` (a robot
+/// file written next to the shipped ones, so that the mission's relative paths resolve).
+fn check_door_mission_with(tag: &str, robot_text: &str) -> (Option<i32>, String) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let id = format!(".{tag}-{}", std::process::id());
+    let robot = root.join("missions/robots").join(format!("{id}.yaml"));
+    let mission = root.join("missions").join(format!("{id}.yaml"));
+    std::fs::write(&robot, robot_text).expect("write robot");
+    let text = std::fs::read_to_string(root.join("missions/door_pass.yaml")).expect("mission");
+    let from = "robot: robots/paper_snake15.yaml";
+    assert!(text.contains(from));
+    std::fs::write(
+        &mission,
+        text.replacen(from, &format!("robot: robots/{id}.yaml"), 1),
+    )
+    .expect("write mission");
+    let out = Command::new(env!("CARGO_BIN_EXE_serpens"))
+        .arg("check")
+        .arg(&mission)
+        .output();
+    let _ = std::fs::remove_file(&robot);
+    let _ = std::fs::remove_file(&mission);
+    let out = out.expect("serpens runs");
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn shipped_robot(name: &str) -> String {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    std::fs::read_to_string(root.join("missions/robots").join(name)).expect("robot file")
+}
+
+/// The door mission runs on a robot without Table 3's mode sets; `snake10_h3` tips with its
+/// head part raised, and `check` says so before the start.
+#[test]
+fn check_warns_that_the_door_start_tips_on_snake10_h3() {
+    let (code, err) = check_door_mission_with("h3", &shipped_robot("snake10_h3.yaml"));
+    assert_eq!(code, Some(0), "{err}");
+    assert!(
+        err.contains("warning: the start's contact differs from the mode")
+            && err.contains("leaves the ground (the start tips)"),
+        "{err}"
+    );
+    // The paper robot on the paper door: no warning.
+    let (code, err) = check_door_mission_with("paper", &shipped_robot("paper_snake15.yaml"));
+    assert_eq!(code, Some(0), "{err}");
+    assert!(err.is_empty(), "{err}");
+}
+
+/// A robot too short for the door start's U, or whose joints cannot take it, is refused by
+/// `check`, which names why.
+#[test]
+fn check_refuses_a_robot_that_cannot_take_the_door_start() {
+    let paper = shipped_robot("paper_snake15.yaml");
+    // Five wheel pairs, without Table 3's sets (their modes have 15 wheels).
+    let without_sets = &paper[..paper.find("mode_sets:").expect("mode sets")];
+    let short = without_sets.replacen("wheel_pairs: 15 ", "wheel_pairs: 5 ", 1);
+    assert_ne!(short, without_sets);
+    let (code, err) = check_door_mission_with("short", &short);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("the start: robot `paper_snake15` is too short for the door start posture"),
+        "{err}"
+    );
+    let stiff = paper.replacen("yaw: { deg: 100 }", "yaw: { deg: 50 }", 1);
+    assert_ne!(stiff, paper);
+    let (code, err) = check_door_mission_with("stiff", &stiff);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("beyond its limit"), "{err}");
+}

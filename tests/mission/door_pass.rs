@@ -68,6 +68,8 @@ pub fn assert_passed_cleanly(summary: &Summary, t: &Telemetry) {
         "the door is not closed"
     );
     assert_eq!(summary.collisions, 0, "collisions");
+    // The true ground contact stayed the commanded mode's (the simulator's diagnosis).
+    assert!(summary.diagnosis.is_empty(), "{:?}", summary.diagnosis);
     assert!(summary.max_joint_ratio < 1.0, "a joint reached its limit");
     assert!(
         summary.min_v2 > 0.0 && summary.min_v3 > 0.0,

@@ -14,6 +14,7 @@ use super::contact::{link_capsules, CollisionRecord, CollisionTracker};
 use super::door::Door;
 use super::plant::{Plant, PlantParams};
 use super::servo::{ServoBank, XM540_W270_NO_LOAD_SPEED_RAD_S};
+use super::support_watch::SupportWatch;
 use super::world::{Posture, World};
 use super::{PlantEvent, PlantEventKind, SimError};
 use crate::backend::step_limit::StepLimiter;
@@ -130,6 +131,9 @@ pub struct SimBackend {
     limiter: StepLimiter,
     /// Simulated time of the last command (s) and whether one was sent.
     last_command_s: Option<f64>,
+    /// The wheel mode of the last command, and the watch of the true contact against it.
+    commanded_mode: Option<crate::kinematics::Mode>,
+    support_watch: SupportWatch,
 }
 
 impl SimBackend {
@@ -199,6 +203,8 @@ impl SimBackend {
             top_capsules: Vec::with_capacity(links),
             limiter: StepLimiter::new(robot, &psi),
             last_command_s: None,
+            commanded_mode: None,
+            support_watch: SupportWatch::default(),
         };
         sim.observe();
         Ok(sim)
@@ -306,6 +312,14 @@ impl SimBackend {
             self.push_event(PlantEventKind::GroundPenetration { depth_m: -low });
         }
         self.penetration_active = below;
+        if let Some(kind) = self.support_watch.step(
+            t,
+            self.commanded_mode.as_ref(),
+            self.plant.grounded(),
+            self.robot.n_h,
+        ) {
+            self.push_event(kind);
+        }
         if self.passed_at_s.is_none() && self.passed() {
             self.passed_at_s = Some(t);
             self.push_event(PlantEventKind::Passed);
@@ -383,6 +397,9 @@ impl Backend for SimBackend {
         });
         self.limiter.limit(&mut goals, dt_s);
         self.last_command_s = Some(now_s);
+        if self.commanded_mode.as_ref() != Some(command.mode) {
+            self.commanded_mode = Some(command.mode.clone());
+        }
         let servos = self.plant.servos_mut();
         for (j, g) in goals.iter().enumerate() {
             servos.set_goal(j, *g);

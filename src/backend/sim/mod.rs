@@ -10,6 +10,7 @@
 //! | [`world`] | the world file: walls, door, door frame, initial posture |
 //! | [`door`] | door leaf dynamics, body contact, the hook and the knob |
 //! | [`contact`] | collision records: links against walls and each other |
+//! | [`support_watch`] | the true ground contact against the commanded mode (diagnosis only) |
 //! | [`capsule`] | capsules and segment distances |
 //! | [`backend`] | [`SimBackend`], the [`crate::backend::Backend`] implementation, [`SimParams`] |
 //! | [`rng`] | the seeded PRNG of the optional noise |
@@ -22,6 +23,7 @@ pub mod ground;
 pub mod plant;
 pub mod rng;
 pub mod servo;
+pub mod support_watch;
 pub mod world;
 
 use std::path::PathBuf;

@@ -1,7 +1,7 @@
 //! The end of a run: the abort path (the phase's `on_abort` hook, or the default one lowering a
 //! raised head so the robot rests on all its wheels), the backend stopped, the summary written.
 
-use crate::backend::{Backend, Command};
+use crate::backend::{Backend, Command, SimTruth};
 use crate::control::estimator::Estimator;
 use crate::control::ControlParams;
 use crate::kinematics::{Geometry, Mode};
@@ -25,7 +25,9 @@ impl Runner<'_> {
         if outcome == Outcome::Aborted {
             self.abort(&reason, &reason_text);
         }
-        let sim_passed = self.backend.sim_truth().map(|t| t.passed);
+        let truth = self.backend.sim_truth();
+        let sim_passed = truth.as_ref().map(|t| t.passed);
+        let diagnosis = truth.as_ref().map(SimTruth::diagnosis).unwrap_or_default();
         if let Err(e) = self.backend.stop() {
             self.events.push(format!("stop failed: {e}"));
         }
@@ -34,9 +36,20 @@ impl Runner<'_> {
             t_s: self.t,
             message: format!("{outcome}: {reason_text}"),
         });
-        let summary =
-            self.stats
-                .summary(outcome, reason_text, self.t, self.phases_done, sim_passed);
+        for d in &diagnosis {
+            (self.progress)(&Progress::Event {
+                t_s: self.t,
+                message: format!("diagnosis (simulator truth): {d}"),
+            });
+        }
+        let summary = self.stats.summary(
+            outcome,
+            reason_text,
+            self.t,
+            self.phases_done,
+            sim_passed,
+            diagnosis,
+        );
         self.recorder.summary(&summary)?;
         Ok(summary)
     }

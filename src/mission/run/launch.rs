@@ -9,14 +9,14 @@ use thiserror::Error;
 use super::{Progress, RunSetup, StartPosture};
 use crate::backend::physics::{PhysicsBackend, PhysicsParams};
 use crate::backend::sim::{Posture, SimBackend, SimParams, World};
-use crate::door::Door;
+use crate::door::{Door, HingeSide};
 use crate::mission::compile::MissionError;
 use crate::mission::operator::{OperatorScript, OperatorSource, SharedOperator};
 use crate::mission::script::state::json_to_dynamic;
 use crate::mission::script::NativeFunctions;
 use crate::mission::spec::{FramePose, Mission, MissionStart};
 use crate::robot::{Robot, RobotError};
-use crate::telemetry::record::{DoorInfo, SegmentInfo, Summary, WorldInfo};
+use crate::telemetry::record::{DoorDescribed, DoorInfo, SegmentInfo, Summary, WorldInfo};
 
 /// Anything that keeps a mission from starting.
 #[derive(Debug, Error)]
@@ -75,9 +75,26 @@ pub fn world_info(world: &World) -> WorldInfo {
             width_m: d.width_m,
             height_m: d.height_m,
             knob_height_m: d.knob_height_m,
+            described: Door::of_world(world).map(|door| DoorDescribed {
+                hinge_side: match door.hinge_side() {
+                    HingeSide::Left => "left".into(),
+                    HingeSide::Right => "right".into(),
+                },
+                thickness_m: d.thickness_m,
+                knob_from_hinge_m: d.knob_distance_m,
+                knob_standoff_m: d.knob_standoff_m,
+                closing_force_n: d.closing_force_n,
+            }),
         }
     });
-    WorldInfo { segments, door }
+    let p = &world.placement_error;
+    let placement_error =
+        (p.dx_m != 0.0 || p.dy_m != 0.0 || p.yaw_rad != 0.0).then_some([p.dx_m, p.dy_m, p.yaw_rad]);
+    WorldInfo {
+        segments,
+        door,
+        placement_error,
+    }
 }
 
 /// The frames a world defines for missions: `door` (origin at the hinge on the ground, x along

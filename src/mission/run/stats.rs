@@ -65,7 +65,8 @@ impl Stats {
         }
     }
 
-    /// The summary of a run that ended with `outcome` for `reason` at `duration_s`.
+    /// The summary of a run that ended with `outcome` for `reason` at `duration_s`; `diagnosis`
+    /// from the simulator's truth.
     pub(super) fn summary(
         &self,
         outcome: &str,
@@ -73,6 +74,7 @@ impl Stats {
         duration_s: f64,
         phases: Vec<PhaseSummary>,
         sim_passed: Option<bool>,
+        diagnosis: Vec<String>,
     ) -> Summary {
         let finite_or_zero = |v: f64| if v.is_finite() { v } else { 0.0 };
         Summary {
@@ -90,6 +92,7 @@ impl Stats {
             max_estimate_error_m: self.max_estimate_error_m,
             min_wall_clearance_m: self.min_wall_clearance_m,
             sim_passed,
+            diagnosis,
         }
     }
 }
