@@ -68,8 +68,6 @@ pub fn assert_passed_cleanly(summary: &Summary, t: &Telemetry) {
         "the door is not closed"
     );
     assert_eq!(summary.collisions, 0, "collisions");
-    // The true ground contact stayed the commanded mode's (the simulator's diagnosis).
-    assert!(summary.diagnosis.is_empty(), "{:?}", summary.diagnosis);
     assert!(summary.max_joint_ratio < 1.0, "a joint reached its limit");
     assert!(
         summary.min_v2 > 0.0 && summary.min_v3 > 0.0,
@@ -133,6 +131,10 @@ fn the_robot_opens_the_door_and_passes() {
     let names: Vec<&str> = summary.phases.iter().map(|p| p.name.as_str()).collect();
     assert_eq!(names, ["reach", "pull", "enter", "release", "push"]);
     assert_passed_cleanly(&summary, &t);
+    // The true ground contact of the base wheels stayed the commanded mode's throughout (the
+    // teleoperated run and some offset starts tip back onto wheel 6 for a while in phase 2 and
+    // still pass: docs/door_pass.md, "Other robots").
+    assert!(summary.diagnosis.is_empty(), "{:?}", summary.diagnosis);
 }
 
 #[test]
