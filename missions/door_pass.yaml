@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/mission.schema.json
 # The paper's experiment (Sec. 3, 6; Fig. 4) for any door of its kind: open a self-closing door
 # by pulling its knob with the head's hook, enter tail-first while the head keeps the door open,
 # then push through by shape fitting while the door rests on the body. Every number about the

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/mission.schema.json
 # The teleoperated variant of door_pass.yaml, as in the paper's experiment (Sec. 6): the
 # operator's gamepad gives the targets' rates (K_p = 0) and switches the phases. In tests a
 # scripted operator drives it (missions/operator/door_pass_teleop.yaml).

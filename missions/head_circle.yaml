@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/mission.schema.json
 # Valve turning: the head traces a horizontal circle at a raised height, the body below it
 # moving through the wheel constraints (phase-1 model, Table 3's mode set s1).
 name: head_circle

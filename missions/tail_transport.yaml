@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/mission.schema.json
 # Transport by two-point control: the head holds still (as if holding an object against a wall)
 # while the tail is moved to a target (phase-2 model, Table 3's mode set s2).
 name: tail_transport

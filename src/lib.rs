@@ -20,5 +20,6 @@ pub mod number;
 pub mod perf;
 pub mod preview;
 pub mod robot;
+pub mod schema;
 pub mod sweep;
 pub mod telemetry;

@@ -51,6 +51,15 @@ enum Command {
     /// (docs/sweeps.md).
     #[command(subcommand)]
     Sweep(SweepCommand),
+    /// Print the JSON Schema of a file format (the committed copies are in schemas/).
+    Schema(SchemaArgs),
+}
+
+#[derive(clap::Args)]
+struct SchemaArgs {
+    /// The file format.
+    #[arg(value_enum)]
+    kind: serpens::schema::SchemaKind,
 }
 
 #[derive(Subcommand)]
@@ -788,6 +797,10 @@ fn main() -> ExitCode {
         Command::Servo(cmd) => servo_exit(run_servo(cmd, &mut std::io::stdout().lock())),
         Command::Emulate(args) => servo_exit(run_emulate(args).map(|()| 0)),
         Command::Sweep(cmd) => sweep(cmd),
+        Command::Schema(a) => {
+            print!("{}", serpens::schema::schema_text(a.kind));
+            Ok(())
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

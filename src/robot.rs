@@ -14,7 +14,7 @@ use crate::math::DVec3;
 use crate::number::{check, Range};
 
 /// An angle in a description file: a number in radians, or `{ deg: x }` / `{ rad: x }`.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, schemars::JsonSchema)]
 #[serde(untagged)]
 pub enum Angle {
     Radians(f64),
@@ -22,11 +22,13 @@ pub enum Angle {
 }
 
 /// The tagged form of an [`Angle`].
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TaggedAngle {
+    /// Degrees.
     #[serde(default)]
     deg: Option<f64>,
+    /// Radians.
     #[serde(default)]
     rad: Option<f64>,
 }
@@ -42,10 +44,12 @@ impl Angle {
 }
 
 /// Joint limits of the yaw and pitch joints (symmetric: `|ψ_k| ≤ limit`).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct JointLimitsSpec {
+    /// Limit of every yaw joint.
     pub yaw: Angle,
+    /// Limit of every pitch joint.
     pub pitch: Angle,
 }
 
@@ -54,15 +58,17 @@ pub const DEFAULT_JOINT_SPEED_RAD_S: f64 = 2.0;
 
 /// Largest speed of the yaw and pitch joints (rad/s): every backend bounds each joint goal's
 /// change per control cycle to this speed times the cycle (`backend::step_limit`).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct JointSpeedLimitsSpec {
+    /// Largest speed of the yaw joints (rad/s).
     pub yaw_rad_s: f64,
+    /// Largest speed of the pitch joints (rad/s).
     pub pitch_rad_s: f64,
 }
 
 /// Servo chain description: model, ids and calibration.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ServoSpec {
     /// Servo model, e.g. `XM540-W270-R`.
@@ -82,25 +88,30 @@ pub struct ServoSpec {
 }
 
 /// Named mode sets shipped with the robot (e.g. Table 3's `s1`, `s2`).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ModeSetSpec {
     /// `1` (head pose control) or `2` (two-point control).
     pub phase: u32,
+    /// The wheel modes, each a string of `0` (grounded) and `1` (lifted) per base wheel pair.
     pub modes: Vec<String>,
 }
 
 /// The file as written.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RobotFile {
+    /// Robot name.
     pub name: String,
     /// `n`, the number of wheel pairs.
     pub wheel_pairs: usize,
     /// `n_h`, the number of head-part wheel pairs.
     pub head_wheels: usize,
+    /// Length `l` of every link (m).
     pub link_length_m: f64,
+    /// Wheel radius (m).
     pub wheel_radius_m: f64,
+    /// Joint limits `|psi_k| <= limit`.
     pub joint_limits: JointLimitsSpec,
     /// Largest joint speeds (rad/s); default 2.0 for both, the paper's `u_lim` (Eq. 22), so a
     /// model-based step that passes the input constraint is never cut.
@@ -117,7 +128,9 @@ pub struct RobotFile {
     /// Height by which a lifted base wheel is raised (m); default 0.01.
     #[serde(default)]
     pub lift_height_m: Option<f64>,
+    /// The servo chain.
     pub servos: ServoSpec,
+    /// Named mode sets (Table 3's `s1`, `s2`).
     #[serde(default)]
     pub mode_sets: std::collections::BTreeMap<String, ModeSetSpec>,
     /// Masses and friction for the physics backend; every field has a default.
@@ -143,21 +156,28 @@ pub const DEFAULT_BODY_FRICTION: f64 = 0.3;
 pub const DEFAULT_HOOK_PULL_OFF_N: f64 = 15.0;
 
 /// The robot's physical properties as written (the `physics:` section, `docs/robot-file.md`).
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PhysicsSpec {
+    /// Mass of one link (kg); default 0.2.
     #[serde(default)]
     pub link_mass_kg: Option<f64>,
+    /// Mass of one wheel (kg); default 0.01.
     #[serde(default)]
     pub wheel_mass_kg: Option<f64>,
+    /// Width of one wheel (m); default 0.015.
     #[serde(default)]
     pub wheel_width_m: Option<f64>,
+    /// Distance between the mid-planes of a pair's wheels (m); default 0.1.
     #[serde(default)]
     pub wheel_track_m: Option<f64>,
+    /// Wheel-floor friction coefficient; default 1.0.
     #[serde(default)]
     pub wheel_friction: Option<f64>,
+    /// Friction coefficient of the shell against door and walls; default 0.3.
     #[serde(default)]
     pub body_friction: Option<f64>,
+    /// Pull above which the hook slips off the knob (N); default 15.
     #[serde(default)]
     pub hook_pull_off_n: Option<f64>,
 }

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../schemas/operator.schema.json
 # A scripted operator for missions/door_pass_teleop.yaml: each line holds from its time on.
 # Axes in [-1, 1] (times the mission's rates); `next` switches to the next phase.
 # Reach: 6 cm toward the door (door frame +y), 2.4 cm down.

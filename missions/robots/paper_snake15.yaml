@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../schemas/robot.schema.json
 # The robot of the paper (Sec. 6, Fig. 7): 15 wheel pairs on 29 XM540-W270-R servos.
 # Format: docs/robot-file.md. Angles: a number is radians; { deg: x } is degrees.
 name: paper_snake15

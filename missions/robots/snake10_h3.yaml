@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../schemas/robot.schema.json
 # A shorter test robot: 10 wheel pairs, three head-part wheels. Used by the tests to make sure
 # nothing depends on the paper robot's n = 15, n_h = 2.
 name: snake10_h3

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../schemas/sweep.schema.json
 # The door family the door-passing mission should pass: doors of the paper's kind drawn
 # uniformly and independently (docs/door_pass.md). Format: docs/sweeps.md.
 #

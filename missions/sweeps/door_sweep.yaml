@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../schemas/sweep.schema.json
 # Where the door-passing mission breaks: each case changes one thing of the paper's door or of
 # the robot's placement (unknown to the mission), the rest as in the files (the table "Where it
 # breaks" in docs/door_pass.md is this sweep's results.csv). Format: docs/sweeps.md.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../schemas/world.schema.json
 # The paper's leaf with the knob at the top of the family's range: 0.30 m high, 5 cm off the leaf.
 # A door of the family docs/door_pass.md measures. Format: docs/world-file.md.
 # World axes as in paper_door.yaml: the wall along the world y axis at x = 0, inside x < 0, the

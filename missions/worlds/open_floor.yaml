@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../schemas/world.schema.json
 # An open floor without walls, for missions that are not about the door. The robot starts with
 # its head raised (hook at about 0.24 m) and its base in a gentle wave, so that the models of
 # phase 1 and 2 are well away from their singular configurations.

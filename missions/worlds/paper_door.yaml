@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../schemas/world.schema.json
 # The self-closing door of the paper (Fig. 1, Sec. 6). Format: docs/world-file.md.
 # World axes: z up, ground z = 0. The wall runs along the world y axis at x = 0; inside is
 # x < 0, the robot starts outside (x > 0). The hinge is at the origin; the closed leaf spans

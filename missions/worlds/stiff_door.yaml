@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../schemas/world.schema.json
 # A stiff door: 4 N at the knob, twice the paper door's stiffness and damping; thin leaf (1 cm), knob 3 cm from the free edge, 3 cm off the leaf.
 # A door of the family docs/door_pass.md measures. Format: docs/world-file.md.
 # World axes as in paper_door.yaml: the wall along the world y axis at x = 0, inside x < 0, the

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../schemas/world.schema.json
 # The widest leaf of the family (0.65 m, 3 cm thick), its knob 6 cm from the free edge.
 # A door of the family docs/door_pass.md measures. Format: docs/world-file.md.
 # World axes as in paper_door.yaml: the wall along the world y axis at x = 0, inside x < 0, the

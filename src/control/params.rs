@@ -4,7 +4,7 @@ use serde::{Deserialize, Serialize};
 
 /// Every tuning knob of the controller. Loadable from YAML; a partial map keeps the defaults for
 /// the fields it does not name, and unknown fields are rejected.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct ControlParams {
     /// `K_p`, the gain on the tracking error `w_d − w` (1/s), one entry per controlled variable
@@ -42,7 +42,9 @@ pub struct ControlParams {
 }
 
 /// How `η` gets the derivatives of `A_p`, `B_p` (docs/control.md).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum EtaMethod {
     /// Closed form from the joint axes (`kinematics::row_gradient`).

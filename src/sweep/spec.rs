@@ -12,32 +12,50 @@ use crate::mission::compile::yaml_field_position;
 use crate::mission::Diagnostic;
 
 /// The file as written.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct SweepFile {
+    /// Sweep name.
     #[serde(default)]
     name: Option<String>,
+    /// Mission file, relative to the sweep file.
     mission: String,
+    /// Backend the cases run on; default `kinematic`.
     #[serde(default)]
+    #[schemars(with = "Option<BackendKind>")]
     backend: Option<String>,
+    /// Number of cases drawn (distribution variables).
     #[serde(default)]
     samples: Option<u64>,
+    /// Seed of the draws.
     #[serde(default)]
     seed: Option<u64>,
+    /// How grid variables combine; default `product`.
     #[serde(default)]
     design: Option<Design>,
+    /// Mission time limit of each case (s).
     #[serde(default)]
     time_limit_s: Option<f64>,
+    /// What a passed case is.
     #[serde(default)]
     pass: PassCriteria,
+    /// The swept variables.
     #[serde(default)]
     vary: Vec<VariableRaw>,
+    /// Fields computed from the drawn ones.
     #[serde(default)]
     derive: Vec<DerivedRaw>,
 }
 
+/// The JSON Schema of a sweep file, from the type the loader deserializes.
+pub fn sweep_file_schema() -> schemars::Schema {
+    schemars::schema_for!(SweepFile)
+}
+
 /// How grid variables combine.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Design {
     /// Every combination of the grids (the last variable fastest); distributions are drawn on
@@ -48,7 +66,7 @@ pub enum Design {
 }
 
 /// What a passed case is, beyond the mission's own `expect` (default `outcome: passed`).
-#[derive(Debug, Clone, Default, PartialEq, Deserialize, serde::Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, serde::Serialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PassCriteria {
     /// The simulator's truth must say passed (every link through, the door closed).
@@ -65,38 +83,53 @@ pub struct PassCriteria {
     pub v2_v3_positive: bool,
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct VariableRaw {
+    /// Field path it sets, e.g. `world.door.width_m` or `mission.params.k_v`.
     #[serde(default)]
     field: Option<String>,
+    /// Name in derived expressions and results; default: the field path.
     #[serde(default)]
     name: Option<String>,
+    /// A grid: each value in turn.
     #[serde(default)]
+    #[schemars(with = "Option<Vec<serde_json::Value>>")]
     values: Option<Vec<Value>>,
+    /// Uniform in `[lo, hi]`.
     #[serde(default)]
     uniform: Option<[f64; 2]>,
+    /// Normal distribution.
     #[serde(default)]
     normal: Option<NormalRaw>,
+    /// One of the values, each equally likely.
     #[serde(default)]
+    #[schemars(with = "Option<Vec<serde_json::Value>>")]
     choice: Option<Vec<Value>>,
+    /// Value when not swept (one-at-a-time designs).
     #[serde(default)]
+    #[schemars(with = "Option<serde_json::Value>")]
     nominal: Option<Value>,
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct NormalRaw {
+    /// Mean.
     mean: f64,
+    /// Standard deviation.
     sd: f64,
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct DerivedRaw {
+    /// Field path it sets.
     field: String,
+    /// Name in the results; default: the field path.
     #[serde(default)]
     name: Option<String>,
+    /// Rhai expression of the variables (and `nominal`).
     expr: String,
 }
 
@@ -138,7 +171,9 @@ pub struct Derived {
 }
 
 /// The backends a sweep can run on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum BackendKind {
     /// The kinematic simulator (`backend/sim`).

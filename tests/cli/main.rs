@@ -23,4 +23,5 @@ mod model;
 mod preview;
 mod run;
 mod run_diagnostics;
+mod schemas;
 mod validation_fields;

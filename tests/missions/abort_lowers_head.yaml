@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../schemas/mission.schema.json
 # Failure mission: the head is raised and the phase aborts with no on_abort of its own, so the
 # runtime's default on_abort holds still and lowers the head.
 name: abort_lowers_head

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../schemas/mission.schema.json
 # The paper's door-passing motion (Sec. 3, Fig. 4) as a test mission: every controller kind and
 # target kind the door needs. The real missions live in missions/; this one checks the format.
 name: door_phases

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../schemas/mission.schema.json
 # A short head_circle for the Dynamixel backend test (tests/dynamixel/mission.rs): the same
 # robot, world, start posture, gains and mode set s1 as missions/head_circle.yaml, but a quarter
 # of the circle in 3 s, so that the run in real time on the emulator stays short.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../schemas/mission.schema.json
 # A small head-pose mission used by the tests: raise the head along waypoints, circle it with a
 # Rhai target, then hold. The same mission is written in Rhai in head_circle.rhai.
 name: head_circle

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../schemas/mission.schema.json
 # A short mission for the sweep tests: raise the head 5 cm in 1.5 s on the open floor (it starts
 # at x 0.528 m, z 0.263 m). It aborts when the input limit trips, so a small `params.u_lim`
 # makes it fail.

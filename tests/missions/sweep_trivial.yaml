@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../schemas/mission.schema.json
 # The trivial mission of the sweep overhead measurement (docs/performance.md): one control cycle
 # of holding still on the open floor.
 name: sweep_trivial

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../schemas/sweep.schema.json
 # A small sweep for the tests: a few cases of a 1.6 s mission. A small input limit fails the
 # mission, a negative gain is an invalid case; the start moves along a line.
 mission: ../missions/sweep_short.yaml

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../schemas/sweep.schema.json
 # Local throughput of `serpens sweep` against --jobs (docs/performance.md): 40 short missions.
 #   cargo run --release -- sweep run tests/sweeps/throughput.yaml --out out/throughput --jobs 1
 mission: ../../missions/tail_transport.yaml

@@ -18,19 +18,21 @@ use crate::number::{check, Range};
 use crate::robot::Angle;
 
 /// A wall segment in the file.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct WallSpec {
+    /// Wall name.
     pub name: String,
     /// Start of the wall's centre line `[x, y]` (m).
     pub from_m: [f64; 2],
     /// End of the wall's centre line `[x, y]` (m).
     pub to_m: [f64; 2],
+    /// Wall thickness (m).
     pub thickness_m: f64,
 }
 
 /// The knob on the outside face of the leaf.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct KnobSpec {
     /// Distance of the knob from the hinge axis, along the leaf (m).
@@ -42,7 +44,7 @@ pub struct KnobSpec {
 }
 
 /// The closing spring and damper at the hinge.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SpringSpec {
     /// Force at the knob that holds the door closed, i.e. the force needed to start opening
@@ -57,7 +59,7 @@ pub struct SpringSpec {
 }
 
 /// How the hook holds the knob.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct HookSpec {
     /// The hook engages when its tip comes this close to the knob, and loses the knob when it
@@ -68,7 +70,7 @@ pub struct HookSpec {
 }
 
 /// The door in the file.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DoorSpec {
     /// The hinge axis position `[x, y]` (m); the axis is vertical.
@@ -81,19 +83,23 @@ pub struct DoorSpec {
     pub width_m: f64,
     /// Leaf height (m) (Sec. 6: 0.62).
     pub height_m: f64,
+    /// Leaf thickness (m).
     pub thickness_m: f64,
     /// Largest opening angle (the door stop).
     pub max_opening: Angle,
     /// Opening angle at the start; default closed.
     #[serde(default)]
     pub initial_opening: Option<Angle>,
+    /// The knob.
     pub knob: KnobSpec,
+    /// The closing spring and damper.
     pub spring: SpringSpec,
+    /// How the hook holds the knob.
     pub hook: HookSpec,
 }
 
 /// The robot's initial posture in the file (missions may override it).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PostureSpec {
     /// Centre of wheel `n_h+1` on the ground `[x, y]` (m).
@@ -106,7 +112,7 @@ pub struct PostureSpec {
 }
 
 /// How far the robot, placed by hand, stands from where the mission assumes it (the truth only).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PlacementErrorSpec {
     /// Shift of the base `[dx, dy]` in the world (m).
@@ -118,16 +124,21 @@ pub struct PlacementErrorSpec {
 }
 
 /// The file as written.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct WorldFile {
+    /// World name.
     pub name: String,
+    /// Wall segments.
     #[serde(default)]
     pub walls: Vec<WallSpec>,
+    /// The self-closing door.
     #[serde(default)]
     pub door: Option<DoorSpec>,
+    /// The robot's start posture (a mission's `start` replaces it).
     #[serde(default)]
     pub robot_start: Option<PostureSpec>,
+    /// How far the robot stands from where the mission assumes (the truth only).
     #[serde(default)]
     pub placement_error: Option<PlacementErrorSpec>,
 }

@@ -26,7 +26,7 @@ use serde::Deserialize;
 
 pub use console::Console;
 pub use live::{LiveError, LiveKind, LiveOperator};
-pub use script::{OperatorError, OperatorScript};
+pub use script::{operator_file_schema, OperatorError, OperatorScript};
 
 /// What the operator holds at one instant.
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]

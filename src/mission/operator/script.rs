@@ -31,14 +31,23 @@ pub enum OperatorError {
     },
 }
 
-#[derive(Debug, Deserialize)]
+/// One line of an operator file: the inputs from `time_s` until the next line.
+#[derive(Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct Line {
+    /// Time from which this line holds (s); increasing.
     time_s: f64,
+    /// Buttons held.
     #[serde(default)]
     buttons: BTreeSet<String>,
+    /// Axis values in [-1, 1] by name.
     #[serde(default)]
     axes: BTreeMap<String, f64>,
+}
+
+/// The JSON Schema of a YAML operator file (a list of lines), as [`OperatorScript::load`] reads it.
+pub fn operator_file_schema() -> schemars::Schema {
+    schemars::schema_for!(Vec<Line>)
 }
 
 /// A recorded or written operator: inputs over time.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../../schemas/mission.schema.json
 # The forms of the mission format that cannot stand together with every_field.yaml's: the door
 # start (instead of a start posture). tests/validation_fields.rs counts their fields for the
 # mission format and mutates their numbers as it does every_field.yaml's.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../../schemas/mission.schema.json
 # Every field of the mission format at least once, angles in each of their forms (a number,
 # { deg }, { rad }). tests/cli/validation_fields.rs sets every number in this file, in
 # robots/every_field.yaml and in worlds/every_field.yaml to NaN, ±inf and a value out of its

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../../../schemas/robot.schema.json
 # Every field of the robot format at least once (the paper robot's geometry, explicit ids,
 # zero offsets in each angle form, directions). See ../every_field.yaml.
 name: every_field_robot

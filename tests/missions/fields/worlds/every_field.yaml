@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../../../schemas/world.schema.json
 # Every field of the world format at least once (the paper's door). See ../every_field.yaml.
 name: every_field_world
 walls:
