@@ -97,6 +97,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         time_limit_s: 120.0,
         estimate_source: Default::default(),
         functions: Default::default(),
+        observers: Default::default(),
     };
     let mut backend = PerfectServos {
         robot: robot.clone(),

@@ -147,6 +147,16 @@ struct SweepDirArgs {
 struct CheckArgs {
     /// Mission file (.yaml or .rhai).
     mission: PathBuf,
+    /// `text`: one `file:line:col: message` a line on stderr; `json`: one JSON object on stdout
+    /// (file, line, column, end, severity, message of each diagnostic) for editors and CI.
+    #[arg(long, value_enum, default_value = "text")]
+    format: CheckFormat,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum CheckFormat {
+    Text,
+    Json,
 }
 
 #[derive(clap::Args)]
@@ -189,9 +199,13 @@ struct RunArgs {
     /// Write the summary as JSON to this file.
     #[arg(long)]
     summary_json: Option<PathBuf>,
-    /// Pace the simulation in real time (implied by a live operator).
+    /// Pace the simulation in real time (implied by a live operator and by --live).
     #[arg(long)]
     realtime: bool,
+    /// Serve the run live on the Foxglove WebSocket protocol (connect Foxglove or Lichtblick to
+    /// ws://ADDR); the topics and schemas of `serpens export --mcap` (docs/telemetry.md).
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = serpens::telemetry::live::DEFAULT_ADDR)]
+    live: Option<String>,
     /// Operator input: a scripted operator file (YAML or CSV), or a person driving live with
     /// `keyboard` (in a terminal) or `gamepad` (a build with `--features gamepad`). A live
     /// operator implies --realtime on the simulator. A file named `keyboard` or `gamepad`: give
@@ -240,7 +254,8 @@ struct ExportArgs {
     /// MCAP file to write (Foxglove schemas, JSON; see docs/telemetry.md).
     #[arg(long, required_unless_present = "svg_summary")]
     mcap: Option<PathBuf>,
-    /// Also (or instead) write Fig. 9(b) as one standalone SVG (docs/report.md).
+    /// Also (or instead) write Fig. 9(b) as one standalone SVG (docs/report.md); the same file
+    /// as `serpens report --figures DIR` writes to DIR/fig9b.svg.
     #[arg(long)]
     svg_summary: Option<PathBuf>,
 }
@@ -252,6 +267,10 @@ struct ReportArgs {
     /// Output file; default: report.html next to the telemetry.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Also write Fig. 9(b) (the weighted evaluation functions and the mode raster) as one
+    /// standalone SVG, DIR/fig9b.svg, for a paper (docs/report.md).
+    #[arg(long, value_name = "DIR")]
+    figures: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -468,6 +487,18 @@ fn preview(args: &PreviewArgs) -> Result<(), Failure> {
 }
 
 fn check(args: &CheckArgs) -> Result<(), Failure> {
+    if args.format == CheckFormat::Json {
+        let diags = serpens::mission::check_mission(&args.mission);
+        let json = serpens::mission::check::diagnostics_json(&args.mission, &diags);
+        println!("{json}");
+        if serpens::mission::check::has_errors(&diags) {
+            return Err(Failure {
+                code: 2,
+                message: format!("{}: the mission has errors", args.mission.display()),
+            });
+        }
+        return Ok(());
+    }
     checked(&args.mission)?;
     println!("{}: ok", args.mission.display());
     Ok(())
@@ -551,7 +582,7 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
     let opts = SimRun {
         world: args.world.clone(),
         out_dir: Some(args.out.clone()),
-        realtime: args.realtime || live.is_some(),
+        realtime: args.realtime || live.is_some() || args.live.is_some(),
         operator: match &args.operator {
             Some(OperatorArg::File(p)) => Some(p.clone()),
             _ => None,
@@ -559,6 +590,7 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
         live_operator: live.as_ref().map(LiveOperator::source),
         sim: None,
         time_limit_s: Some(args.time_limit_s),
+        observers: run_observers(args, live.is_some())?,
     };
     let mut progress = |p: &Progress| match p {
         Progress::PhaseEntered { name, t_s } => {
@@ -611,6 +643,26 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
     }
 }
 
+/// What `serpens run` shows each tick: the live view (`--live`) and the progress bar (on a
+/// terminal stdout, not with a live operator, whose status line owns the terminal).
+fn run_observers(
+    args: &RunArgs,
+    live_operator: bool,
+) -> Result<serpens::telemetry::TickObservers, Failure> {
+    use std::sync::{Arc, Mutex};
+    let mut observers = serpens::telemetry::TickObservers::default();
+    if let Some(addr) = &args.live {
+        let server = serpens::telemetry::live::LivePublisher::bind(addr).map_err(bad_input)?;
+        println!("live view: ws://{}", server.addr());
+        observers.push(Arc::new(Mutex::new(server)));
+    }
+    if !live_operator {
+        let bar = serpens::telemetry::progress::RunProgress::new(args.time_limit_s);
+        observers.push(Arc::new(Mutex::new(bar)));
+    }
+    Ok(observers)
+}
+
 fn test(args: &TestArgs) -> Result<(), Failure> {
     let report = serpens::mission::testing::run_paths(&args.paths).map_err(bad_input)?;
     for line in &report.lines {
@@ -633,6 +685,12 @@ fn report(args: &ReportArgs) -> Result<(), Failure> {
         .unwrap_or_else(|| args.telemetry.with_file_name("report.html"));
     serpens::telemetry::report::write_report(&args.telemetry, &out).map_err(bad_input)?;
     println!("report: {}", out.display());
+    if let Some(dir) = &args.figures {
+        std::fs::create_dir_all(dir).map_err(|e| bad_input(format!("{}: {e}", dir.display())))?;
+        let svg = dir.join("fig9b.svg");
+        serpens::telemetry::report::write_summary_svg(&args.telemetry, &svg).map_err(bad_input)?;
+        println!("svg: {}", svg.display());
+    }
     Ok(())
 }
 

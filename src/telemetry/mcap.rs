@@ -17,7 +17,7 @@ use thiserror::Error;
 
 use crate::telemetry::foxglove as fx;
 use crate::telemetry::log::{Telemetry, TelemetryError};
-use crate::telemetry::record::{DoorInfo, TickRecord};
+use crate::telemetry::record::{DoorInfo, Header, TickRecord};
 
 /// Every topic an export may contain, with its schema name. `/world/door` and `/door` are
 /// written only when the world has a door, `/robot/estimate` only when the run has ground truth.
@@ -72,6 +72,14 @@ pub fn export_mcap(telemetry_path: &Path, out: &Path) -> Result<ExportStats, Mca
     })
 }
 
+/// The schema name of a topic of [`TOPICS`] (empty for another).
+pub fn schema_name(topic: &str) -> &'static str {
+    TOPICS
+        .iter()
+        .find(|(t, _)| *t == topic)
+        .map_or("", |(_, s)| *s)
+}
+
 struct Out<W: Write + Seek> {
     w: ::mcap::Writer<W>,
     channels: BTreeMap<&'static str, u16>,
@@ -80,10 +88,7 @@ struct Out<W: Write + Seek> {
 
 impl<W: Write + Seek> Out<W> {
     fn channel(&mut self, topic: &'static str, schema: &Value) -> ::mcap::McapResult<()> {
-        let name = TOPICS
-            .iter()
-            .find(|(t, _)| *t == topic)
-            .map_or("", |(_, s)| *s);
+        let name = schema_name(topic);
         let data = serde_json::to_vec(schema).unwrap_or_default();
         let sid = self.w.add_schema(name, "jsonschema", &data)?;
         let cid = self.w.add_channel(sid, topic, "json", &BTreeMap::new())?;
@@ -154,44 +159,34 @@ fn door_leaf(d: &DoorInfo, angle_rad: f64) -> Value {
     )
 }
 
-/// Writes the telemetry as MCAP, each chunk compressed with zstd.
-pub fn write_mcap<W: Write + Seek>(tel: &Telemetry, w: W) -> ::mcap::McapResult<ExportStats> {
-    let writer = ::mcap::WriteOptions::new()
-        .compression(Some(::mcap::Compression::Zstd))
-        .profile("")
-        .create(w)?;
-    let mut out = Out {
-        w: writer,
-        channels: BTreeMap::new(),
-        stats: ExportStats {
-            messages: BTreeMap::new(),
-        },
-    };
-    let h = &tel.header;
-    let has_truth = tel.ticks.iter().any(|t| t.truth.is_some());
+/// The channels of a run's export, topic and schema, in order: the MCAP export and the live
+/// view (`telemetry::live`) advertise the same. `has_truth`: the run reports the simulator's
+/// truth (then `/robot/estimate` is apart from `/robot/body`).
+pub fn channels(h: &Header, has_truth: bool) -> Vec<(&'static str, Value)> {
+    let mut out = Vec::new();
+    let mut push = |topic: &'static str, schema: &Value| out.push((topic, schema.clone()));
     let door = h.world.door.as_ref();
-
     let num = fx::number_schema;
     let nums = fx::numbers_schema;
     let text = fx::string_schema;
-    out.channel("/tf", &fx::frame_transforms_schema())?;
+    push("/tf", &fx::frame_transforms_schema());
     let scene = fx::scene_update_schema();
-    out.channel("/robot/body", &scene)?;
+    push("/robot/body", &scene);
     if has_truth {
-        out.channel("/robot/estimate", &scene)?;
+        push("/robot/estimate", &scene);
     }
-    out.channel("/world/walls", &scene)?;
+    push("/world/walls", &scene);
     if door.is_some() {
-        out.channel("/world/door", &scene)?;
-        out.channel(
+        push("/world/door", &scene);
+        push(
             "/door",
             &fx::series_schema(
                 "serpens.Door",
                 &[("angle_rad", num()), ("angle_deg", num())],
             ),
-        )?;
+        );
     }
-    out.channel(
+    push(
         "/evaluation",
         &fx::series_schema(
             "serpens.Evaluation",
@@ -206,8 +201,8 @@ pub fn write_mcap<W: Write + Seek>(tel: &Telemetry, w: W) -> ::mcap::McapResult<
                 ("u_norm", num()),
             ],
         ),
-    )?;
-    out.channel(
+    );
+    push(
         "/mode",
         &fx::series_schema(
             "serpens.Mode",
@@ -219,8 +214,8 @@ pub fn write_mcap<W: Write + Seek>(tel: &Telemetry, w: W) -> ::mcap::McapResult<
                 ("controller", text()),
             ],
         ),
-    )?;
-    out.channel(
+    );
+    push(
         "/joints",
         &fx::series_schema(
             "serpens.Joints",
@@ -230,8 +225,8 @@ pub fn write_mcap<W: Write + Seek>(tel: &Telemetry, w: W) -> ::mcap::McapResult<
                 ("ratio_of_limit", nums()),
             ],
         ),
-    )?;
-    out.channel(
+    );
+    push(
         "/poses",
         &fx::series_schema(
             "serpens.Poses",
@@ -244,28 +239,13 @@ pub fn write_mcap<W: Write + Seek>(tel: &Telemetry, w: W) -> ::mcap::McapResult<
                 ("tail_truth", fx::optional_numbers_schema()),
             ],
         ),
-    )?;
-    out.channel("/events", &fx::log_schema())?;
-
-    let mut meta = BTreeMap::new();
-    meta.insert("mission".to_string(), h.mission.clone());
-    meta.insert("backend".to_string(), h.backend.clone());
-    meta.insert(
-        "robot".to_string(),
-        serde_json::to_string(&h.robot).unwrap_or_default(),
     );
-    if let Some(s) = &tel.summary {
-        meta.insert(
-            "summary".to_string(),
-            serde_json::to_string(s).unwrap_or_default(),
-        );
-    }
-    out.w.write_metadata(&::mcap::records::Metadata {
-        name: "serpens".into(),
-        metadata: meta,
-    })?;
+    push("/events", &fx::log_schema());
+    out
+}
 
-    let t0 = tel.ticks.first().map_or(0.0, |t| t.t);
+/// The messages of the world at the start of a run (the walls), at mission time `t0`.
+pub fn start_messages(h: &Header, t0: f64) -> Vec<(&'static str, Value)> {
     let walls: Vec<Value> = h
         .world
         .segments
@@ -285,118 +265,160 @@ pub fn write_mcap<W: Write + Seek>(tel: &Telemetry, w: W) -> ::mcap::McapResult<
             )
         })
         .collect();
-    out.write(
+    vec![(
         "/world/walls",
-        t0,
-        &fx::scene_update(vec![fx::entity(t0, "world", "walls", vec![], walls)]),
-    )?;
+        fx::scene_update(vec![fx::entity(t0, "world", "walls", vec![], walls)]),
+    )]
+}
 
+/// The messages of one tick, topic and JSON payload, each stamped with the tick's time `t.t`.
+pub fn tick_messages(h: &Header, t: &TickRecord, has_truth: bool) -> Vec<(&'static str, Value)> {
+    let mut out = Vec::new();
+    let door = h.world.door.as_ref();
     let thickness = 2.0 * h.robot.body_radius_m;
+    let body = body_of(t);
+    let transforms: Vec<Value> = link_frames(body)
+        .into_iter()
+        .map(|(child, p, q)| fx::frame_transform(t.t, "world", &child, p, q))
+        .collect();
+    out.push(("/tf", json!({ "transforms": transforms })));
+    let line = fx::line_strip(body, thickness, fx::color("#1f77b4", 1.0));
+    out.push((
+        "/robot/body",
+        fx::scene_update(vec![fx::entity(t.t, "world", "body", vec![line], vec![])]),
+    ));
+    if has_truth {
+        let line = fx::line_strip(&t.estimate_body, 0.01, fx::color("#ff7f0e", 1.0));
+        out.push((
+            "/robot/estimate",
+            fx::scene_update(vec![fx::entity(
+                t.t,
+                "world",
+                "estimate",
+                vec![line],
+                vec![],
+            )]),
+        ));
+    }
+    let angle = t.truth.as_ref().and_then(|tr| tr.door_angle_rad);
+    if let Some(d) = door {
+        let a = angle.unwrap_or(0.0);
+        out.push((
+            "/world/door",
+            fx::scene_update(vec![fx::entity(
+                t.t,
+                "world",
+                "door",
+                vec![],
+                vec![door_leaf(d, a)],
+            )]),
+        ));
+        if angle.is_some() {
+            out.push((
+                "/door",
+                json!({"angle_rad": a, "angle_deg": a.to_degrees()}),
+            ));
+        }
+    }
+    out.push((
+        "/evaluation",
+        json!({
+            "phase": t.phase,
+            "v1": t.v[0], "v2": t.v[1], "v3": t.v[2],
+            "v1_weighted": t.v_weighted[0], "v2_weighted": t.v_weighted[1],
+            "v3_weighted": t.v_weighted[2], "u_norm": t.u_norm,
+        }),
+    ));
+    let grounded: Vec<f64> = t
+        .mode
+        .chars()
+        .map(|c| if c == 'G' { 1.0 } else { 0.0 })
+        .collect();
+    out.push((
+        "/mode",
+        json!({
+            "mode": t.mode,
+            "grounded_count": grounded.iter().sum::<f64>(),
+            "grounded": grounded,
+            "phase": t.phase,
+            "controller": t.controller,
+        }),
+    ));
+    let ratio: Vec<f64> = t
+        .joints_measured
+        .iter()
+        .zip(&h.robot.joint_limits_rad)
+        .map(|(p, l)| p.abs() / l)
+        .collect();
+    out.push((
+        "/joints",
+        json!({
+            "measured_rad": t.joints_measured,
+            "commanded_rad": t.joints_commanded,
+            "ratio_of_limit": ratio,
+        }),
+    ));
+    let truth = t.truth.as_ref().map(|tr| &tr.poses);
+    out.push((
+        "/poses",
+        json!({
+            "head_estimate": t.estimate.head,
+            "head_target": t.target.head,
+            "head_truth": truth.map(|p| p.head),
+            "tail_estimate": t.estimate.tail,
+            "tail_target": t.target.tail,
+            "tail_truth": truth.map(|p| p.tail),
+        }),
+    ));
+    for e in &t.events {
+        out.push(("/events", fx::log(t.t, e)));
+    }
+    out
+}
+
+/// Writes the telemetry as MCAP, each chunk compressed with zstd.
+pub fn write_mcap<W: Write + Seek>(tel: &Telemetry, w: W) -> ::mcap::McapResult<ExportStats> {
+    let writer = ::mcap::WriteOptions::new()
+        .compression(Some(::mcap::Compression::Zstd))
+        .profile("")
+        .create(w)?;
+    let mut out = Out {
+        w: writer,
+        channels: BTreeMap::new(),
+        stats: ExportStats {
+            messages: BTreeMap::new(),
+        },
+    };
+    let h = &tel.header;
+    let has_truth = tel.ticks.iter().any(|t| t.truth.is_some());
+    for (topic, schema) in channels(h, has_truth) {
+        out.channel(topic, &schema)?;
+    }
+    let mut meta = BTreeMap::new();
+    meta.insert("mission".to_string(), h.mission.clone());
+    meta.insert("backend".to_string(), h.backend.clone());
+    meta.insert(
+        "robot".to_string(),
+        serde_json::to_string(&h.robot).unwrap_or_default(),
+    );
+    if let Some(s) = &tel.summary {
+        meta.insert(
+            "summary".to_string(),
+            serde_json::to_string(s).unwrap_or_default(),
+        );
+    }
+    out.w.write_metadata(&::mcap::records::Metadata {
+        name: "serpens".into(),
+        metadata: meta,
+    })?;
+
+    let t0 = tel.ticks.first().map_or(0.0, |t| t.t);
+    for (topic, msg) in start_messages(h, t0) {
+        out.write(topic, t0, &msg)?;
+    }
     for t in &tel.ticks {
-        let body = body_of(t);
-        let transforms: Vec<Value> = link_frames(body)
-            .into_iter()
-            .map(|(child, p, q)| fx::frame_transform(t.t, "world", &child, p, q))
-            .collect();
-        out.write("/tf", t.t, &json!({ "transforms": transforms }))?;
-        let line = fx::line_strip(body, thickness, fx::color("#1f77b4", 1.0));
-        out.write(
-            "/robot/body",
-            t.t,
-            &fx::scene_update(vec![fx::entity(t.t, "world", "body", vec![line], vec![])]),
-        )?;
-        if has_truth {
-            let line = fx::line_strip(&t.estimate_body, 0.01, fx::color("#ff7f0e", 1.0));
-            out.write(
-                "/robot/estimate",
-                t.t,
-                &fx::scene_update(vec![fx::entity(
-                    t.t,
-                    "world",
-                    "estimate",
-                    vec![line],
-                    vec![],
-                )]),
-            )?;
-        }
-        let angle = t.truth.as_ref().and_then(|tr| tr.door_angle_rad);
-        if let Some(d) = door {
-            let a = angle.unwrap_or(0.0);
-            out.write(
-                "/world/door",
-                t.t,
-                &fx::scene_update(vec![fx::entity(
-                    t.t,
-                    "world",
-                    "door",
-                    vec![],
-                    vec![door_leaf(d, a)],
-                )]),
-            )?;
-            if angle.is_some() {
-                out.write(
-                    "/door",
-                    t.t,
-                    &json!({"angle_rad": a, "angle_deg": a.to_degrees()}),
-                )?;
-            }
-        }
-        out.write(
-            "/evaluation",
-            t.t,
-            &json!({
-                "phase": t.phase,
-                "v1": t.v[0], "v2": t.v[1], "v3": t.v[2],
-                "v1_weighted": t.v_weighted[0], "v2_weighted": t.v_weighted[1],
-                "v3_weighted": t.v_weighted[2], "u_norm": t.u_norm,
-            }),
-        )?;
-        let grounded: Vec<f64> = t
-            .mode
-            .chars()
-            .map(|c| if c == 'G' { 1.0 } else { 0.0 })
-            .collect();
-        out.write(
-            "/mode",
-            t.t,
-            &json!({
-                "mode": t.mode,
-                "grounded_count": grounded.iter().sum::<f64>(),
-                "grounded": grounded,
-                "phase": t.phase,
-                "controller": t.controller,
-            }),
-        )?;
-        let ratio: Vec<f64> = t
-            .joints_measured
-            .iter()
-            .zip(&h.robot.joint_limits_rad)
-            .map(|(p, l)| p.abs() / l)
-            .collect();
-        out.write(
-            "/joints",
-            t.t,
-            &json!({
-                "measured_rad": t.joints_measured,
-                "commanded_rad": t.joints_commanded,
-                "ratio_of_limit": ratio,
-            }),
-        )?;
-        let truth = t.truth.as_ref().map(|tr| &tr.poses);
-        out.write(
-            "/poses",
-            t.t,
-            &json!({
-                "head_estimate": t.estimate.head,
-                "head_target": t.target.head,
-                "head_truth": truth.map(|p| p.head),
-                "tail_estimate": t.estimate.tail,
-                "tail_target": t.target.tail,
-                "tail_truth": truth.map(|p| p.tail),
-            }),
-        )?;
-        for e in &t.events {
-            out.write("/events", t.t, &fx::log(t.t, e))?;
+        for (topic, msg) in tick_messages(h, t, has_truth) {
+            out.write(topic, t.t, &msg)?;
         }
     }
     out.w.finish()?;

@@ -4,14 +4,20 @@
 //! - [`log`]: writing (flushed per line) and reading back.
 //! - [`report`]: the self-contained HTML report with plots and a replay.
 //! - [`svg`]: small SVG plots written directly.
+//! - [`observer`]: what a run shows as it goes gets each tick record ([`progress`]: the bar).
 //! - [`mcap`]: export to MCAP with Foxglove's schemas ([`foxglove`]: the schemas, as JSON).
 
 pub mod foxglove;
+pub mod live;
 pub mod log;
 pub mod mcap;
+pub mod observer;
+pub mod progress;
 pub mod record;
 pub mod report;
+mod snapshots;
 pub mod svg;
 
 pub use log::{Telemetry, TelemetryError, TelemetryWriter};
+pub use observer::{SharedObserver, TickObserver, TickObservers};
 pub use record::{Header, Line, Summary, TickRecord};

@@ -26,7 +26,7 @@ pub fn write_report(telemetry_path: &Path, out: &Path) -> Result<(), TelemetryEr
     })
 }
 
-fn body_of(t: &TickRecord) -> &[[f64; 3]] {
+pub(super) fn body_of(t: &TickRecord) -> &[[f64; 3]] {
     match &t.truth {
         Some(tr) if !tr.body.is_empty() => &tr.body,
         _ => &t.estimate_body,
@@ -375,7 +375,7 @@ fn summary_section(tel: &Telemetry) -> String {
 }
 
 /// The world's segments and the door at `angle`, as SVG in top view (x right, y up).
-fn world_svg(world: &WorldInfo, door_angle: Option<f64>) -> String {
+pub(super) fn world_svg(world: &WorldInfo, door_angle: Option<f64>) -> String {
     let mut s = String::new();
     for seg in &world.segments {
         let _ = write!(
@@ -404,7 +404,7 @@ fn world_svg(world: &WorldInfo, door_angle: Option<f64>) -> String {
     s
 }
 
-fn points_attr(body: &[[f64; 3]], side: bool) -> String {
+pub(super) fn points_attr(body: &[[f64; 3]], side: bool) -> String {
     body.iter()
         .map(|p| {
             if side {
@@ -447,7 +447,7 @@ fn extent(tel: &Telemetry) -> (f64, f64, f64, f64) {
 
 /// A metre grid over the view box `[x0, x0 + w] × [y0, y0 + h]` (SVG units, y down), with
 /// labels `x` and `axis` (the vertical axis' name, its values are −SVG y).
-fn grid_svg(x0: f64, y0: f64, w: f64, h: f64, px_per_m: f64, axis: &str) -> String {
+pub(super) fn grid_svg(x0: f64, y0: f64, w: f64, h: f64, px_per_m: f64, axis: &str) -> String {
     let mut s = String::new();
     let font = 10.0 / px_per_m;
     let (xs, dx) = crate::telemetry::svg::nice_ticks(x0, x0 + w, 6);
@@ -567,25 +567,7 @@ fn replay_section(tel: &Telemetry, phases: &[(f64, String)]) -> String {
         s,
         "<script>const FRAMES={data};const DOOR={door};{REPLAY_JS}</script>"
     );
-    // Snapshots at the phase transitions.
-    s.push_str("<h3>Snapshots at the phase transitions</h3><div class=\"snaps\">");
-    for (t, name) in phases {
-        let Some(tick) = tel.ticks.iter().find(|k| k.t >= *t) else {
-            continue;
-        };
-        let door_angle = tick.truth.as_ref().and_then(|tr| tr.door_angle_rad);
-        let _ = write!(
-            s,
-            r##"<figure><svg xmlns="http://www.w3.org/2000/svg" width="{:.0}" height="{:.0}" viewBox="{top_box}">{}<polyline fill="none" stroke="#1f77b4" stroke-width="0.05" points="{}"/></svg><figcaption>{} at {:.1} s</figcaption></figure>"##,
-            280.0 * w / w.max(h),
-            280.0 * h / w.max(h),
-            world_svg(&tel.header.world, door_angle),
-            points_attr(body_of(tick), false),
-            escape(name),
-            t
-        );
-    }
-    s.push_str("</div>");
+    s.push_str(&super::snapshots::snapshots_section(tel, phases));
     s
 }
 

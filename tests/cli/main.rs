@@ -19,6 +19,7 @@ mod common;
 
 mod check;
 mod export_mcap;
+mod live;
 mod model;
 mod preview;
 mod run;

@@ -306,6 +306,7 @@ fn a_backend_fault_is_written_as_an_event_of_its_tick() {
             time_limit_s: 10.0,
             estimate_source: Default::default(),
             functions: Default::default(),
+            observers: Default::default(),
         };
         let s = run(&mission, &robot, &mut backend, setup, &mut |_| {}).expect("runs");
         assert_eq!(s.outcome, "aborted", "{at:?}: {}", s.reason);

@@ -38,6 +38,71 @@ pub fn has_errors(diags: &[Diagnostic]) -> bool {
     diags.iter().any(Diagnostic::is_error)
 }
 
+/// The diagnostics as one JSON object for editors and CI annotations (`serpens check --format
+/// json`): `{ "mission", "errors", "warnings", "diagnostics": [{ "file", "line", "column", "end",
+/// "severity", "message" }] }`. Lines and columns are 1-based (0: unknown); `end` is
+/// `{ "line", "column" }` just past the YAML or Rhai token at the position (exclusive), or `null`
+/// where no token can be read there (unknown position, unreadable file, end of line).
+pub fn diagnostics_json(mission: &Path, diags: &[Diagnostic]) -> serde_json::Value {
+    let mut texts: std::collections::BTreeMap<&Path, Option<String>> = Default::default();
+    let items: Vec<serde_json::Value> = diags
+        .iter()
+        .map(|d| {
+            let text = texts
+                .entry(d.file.as_path())
+                .or_insert_with(|| std::fs::read_to_string(&d.file).ok());
+            let end = text
+                .as_deref()
+                .and_then(|t| token_end(t, d.line, d.column))
+                .map(|column| serde_json::json!({ "line": d.line, "column": column }));
+            serde_json::json!({
+                "file": d.file.display().to_string(),
+                "line": d.line,
+                "column": d.column,
+                "end": end,
+                "severity": if d.is_error() { "error" } else { "warning" },
+                "message": d.message,
+            })
+        })
+        .collect();
+    let errors = diags.iter().filter(|d| d.is_error()).count();
+    serde_json::json!({
+        "mission": mission.display().to_string(),
+        "errors": errors,
+        "warnings": diags.len() - errors,
+        "diagnostics": items,
+    })
+}
+
+/// The column just past the token that starts at `line:column` of `text` (1-based, in
+/// characters): a quoted string to its closing quote, else up to a YAML flow separator (`,`
+/// `]` `}`), a `: ` or `#` comment, or the line's end, trailing blanks left out. `None` when the
+/// position is unknown or no token starts there.
+fn token_end(text: &str, line: usize, column: usize) -> Option<usize> {
+    let chars: Vec<char> = text.lines().nth(line.checked_sub(1)?)?.chars().collect();
+    let start = column.checked_sub(1)?;
+    let rest = chars.get(start..)?;
+    let len = match rest.first()? {
+        q @ ('"' | '\'') => rest[1..]
+            .iter()
+            .position(|c| c == q)
+            .map_or(rest.len(), |i| i + 2),
+        _ => {
+            let stop = (0..rest.len())
+                .find(|&i| {
+                    matches!(rest[i], ',' | ']' | '}' | '#')
+                        || (rest[i] == ':' && rest.get(i + 1).is_none_or(|c| c.is_whitespace()))
+                })
+                .unwrap_or(rest.len());
+            rest[..stop]
+                .iter()
+                .rposition(|c| !c.is_whitespace())
+                .map_or(0, |i| i + 1)
+        }
+    };
+    (len > 0).then_some(column + len)
+}
+
 /// The script checks of a loaded mission.
 pub fn check_scripts(m: &Mission) -> Vec<Diagnostic> {
     let mut out = Vec::new();
@@ -344,6 +409,22 @@ fn count_args(toks: &[Token]) -> Option<usize> {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn a_token_ends_at_a_flow_separator_a_key_colon_a_quote_or_the_line() {
+        let t = "a:\n  - { name: a, controler: hold }\n  x: \"s p\" # c\n  y: 12  \n";
+        assert_eq!(super::token_end(t, 2, 16), Some(25), "the key `controler`");
+        assert_eq!(super::token_end(t, 2, 27), Some(31), "`hold` before ` }}`");
+        assert_eq!(super::token_end(t, 3, 6), Some(11), "a quoted string");
+        assert_eq!(
+            super::token_end(t, 4, 6),
+            Some(8),
+            "trailing blanks left out"
+        );
+        assert_eq!(super::token_end(t, 4, 9), None, "only blanks");
+        assert_eq!(super::token_end(t, 0, 0), None, "unknown position");
+        assert_eq!(super::token_end(t, 9, 1), None, "past the end");
+    }
+
     use super::*;
 
     fn script(source: &str) -> Script {

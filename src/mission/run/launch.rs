@@ -50,6 +50,8 @@ pub struct SimRun {
     pub sim: Option<SimParams>,
     /// Mission time limit (s); default 600.
     pub time_limit_s: Option<f64>,
+    /// Shown every tick record as it is made (progress bar, live view).
+    pub observers: crate::telemetry::TickObservers,
 }
 
 /// The world as the telemetry draws it.
@@ -184,6 +186,7 @@ fn run_setup(
         time_limit_s: opts.time_limit_s.unwrap_or(600.0),
         estimate_source: Default::default(),
         functions,
+        observers: opts.observers.clone(),
     }
 }
 

@@ -43,7 +43,7 @@ use crate::mission::script::NativeFunctions;
 use crate::mission::spec::{FramePose, Mission};
 use crate::robot::Robot;
 use crate::telemetry::record::{RobotInfo, Summary, WorldInfo};
-use crate::telemetry::TelemetryError;
+use crate::telemetry::{TelemetryError, TickObservers};
 
 mod abort;
 pub mod blend;
@@ -91,6 +91,8 @@ pub struct RunSetup {
     pub estimate_source: EstimateSource,
     /// Native Rust functions the mission's scripts may call (empty: none).
     pub functions: NativeFunctions,
+    /// Shown every tick record as the recorder makes it (progress bar, live view); empty: none.
+    pub observers: TickObservers,
 }
 
 /// A run that could not go on.
@@ -165,6 +167,7 @@ pub fn body_points(chain: &Chain) -> Vec<[f64; 3]> {
 ///     time_limit_s: 10.0,
 ///     estimate_source: Default::default(),
 ///     functions: Default::default(),
+///     observers: Default::default(),
 /// };
 /// let summary = run(&mission, &robot, &mut backend, setup, &mut |_| {})?;
 /// assert_eq!(summary.outcome, "passed");

@@ -13,7 +13,7 @@ use crate::telemetry::record::{
     CollisionNote, ForceRecord, Header, Line, Poses, SelectionRecord, Summary, TargetRecord,
     TickRecord, TruthRecord,
 };
-use crate::telemetry::TelemetryWriter;
+use crate::telemetry::{TelemetryWriter, TickObservers};
 
 use super::{body_points, RuntimeError};
 
@@ -42,16 +42,24 @@ pub(crate) struct TickInputs<'a> {
 /// The telemetry writer of a run, or none (no file asked for).
 pub(crate) struct TickRecorder {
     writer: Option<TelemetryWriter>,
+    /// Shown each record as it is made (progress bar, live view).
+    observers: TickObservers,
 }
 
 impl TickRecorder {
     /// Creates the file with its header, or a recorder that writes nothing.
-    pub(crate) fn create(path: Option<&Path>, header: &Header) -> Result<Self, RuntimeError> {
+    /// The observers get the header now and every record after.
+    pub(crate) fn create(
+        path: Option<&Path>,
+        header: &Header,
+        observers: TickObservers,
+    ) -> Result<Self, RuntimeError> {
         let writer = match path {
             Some(p) => Some(TelemetryWriter::create(p, header)?),
             None => None,
         };
-        Ok(TickRecorder { writer })
+        observers.header(header);
+        Ok(TickRecorder { writer, observers })
     }
 
     /// Writes one tick line with the events of the cycle (taken; cleared without a file).
@@ -60,12 +68,15 @@ impl TickRecorder {
         tick: TickInputs<'_>,
         events: &mut Vec<String>,
     ) -> Result<(), RuntimeError> {
-        let Some(w) = self.writer.as_mut() else {
+        if self.writer.is_none() && self.observers.is_empty() {
             events.clear();
             return Ok(());
-        };
+        }
         let rec = tick_record(&tick, std::mem::take(events));
-        w.write(&Line::Tick(Box::new(rec)))?;
+        self.observers.tick(&rec);
+        if let Some(w) = self.writer.as_mut() {
+            w.write(&Line::Tick(Box::new(rec)))?;
+        }
         Ok(())
     }
 
@@ -78,6 +89,7 @@ impl TickRecorder {
 
     /// Writes the summary line.
     pub(crate) fn summary(&mut self, summary: &Summary) -> Result<(), RuntimeError> {
+        self.observers.summary(summary);
         if let Some(w) = self.writer.as_mut() {
             w.write(&Line::Summary(summary.clone()))?;
         }

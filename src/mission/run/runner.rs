@@ -122,7 +122,11 @@ impl<'a> Runner<'a> {
             w_v: params.w_v,
             phases: mission.phases.iter().map(|p| p.name.clone()).collect(),
         };
-        let recorder = TickRecorder::create(setup.telemetry_path.as_deref(), &header)?;
+        let recorder = TickRecorder::create(
+            setup.telemetry_path.as_deref(),
+            &header,
+            setup.observers.clone(),
+        )?;
         backend
             .enable()
             .map_err(|e| setup_err(format!("backend {}: {e}", backend.name())))?;

@@ -92,6 +92,7 @@ fn setup(robot: &Robot, telemetry_path: Option<PathBuf>) -> RunSetup {
         time_limit_s: 10.0,
         estimate_source: Default::default(),
         functions: Default::default(),
+        observers: Default::default(),
     }
 }
 
@@ -219,4 +220,44 @@ fn record_writes_one_telemetry_line_per_cycle() {
         );
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Keeps what an observer is shown.
+#[derive(Default)]
+struct Seen {
+    headers: usize,
+    ticks: Vec<crate::telemetry::TickRecord>,
+    summaries: usize,
+}
+
+impl crate::telemetry::TickObserver for Seen {
+    fn header(&mut self, _: &crate::telemetry::Header) {
+        self.headers += 1;
+    }
+    fn tick(&mut self, t: &crate::telemetry::TickRecord) {
+        self.ticks.push(t.clone());
+    }
+    fn summary(&mut self, _: &crate::telemetry::Summary) {
+        self.summaries += 1;
+    }
+}
+
+#[test]
+fn observers_see_every_tick_record_the_file_gets() {
+    let (m, r) = (mission("runner_observed", HOLD_1S), robot());
+    let dir = std::env::temp_dir().join(format!("serpens-observed-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("telemetry.jsonl");
+    let seen = std::sync::Arc::new(std::sync::Mutex::new(Seen::default()));
+    let mut s = setup(&r, Some(path.clone()));
+    s.observers.push(seen.clone());
+    let mut b = memory(&r);
+    let mut p = no_progress();
+    crate::mission::run::run(&m, &r, &mut b, s, &mut p).expect("runs");
+    let file = crate::telemetry::Telemetry::read(&path).expect("telemetry");
+    let seen = seen.lock().unwrap();
+    assert_eq!((seen.headers, seen.summaries), (1, 1));
+    assert!(file.ticks.len() >= 10, "{}", file.ticks.len());
+    assert_eq!(seen.ticks, file.ticks);
+    std::fs::remove_dir_all(&dir).ok();
 }
