@@ -20,6 +20,7 @@ use crate::common;
 /// A mission that holds still for `seconds`.
 fn hold_mission(tag: &str, seconds: f64) -> (PathBuf, PathBuf) {
     let dir = common::out_dir("live", tag);
+    std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("hold.yaml");
     let robot = common::root().join("missions/robots/paper_snake15.yaml");
     std::fs::write(
