@@ -21,5 +21,6 @@ pub mod origin;
 pub mod perf;
 pub mod preview;
 pub mod robot;
+pub mod schema;
 pub mod sweep;
 pub mod telemetry;

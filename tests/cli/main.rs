@@ -19,8 +19,10 @@ mod common;
 
 mod check;
 mod export_mcap;
+mod live;
 mod model;
 mod preview;
 mod run;
 mod run_diagnostics;
+mod schemas;
 mod validation_fields;

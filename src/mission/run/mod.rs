@@ -45,7 +45,7 @@ use crate::mission::script::ScriptError;
 use crate::mission::spec::{FramePose, MissingFrame, Mission};
 use crate::robot::{Posture, Robot};
 use crate::telemetry::record::{RobotInfo, Summary, WorldInfo};
-use crate::telemetry::TelemetryError;
+use crate::telemetry::{TelemetryError, TickObservers};
 
 mod abort;
 pub mod blend;
@@ -87,6 +87,8 @@ pub struct RunSetup {
     pub estimate_source: EstimateSource,
     /// Native Rust functions the mission's scripts may call (empty: none).
     pub functions: NativeFunctions,
+    /// Shown every tick record as the recorder makes it (progress bar, live view); empty: none.
+    pub observers: TickObservers,
 }
 
 /// A run that could not go on.
@@ -181,6 +183,7 @@ pub fn body_points(chain: &Chain) -> Vec<[f64; 3]> {
 ///     time_limit_s: 10.0,
 ///     estimate_source: Default::default(),
 ///     functions: Default::default(),
+///     observers: Default::default(),
 /// };
 /// let summary = run(&mission, &robot, &mut backend, setup, &mut |_| {})?;
 /// assert_eq!(summary.outcome, "passed");
