@@ -6,7 +6,7 @@ use std::path::Path;
 
 use serpens::backend::physics::{PhysicsBackend, PhysicsParams};
 use serpens::backend::sim::World;
-use serpens::backend::{Backend, Command, Fault};
+use serpens::backend::{Backend, Command, Fault, SimTruth};
 use serpens::kinematics::Mode;
 use serpens::math::DVec3;
 use serpens::robot::Robot;
@@ -364,9 +364,9 @@ fn the_same_mission_twice_writes_bit_identical_telemetry() {
     assert_eq!(a, b);
 }
 
-/// The door world with its knob moved onto the hook tip of the door mission's start posture,
-/// and that posture.
-fn knob_on_the_hook(r: &Robot) -> (World, serpens::backend::sim::Posture) {
+/// The door world opened to `opening_rad` with its knob moved onto the hook tip of the door
+/// mission's start posture, and that posture.
+fn knob_on_the_hook(r: &Robot, opening_rad: f64) -> (World, serpens::backend::sim::Posture) {
     let mut w = World::load(&manifest("missions/worlds/paper_door.yaml")).unwrap();
     let mut joints = vec![0.0; 29];
     joints[1] = -0.3;
@@ -391,53 +391,128 @@ fn knob_on_the_hook(r: &Robot) -> (World, serpens::backend::sim::Posture) {
     .unwrap();
     let hook = b.sim_truth().unwrap().hook_tip_m;
     let d = w.door.as_mut().unwrap();
-    // Along is +y, the outside normal +x at the closed leaf.
-    d.knob_distance_m = hook[1];
-    d.knob_standoff_m = hook[0] - 0.5 * d.thickness_m;
+    // Along is +y, the outside normal +x at the closed leaf; opened by θ the leaf points along
+    // (sin θ, cos θ) and its outside normal along (cos θ, −sin θ).
+    let (s, c) = opening_rad.sin_cos();
+    d.initial_opening_rad = opening_rad;
+    d.knob_distance_m = hook[0] * s + hook[1] * c;
+    d.knob_standoff_m = hook[0] * c - hook[1] * s - 0.5 * d.thickness_m;
     d.knob_height_m = hook[2];
     (w, posture)
 }
 
+fn hold_steps(b: &mut PhysicsBackend, goals: &[f64], mode: &Mode, steps: usize) -> Vec<SimTruth> {
+    (0..steps)
+        .map(|_| {
+            b.command(Command {
+                goals_rad: goals,
+                mode,
+            })
+            .unwrap();
+            b.advance(0.005).unwrap();
+            b.sim_truth().unwrap()
+        })
+        .collect()
+}
+
+/// The door held open by the latched hook: the leaf's statics say the rope's torque about the
+/// hinge is the spring's, `F_c ρ_k + k θ`, up to the damper `c θ̇` and the inertia `I θ̈`
+/// (bounded by the largest rate and acceleration of the window); and the head, which sags
+/// 3 cm and more within 0.3 s without the rope, stays on the knob's height.
 #[test]
-fn the_hook_latches_on_capture_and_lets_go_when_the_head_drops_off_the_knobs_height() {
-    use serpens::backend::sim::{KnobLoss, PlantEventKind};
+fn the_latched_hook_holds_the_head_and_pulls_with_the_leafs_spring_torque_over_its_lever() {
     let r = robot();
-    let (w, posture) = knob_on_the_hook(&r);
-    let knob_z = w.door.as_ref().unwrap().knob_height_m;
+    let opening = 0.1;
+    let (w, posture) = knob_on_the_hook(&r, opening);
+    let door = w.door.clone().unwrap();
+    let geometry = serpens::backend::sim::door::Door::new(door.clone());
     let mut b =
         PhysicsBackend::new(&r, Some(w), Some(posture.clone()), PhysicsParams::default()).unwrap();
     let goals = posture.joints_rad.clone().unwrap();
     let mode: Mode = "LLGGGGGGGGGGGGG".parse().unwrap();
-    let mut lost_at = None;
-    for _ in 0..60 {
-        b.command(Command {
-            goals_rad: &goals,
-            mode: &mode,
-        })
-        .unwrap();
-        b.advance(0.005).unwrap();
-        let t = b.sim_truth().unwrap();
-        if lost_at.is_none() && !t.hook_engaged && t.time_s > 0.01 {
-            lost_at = Some((t.time_s, t.hook_tip_m[2]));
-        }
+    let h = 0.005;
+    let run = hold_steps(&mut b, &goals, &mode, 200);
+    assert!(run.iter().all(|t| t.hook_engaged), "the latch holds");
+    let window = &run[100..];
+    let angles: Vec<f64> = run[99..]
+        .iter()
+        .map(|t| t.door_angle_rad.unwrap())
+        .collect();
+    let rates: Vec<f64> = angles.windows(2).map(|a| (a[1] - a[0]) / h).collect();
+    let accels: Vec<f64> = rates.windows(2).map(|v| (v[1] - v[0]) / h).collect();
+    let max_rate = rates.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let max_accel = accels.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let bound = door.damping_n_m_s_per_rad * max_rate + door.inertia_kg_m2 * max_accel + 1e-3;
+    let mut worst: f64 = 0.0;
+    let mut mean_difference = 0.0;
+    for t in window {
+        let theta = t.door_angle_rad.unwrap();
+        let f = t.forces.as_ref().unwrap();
+        assert!(f.hook_pull_n > 0.0, "the rope pulls at {}", t.time_s);
+        let tip = DVec3::from(t.hook_tip_m);
+        let knob = geometry.knob(theta);
+        let knob = DVec3::new(knob.x, knob.y, door.knob_height_m);
+        let u = (tip - knob).normalize();
+        let lever = knob - door.frame.hinge;
+        let rope_torque = lever.cross(u).z.abs() * f.hook_pull_n;
+        let spring =
+            door.closing_force_n * door.knob_distance_m + door.stiffness_n_m_per_rad * theta;
+        worst = worst.max((rope_torque - spring).abs());
+        mean_difference += (rope_torque - spring) / window.len() as f64;
+        // Held on the knob's height: within the capture distance, far less than the sag.
+        assert!((tip.z - door.knob_height_m).abs() < 0.01, "{:?}", tip);
     }
-    let events = b.sim_truth().unwrap().events;
-    eprintln!("{events:?}; lost at {lost_at:?}, knob at z = {knob_z:.4}");
-    // Captured in the first step: the tip starts on the knob.
+    let last = window.last().unwrap();
+    eprintln!(
+        "pull {:.3} N at θ = {:.4} rad; worst torque difference {worst:.4} N·m, bound {bound:.4} \
+         (max rate {max_rate:.4} rad/s, accel {max_accel:.3} rad/s²)",
+        last.forces.as_ref().unwrap().hook_pull_n,
+        last.door_angle_rad.unwrap()
+    );
+    assert!(worst <= bound, "{worst} > {bound}");
+    // Averaged over the window the leaf's law integrates exactly: the mean of the rope's torque
+    // less the spring's is (I Δθ̇ + c Δθ) / T, the rates taken over the window's first and last
+    // steps; 2 mN·m (0.2 % of the spring's torque) for the pull being computed from the pose at
+    // the start of each step and the torque here from the pose at its end.
+    let span_s = h * window.len() as f64;
+    let mean_bound = (door.inertia_kg_m2 * (rates[rates.len() - 1] - rates[0])
+        + door.damping_n_m_s_per_rad * (angles[angles.len() - 1] - angles[0]))
+        / span_s;
+    eprintln!("mean torque difference {mean_difference:.5} N·m, law {mean_bound:.5} N·m");
+    assert!(
+        (mean_difference - mean_bound).abs() < 2e-3,
+        "{mean_difference} against {mean_bound}"
+    );
+}
+
+#[test]
+fn the_hook_lets_go_when_the_head_lowers_off_the_knob() {
+    use serpens::backend::sim::{KnobLoss, PlantEventKind};
+    let r = robot();
+    let (w, posture) = knob_on_the_hook(&r, 0.0);
+    let mut b =
+        PhysicsBackend::new(&r, Some(w), Some(posture.clone()), PhysicsParams::default()).unwrap();
+    let mut goals = posture.joints_rad.clone().unwrap();
+    let mode: Mode = "LLGGGGGGGGGGGGG".parse().unwrap();
+    let held = hold_steps(&mut b, &goals, &mode, 20);
+    // Captured in the first step: the tip starts on the knob; held while the head is up.
+    let events = &held.last().unwrap().events;
     assert!(
         matches!(events[0].kind, PlantEventKind::HookEngaged),
         "{events:?}"
     );
     assert!(events[0].time_s <= 0.005 + 1e-12);
-    // The raised head sags (docs/physics.md): the tip leaves the knob's height by more than
-    // the capture distance (3 cm) and the latch breaks, off the arc.
-    let (t_lost, z) = lost_at.expect("the latch broke");
-    assert!(knob_z - z > 0.03, "{z}");
-    assert!(events.iter().any(|e| e.time_s == t_lost
-        && matches!(
-            e.kind,
-            PlantEventKind::KnobLost {
-                reason: KnobLoss::OffArc
-            }
-        )));
+    assert!(held.iter().all(|t| t.hook_engaged));
+    // The head lowers (joint 6 down): the latch breaks, off the arc or pulled off.
+    goals[5] = 0.0;
+    let run = hold_steps(&mut b, &goals, &mode, 100);
+    let events = &run.last().unwrap().events;
+    eprintln!("{events:?}");
+    assert!(!run.last().unwrap().hook_engaged);
+    assert!(events.iter().any(|e| matches!(
+        e.kind,
+        PlantEventKind::KnobLost {
+            reason: KnobLoss::OffArc | KnobLoss::PulledOff
+        }
+    )));
 }

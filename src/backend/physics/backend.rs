@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 use rapier3d_f64::prelude::*;
 
 use super::body::{self, RobotBodies};
-use super::hook::Hook;
+use super::hook::{Hook, RopeLaw};
 use super::params::PhysicsParams;
 use super::scene::{self, Scene};
 use super::servo::ServoLaw;
@@ -44,6 +44,7 @@ pub struct PhysicsBackend {
     bodies: RobotBodies,
     scene: Scene,
     hook: Hook,
+    rope: RopeLaw,
     law: ServoLaw,
     /// Servo goals (rad), after the lift mapping and the step bound.
     goals: Vec<f64>,
@@ -114,6 +115,10 @@ impl PhysicsBackend {
         );
         let bodies = body::build(&mut physics, robot, &chain, &psi);
         let links = 2 * geometry.n;
+        let rope = RopeLaw {
+            stiffness_n_per_m: params.rope_stiffness_n_per_m,
+            damping_n_s_per_m: params.rope_damping_n_s_per_m,
+        };
         let mut backend = PhysicsBackend {
             robot: robot.clone(),
             law: ServoLaw::of(&params),
@@ -124,6 +129,7 @@ impl PhysicsBackend {
             bodies,
             scene,
             hook: Hook::default(),
+            rope,
             goals: psi.clone(),
             angles: psi.clone(),
             speeds: vec![0.0; joints],
@@ -233,6 +239,13 @@ impl PhysicsBackend {
         }
         if let Some(door) = &self.scene.door {
             door.apply_spring(&mut self.physics);
+            self.hook.apply(
+                &mut self.physics,
+                door,
+                self.bodies.links[0],
+                self.geometry.hook_offset_m,
+                self.rope,
+            );
         }
         self.physics.step();
         self.time_s += self.params.step_s;
@@ -249,12 +262,11 @@ impl PhysicsBackend {
         self.read_state();
         if let Some(door) = &self.scene.door {
             let s = self.hook.update(
-                &mut self.physics,
+                &self.physics,
                 door,
                 self.bodies.links[0],
                 self.geometry.hook_offset_m,
                 self.robot.physics.hook_pull_off_n,
-                self.params.step_s,
             );
             if s.engaged_now {
                 self.push_event(PlantEventKind::HookEngaged);

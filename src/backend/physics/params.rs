@@ -32,6 +32,15 @@ pub struct PhysicsParams {
     pub servo_damping_n_m_s_per_rad: f64,
     /// Gravity (m/s², downward). Default 9.81.
     pub gravity_m_s2: f64,
+    /// Stiffness of the hook's rope (N/m, `hook.rs`): its pull per metre of stretch beyond
+    /// the length at capture. Default 1000 (15 N, the default pull-off force, at 1.5 cm of
+    /// stretch, half the capture distance). Applied explicitly each step, so it must satisfy
+    /// `step_s · √(k/m) < 2` for the lightest mass it acts on (the hook tip's effective mass,
+    /// ≥ 0.05 kg for a 0.2 kg head link: 0.71 at the default step).
+    pub rope_stiffness_n_per_m: f64,
+    /// Damping of the hook's rope along its length (N·s/m), while stretched. Default 5
+    /// (`step_s · c / m` = 0.5 at 0.05 kg and the default step).
+    pub rope_damping_n_s_per_m: f64,
     /// A wheel pair counts as grounded when the floor pushes on it with more than this (N).
     /// Default 0.05 (the weight of 5 g).
     pub grounded_force_n: f64,
@@ -63,6 +72,8 @@ impl Default for PhysicsParams {
             servo_stiffness_n_m_per_rad: 60.0,
             servo_damping_n_m_s_per_rad: 0.5,
             gravity_m_s2: 9.81,
+            rope_stiffness_n_per_m: 1000.0,
+            rope_damping_n_s_per_m: 5.0,
             grounded_force_n: 0.05,
             closed_angle_rad: 0.005,
             unsupported_fault_s: 0.2,
@@ -77,7 +88,7 @@ impl Default for PhysicsParams {
 impl PhysicsParams {
     /// Every number finite and in range.
     pub fn validate(&self) -> Result<(), PhysicsError> {
-        let fields: [(&'static str, f64, Range); 12] = [
+        let fields: [(&'static str, f64, Range); 14] = [
             ("step_s", self.step_s, Range::OpenClosed(0.0, 0.05)),
             (
                 "solver_iterations",
@@ -101,6 +112,16 @@ impl PhysicsParams {
                 Range::NonNegative,
             ),
             ("gravity_m_s2", self.gravity_m_s2, Range::NonNegative),
+            (
+                "rope_stiffness_n_per_m",
+                self.rope_stiffness_n_per_m,
+                Range::Positive,
+            ),
+            (
+                "rope_damping_n_s_per_m",
+                self.rope_damping_n_s_per_m,
+                Range::NonNegative,
+            ),
             ("grounded_force_n", self.grounded_force_n, Range::Positive),
             ("closed_angle_rad", self.closed_angle_rad, Range::Positive),
             (

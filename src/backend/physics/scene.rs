@@ -216,7 +216,8 @@ impl DoorBodies {
             .transform_point(self.knob_local_m)
     }
 
-    /// The spring and damper's torque on the leaf for this step (the kinematic simulator's law).
+    /// The spring and damper's torque on the leaf for this step (the kinematic simulator's law);
+    /// resets the leaf's other user forces (the hook's rope adds its own after this).
     pub fn apply_spring(&self, physics: &mut PhysicsWorld) {
         let p = &self.params;
         let theta = self.angle_rad(physics);
@@ -225,6 +226,7 @@ impl DoorBodies {
             + p.stiffness_n_m_per_rad * theta.max(0.0)
             + p.damping_n_m_s_per_rad * rate;
         let body = &mut physics.bodies[self.leaf];
+        body.reset_forces(false);
         body.reset_torques(false);
         body.add_torque(-closing * self.axis, true);
     }
