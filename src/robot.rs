@@ -160,6 +160,10 @@ pub struct PhysicsSpec {
     pub body_friction: Option<f64>,
     #[serde(default)]
     pub hook_pull_off_n: Option<f64>,
+    #[serde(default)]
+    pub servo_stall_torque_n_m: Option<f64>,
+    #[serde(default)]
+    pub servo_stiffness_n_m_per_rad: Option<f64>,
 }
 
 /// The robot's validated physical properties, used by the physics backend only.
@@ -179,6 +183,12 @@ pub struct RobotPhysics {
     pub body_friction: f64,
     /// Pull (N) above which the hook slips off the knob.
     pub hook_pull_off_n: f64,
+    /// The servos' stall torque (N·m), if the file sets it; else the physics backend's own
+    /// (10.6, the XM540-W270-R at 12 V).
+    pub servo_stall_torque_n_m: Option<f64>,
+    /// The position gain of the servos' PD law (N·m/rad), if the file sets it (the servo's
+    /// Position P Gain); else the physics backend's own (60).
+    pub servo_stiffness_n_m_per_rad: Option<f64>,
 }
 
 impl Default for RobotPhysics {
@@ -191,6 +201,8 @@ impl Default for RobotPhysics {
             wheel_friction: DEFAULT_WHEEL_FRICTION,
             body_friction: DEFAULT_BODY_FRICTION,
             hook_pull_off_n: DEFAULT_HOOK_PULL_OFF_N,
+            servo_stall_torque_n_m: None,
+            servo_stiffness_n_m_per_rad: None,
         }
     }
 }
@@ -259,6 +271,14 @@ fn physics_of(
             d.hook_pull_off_n,
             Range::Positive,
         )?,
+        servo_stall_torque_n_m: s
+            .servo_stall_torque_n_m
+            .map(|v| number("physics.servo_stall_torque_n_m", v, Range::Positive))
+            .transpose()?,
+        servo_stiffness_n_m_per_rad: s
+            .servo_stiffness_n_m_per_rad
+            .map(|v| number("physics.servo_stiffness_n_m_per_rad", v, Range::Positive))
+            .transpose()?,
     })
 }
 

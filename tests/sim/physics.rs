@@ -315,6 +315,8 @@ fn robot_files_with_zero_negative_or_non_finite_masses_or_friction_are_refused()
         ("wheel_friction", ".inf"),
         ("body_friction", "0"),
         ("hook_pull_off_n", "0"),
+        ("servo_stall_torque_n_m", "-1"),
+        ("servo_stiffness_n_m_per_rad", ".nan"),
         ("wheel_width_m", "0.2"),
     ] {
         let bad = format!("{text}physics:\n  {field}: {value}\n");

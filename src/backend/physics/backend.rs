@@ -76,13 +76,26 @@ pub struct PhysicsBackend {
 
 impl PhysicsBackend {
     /// `robot` in `world` (`None`: an empty floor), placed at `posture` (`None`: the world's
-    /// `robot_start`, else straight at the origin), at rest with its wheels on the floor.
+    /// `robot_start`, else straight at the origin), at rest with its wheels on the floor. The
+    /// robot file's `physics.servo_stall_torque_n_m` and `physics.servo_stiffness_n_m_per_rad`,
+    /// where given, replace `params`' own.
     pub fn new(
         robot: &Robot,
         world: Option<World>,
         posture: Option<Posture>,
         params: PhysicsParams,
     ) -> Result<PhysicsBackend, PhysicsError> {
+        let params = PhysicsParams {
+            stall_torque_n_m: robot
+                .physics
+                .servo_stall_torque_n_m
+                .unwrap_or(params.stall_torque_n_m),
+            servo_stiffness_n_m_per_rad: robot
+                .physics
+                .servo_stiffness_n_m_per_rad
+                .unwrap_or(params.servo_stiffness_n_m_per_rad),
+            ..params
+        };
         params.validate()?;
         let world = world.unwrap_or_else(World::empty);
         let posture = posture.or_else(|| world.start.clone()).unwrap_or_default();
