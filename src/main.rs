@@ -199,6 +199,12 @@ struct RunArgs {
     /// Bus baud rate (bit/s) for --backend dynamixel; default: the robot file's.
     #[arg(long)]
     baud: Option<u32>,
+    /// Rigid-body time step (s) for --backend physics; default 0.005 (docs/physics.md).
+    #[arg(long)]
+    physics_step_s: Option<f64>,
+    /// Solver iterations per step for --backend physics; default 4 (docs/physics.md).
+    #[arg(long)]
+    physics_iterations: Option<usize>,
 }
 
 /// `--operator`: a file, or a live device named by its bare word.
@@ -560,12 +566,18 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
     };
     let launched = match (args.backend, &args.port) {
         (BackendChoice::Sim, _) => run_in_sim(&args.mission, &opts, &mut progress),
-        (BackendChoice::Physics, _) => run_in_physics(
-            &args.mission,
-            &opts,
-            PhysicsParams::default(),
-            &mut progress,
-        ),
+        (BackendChoice::Physics, _) => {
+            let d = PhysicsParams::default();
+            let params = PhysicsParams {
+                step_s: args.physics_step_s.unwrap_or(d.step_s),
+                solver_iterations: args.physics_iterations.unwrap_or(d.solver_iterations),
+                ..d
+            };
+            params
+                .validate()
+                .map_err(|e| bad_input(format!("--physics-step-s / --physics-iterations: {e}")))?;
+            run_in_physics(&args.mission, &opts, params, &mut progress)
+        }
         (BackendChoice::Dynamixel, Some(port)) => {
             run_on_dynamixel(&args.mission, port, args.baud, &opts, &mut progress)
         }

@@ -34,3 +34,10 @@ mode_sets:
       - LLGLLGGLGLGLLGL
       - LLGLLGLLGGLGLGL
       - LLGLLGLLGLGGLGL
+# The physics backend's masses and servos (docs/physics.md, docs/robot-file.md), written out at
+# their defaults so that sweeps can vary them; the kinematic simulator ignores them.
+physics:
+  link_mass_kg: 0.2
+  wheel_mass_kg: 0.01
+  servo_stall_torque_n_m: 10.6
+  servo_stiffness_n_m_per_rad: 60.0

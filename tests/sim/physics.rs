@@ -302,6 +302,8 @@ fn the_door_closes_from_sixty_degrees_on_its_spring_and_stays_on_its_stop() {
 #[test]
 fn robot_files_with_zero_negative_or_non_finite_masses_or_friction_are_refused() {
     let text = std::fs::read_to_string(manifest("missions/robots/paper_snake15.yaml")).unwrap();
+    // The paper robot's own `physics:` section is its last: cut it to write another.
+    let text = format!("{}\n", text.split("\nphysics:").next().unwrap());
     let ok = format!("{text}physics:\n  link_mass_kg: 0.25\n  wheel_friction: 0.8\n");
     let r = Robot::from_yaml_str(&ok, Path::new("r.yaml")).unwrap();
     assert_eq!(r.physics.link_mass_kg, 0.25);

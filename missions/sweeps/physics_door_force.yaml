@@ -1,0 +1,34 @@
+# The paper's open question on the physics backend (docs/physics.md): the largest closing force
+# the robot opens and passes, against its total mass and its servos' stall torque. The door
+# mission unchanged; the servos' Position P Gain raised to 200 N·m/rad (the finding of
+# docs/physics.md: at the default 60 the raised head sags past the hook's capture distance).
+#
+#   cargo run --release -- sweep run missions/sweeps/physics_door_force.yaml --out out/physics_force
+name: physics_door_force
+mission: ../door_pass.yaml
+backend: physics
+design: product
+time_limit_s: 150
+pass:
+  sim_passed: true
+# The grid runs the last variable fastest: the paper robot's mass and torque come first, so
+# `--samples 4` is the force alone, `--samples 8` adds the half torque.
+vary:
+  - field: robot.physics.servo_stiffness_n_m_per_rad
+    values: [200.0]
+  # Every link's and wheel's mass, times this (the paper robot: 6.3 kg).
+  - name: mass_factor
+    values: [1.0, 0.5, 2.0]
+  # The servos' stall torque, times this (10.6 N·m, the XM540-W270-R at 12 V).
+  - name: torque_factor
+    values: [1.0, 0.5]
+  # The door's closing force at the knob (N); its stiffness stays the file's.
+  - field: door.spring.closing_force_n
+    values: [2.0, 5.0, 10.0, 20.0]
+derive:
+  - field: robot.physics.link_mass_kg
+    expr: "nominal * mass_factor"
+  - field: robot.physics.wheel_mass_kg
+    expr: "nominal * mass_factor"
+  - field: robot.physics.servo_stall_torque_n_m
+    expr: "nominal * torque_factor"
