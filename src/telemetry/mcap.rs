@@ -20,8 +20,9 @@ use crate::telemetry::log::{Telemetry, TelemetryError};
 use crate::telemetry::record::{DoorInfo, TickRecord};
 
 /// Every topic an export may contain, with its schema name. `/world/door` and `/door` are
-/// written only when the world has a door, `/robot/estimate` only when the run has ground truth.
-pub const TOPICS: [(&str, &str); 11] = [
+/// written only when the world has a door, `/robot/estimate` only when the run has ground truth,
+/// `/forces` only when the truth has forces (the physics backend).
+pub const TOPICS: [(&str, &str); 12] = [
     ("/tf", "foxglove.FrameTransforms"),
     ("/robot/body", "foxglove.SceneUpdate"),
     ("/robot/estimate", "foxglove.SceneUpdate"),
@@ -33,6 +34,7 @@ pub const TOPICS: [(&str, &str); 11] = [
     ("/poses", "serpens.Poses"),
     ("/door", "serpens.Door"),
     ("/events", "foxglove.Log"),
+    ("/forces", "serpens.Forces"),
 ];
 
 /// An export error.
@@ -246,6 +248,25 @@ pub fn write_mcap<W: Write + Seek>(tel: &Telemetry, w: W) -> ::mcap::McapResult<
         ),
     )?;
     out.channel("/events", &fx::log_schema())?;
+    let has_forces = tel
+        .ticks
+        .iter()
+        .any(|t| t.truth.as_ref().is_some_and(|tr| tr.forces.is_some()));
+    if has_forces {
+        out.channel(
+            "/forces",
+            &fx::series_schema(
+                "serpens.Forces",
+                &[
+                    ("hook_pull_n", num()),
+                    ("door_push_n", num()),
+                    ("wheel_normal_n", nums()),
+                    ("wheel_slip_m_s", nums()),
+                    ("joint_torque_n_m", nums()),
+                ],
+            ),
+        )?;
+    }
 
     let mut meta = BTreeMap::new();
     meta.insert("mission".to_string(), h.mission.clone());
@@ -398,6 +419,19 @@ pub fn write_mcap<W: Write + Seek>(tel: &Telemetry, w: W) -> ::mcap::McapResult<
         for e in &t.events {
             out.write("/events", t.t, &fx::log(t.t, e))?;
         }
+        if let Some(f) = t.truth.as_ref().and_then(|tr| tr.forces.as_ref()) {
+            out.write(
+                "/forces",
+                t.t,
+                &json!({
+                    "hook_pull_n": f.hook_pull_n,
+                    "door_push_n": f.door_push_n,
+                    "wheel_normal_n": f.wheel_normal_n,
+                    "wheel_slip_m_s": f.wheel_slip_m_s,
+                    "joint_torque_n_m": f.joint_torque_n_m,
+                }),
+            )?;
+        }
     }
     out.w.finish()?;
     Ok(out.stats)
@@ -479,6 +513,10 @@ mod tests {
         assert_eq!(stats.messages["/world/door"], 3);
         assert_eq!(stats.messages["/door"], 3);
         assert_eq!(stats.messages["/world/walls"], 1);
+        assert!(
+            !stats.messages.contains_key("/forces"),
+            "no forces in the truth"
+        );
         let bytes = buf.into_inner();
         let mut last_door = None;
         for m in ::mcap::MessageStream::new(&bytes).unwrap() {

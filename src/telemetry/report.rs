@@ -157,6 +157,8 @@ pub fn render(tel: &Telemetry) -> String {
         ));
     }
 
+    html.push_str(&forces_section(ticks, &markers, x_range));
+
     html.push_str("<h2>Head and tail</h2>");
     for (label, idx, is_head) in [
         ("head x", 0, true),
@@ -209,6 +211,82 @@ pub fn render(tel: &Telemetry) -> String {
 
     html.push_str(&replay_section(tel, &phases));
     html.push_str("</body></html>\n");
+    html
+}
+
+/// The physics backend's forces (`docs/physics.md`), plotted against time: the hook's pull, the
+/// door's push on the body and the floor's total push on the wheels; the largest servo torque
+/// against the stall torque; the fastest side slip of a grounded wheel pair. Empty for runs
+/// whose truth has no forces (the kinematic simulator, hardware).
+fn forces_section(ticks: &[TickRecord], markers: &[Marker], x_range: Option<(f64, f64)>) -> String {
+    let forces: Vec<(f64, &crate::telemetry::record::ForceRecord)> = ticks
+        .iter()
+        .filter_map(|t| t.truth.as_ref()?.forces.as_ref().map(|f| (t.t, f)))
+        .collect();
+    if forces.is_empty() {
+        return String::new();
+    }
+    let series = |f: &dyn Fn(&crate::telemetry::record::ForceRecord) -> f64| {
+        forces.iter().map(|(t, r)| (*t, f(r))).collect::<Vec<_>>()
+    };
+    let largest = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let mut html = String::from("<h2>Forces (physics backend)</h2>");
+    html.push_str(&line_plot(
+        "Hook pull on the knob, door push on the body, floor on the wheels (truth)",
+        "N",
+        &[
+            Series {
+                name: "hook pull",
+                color: COLORS[0],
+                points: series(&|r| r.hook_pull_n),
+                dashed: false,
+            },
+            Series {
+                name: "door push",
+                color: COLORS[1],
+                points: series(&|r| r.door_push_n),
+                dashed: false,
+            },
+            Series {
+                name: "wheels' normal force / 10",
+                color: COLORS[2],
+                points: series(&|r| r.wheel_normal_n.iter().sum::<f64>() / 10.0),
+                dashed: true,
+            },
+        ],
+        markers,
+        x_range,
+        900.0,
+        220.0,
+    ));
+    html.push_str(&line_plot(
+        "Largest servo torque (truth)",
+        "N·m",
+        &[Series {
+            name: "largest |τ_k|",
+            color: COLORS[3],
+            points: series(&|r| largest(&r.joint_torque_n_m)),
+            dashed: false,
+        }],
+        markers,
+        x_range,
+        900.0,
+        180.0,
+    ));
+    html.push_str(&line_plot(
+        "Fastest side slip of a grounded wheel pair (truth)",
+        "m/s",
+        &[Series {
+            name: "slip",
+            color: COLORS[4],
+            points: series(&|r| largest(&r.wheel_slip_m_s)),
+            dashed: false,
+        }],
+        markers,
+        x_range,
+        900.0,
+        180.0,
+    ));
     html
 }
 

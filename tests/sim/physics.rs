@@ -143,11 +143,11 @@ fn a_raised_head_sags_by_its_torque_over_the_servo_gain_and_a_weak_servo_cannot_
 
     // A servo of 1 N·m stalls under the same head part: it lags far behind its goal, at its
     // stall torque, and the readings show it.
-    let weak = PhysicsParams {
-        stall_torque_n_m: 1.0,
-        ..params
-    };
-    let mut b = PhysicsBackend::new(&r, None, None, weak).unwrap();
+    // (The robot file's stall torque, which the paper robot's file writes, replaces the
+    // backend's default.)
+    let mut weak = r.clone();
+    weak.physics.servo_stall_torque_n_m = Some(1.0);
+    let mut b = PhysicsBackend::new(&weak, None, None, params).unwrap();
     hold(&mut b, &goals, &mode, 1.5);
     let measured = b.read_joints().unwrap().positions_rad[5];
     let torque = b.sim_truth().unwrap().forces.unwrap().joint_torque_n_m[5];
@@ -359,10 +359,24 @@ fn the_same_mission_twice_writes_bit_identical_telemetry() {
         )
         .unwrap();
         let text = std::fs::read_to_string(out.join("telemetry.jsonl")).unwrap();
+        let report = std::fs::read_to_string(out.join("report.html")).unwrap();
+        let mcap = serpens::telemetry::mcap::export_mcap(
+            &out.join("telemetry.jsonl"),
+            &out.join("run.mcap"),
+        )
+        .unwrap();
+        let ticks = text
+            .lines()
+            .filter(|l| l.contains("\"type\":\"tick\""))
+            .count();
+        assert_eq!(mcap.messages.get("/forces"), Some(&(ticks as u64)));
         std::fs::remove_dir_all(&out).ok();
-        text
+        (text, report)
     };
-    let (a, b) = (run("a"), run("b"));
+    let ((a, report), (b, _)) = (run("a"), run("b"));
+    // The report plots the forces (docs/physics.md), under its own heading.
+    assert!(report.contains("<h2>Forces (physics backend)</h2>"));
+    assert!(report.contains("Largest servo torque (truth)"));
     assert!(a.contains("\"forces\":{"), "the telemetry has the forces");
     assert!(a.lines().count() > 5);
     assert_eq!(a, b);
