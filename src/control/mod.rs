@@ -19,7 +19,7 @@ pub mod params;
 pub mod selection;
 pub mod shape;
 
-pub use controller::{Controller, Tick};
+pub use controller::{Controller, SelectionStart, SelectionWait, Tick, TickOutcome};
 pub use estimator::{EstimateSource, Estimator};
 pub use joint_input::{JointInput, ModelState, StepOutput, Target};
 pub use params::{ControlParams, EtaMethod};

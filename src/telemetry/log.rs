@@ -259,6 +259,8 @@ mod tests {
             max_estimate_error_m: None,
             sim_passed: None,
             min_wall_clearance_m: None,
+            missed_deadlines: 0,
+            max_compute_ms: None,
         };
         assert!(w.write(&Line::Summary(s)).is_err());
         drop(w);

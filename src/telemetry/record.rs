@@ -187,6 +187,14 @@ pub struct TickRecord {
     /// `[w1 V1, w2 V2, w3 V3]`.
     pub v_weighted: [f64; 3],
     pub selection: Option<SelectionRecord>,
+    /// On the wall clock: the cycle's compute time, from its start to its command (ms). Absent
+    /// on simulated time, which has no deadlines.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub compute_ms: Option<f64>,
+    /// On the wall clock: the cycle's command went out after its due time (`(k+1)·t_s` after
+    /// the start for cycle `k`). Absent when false.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub missed_deadline: bool,
     /// `engaged`, `free` or `unknown`.
     pub hook: String,
     pub truth: Option<TruthRecord>,
@@ -230,6 +238,13 @@ pub struct Summary {
     /// (m; negative: the deepest overlap). The margin behind "no collision".
     #[serde(default)]
     pub min_wall_clearance_m: Option<f64>,
+    /// Control cycles whose command went out after their due time, on the wall clock (0 on
+    /// simulated time, which has no deadlines).
+    #[serde(default)]
+    pub missed_deadlines: usize,
+    /// The longest compute time of a cycle (ms), on the wall clock; `None` on simulated time.
+    #[serde(default)]
+    pub max_compute_ms: Option<f64>,
 }
 
 /// Any line of a telemetry file.

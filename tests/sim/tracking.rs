@@ -38,7 +38,10 @@ use std::path::Path;
 
 use serpens::backend::sim::{SimBackend, SimParams, World};
 use serpens::backend::{Backend, Command};
-use serpens::control::{ControlParams, Controller, EstimateSource, Estimator, ModelState, Target};
+use serpens::control::{
+    ControlParams, Controller, EstimateSource, Estimator, ModelState, SelectionWait, Target,
+    TickOutcome,
+};
 use serpens::kinematics::{head_pose_for_base, Geometry, Mode, ModelPhase};
 use serpens::robot::Robot;
 
@@ -165,14 +168,15 @@ fn run(params: SimParams) -> Tracking {
             head_pose: estimator.head_pose,
             psi: g.model_part(&reading.positions_rad),
         };
-        let tick = controller
-            .tick(
-                std::slice::from_ref(&mode),
-                &state,
-                ModelPhase::HeadPose,
-                &[target(&head0, t)],
-            )
-            .unwrap();
+        let Some(TickOutcome::Step(tick)) = controller.tick(
+            std::slice::from_ref(&mode),
+            &state,
+            ModelPhase::HeadPose,
+            &[target(&head0, t)],
+            SelectionWait::Block,
+        ) else {
+            panic!("one candidate: the tick steps");
+        };
         out.limit_trips += usize::from(tick.step.limited);
         for (j, k) in model_joints.iter().enumerate() {
             goals[k - 1] += tick.step.u[j] * t_s;

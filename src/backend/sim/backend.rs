@@ -3,11 +3,9 @@
 //! The runtime sees only what a real robot would give it: quantised joint readings (4096
 //! ticks/turn, optional noise) and the hook state. Everything else is ground truth, available
 //! through [`Backend::sim_truth`] only. `advance(dt)` runs as many internal steps as fit into the
-//! time accumulated so far (the remainder carries over), and sleeps only when
-//! [`SimParams::realtime`] is set. Runs are deterministic: the same inputs and seed give
+//! time accumulated so far (the remainder carries over), and never sleeps: pacing a run in real
+//! time is the runtime's clock's job (`mission::run`). Runs are deterministic: the same inputs and seed give
 //! bit-identical truth (no threads, no clocks in the physics, a seeded PRNG).
-
-use std::time::{Duration, Instant};
 
 use super::capsule::Capsule;
 use super::contact::{link_capsules, CollisionRecord, CollisionTracker};
@@ -48,8 +46,6 @@ pub struct SimParams {
     /// exact for a straight base only; with yaw bends of 0.25 rad it leaves the neighbours of a
     /// lifted wheel up to ≈1.5 mm off the ground, which silicone wheels would still touch.
     pub ground_tolerance_m: f64,
-    /// Sleep so that simulated time keeps pace with wall time. Default false.
-    pub realtime: bool,
     /// The control cycle the goals come at (s): each servo goal moves by at most its speed limit
     /// times the simulated time since the previous command, and at least this
     /// (`backend::step_limit`). Default 0.1, the paper's `t_s`.
@@ -67,7 +63,6 @@ impl Default for SimParams {
             slip_ratio: 0.0,
             track_width_m: 0.1,
             ground_tolerance_m: 0.002,
-            realtime: false,
             cycle_s: 0.1,
         }
     }
@@ -394,7 +389,6 @@ impl Backend for SimBackend {
         if !dt_s.is_finite() || dt_s < 0.0 {
             return Err(SimError::Command(format!("advance by {dt_s} s")).into());
         }
-        let start = self.params.realtime.then(Instant::now);
         self.pending_s += dt_s;
         let h = self.params.step_s;
         self.max_slip_m_s = 0.0;
@@ -407,13 +401,6 @@ impl Backend for SimBackend {
         }
         if self.pending_s < 0.0 {
             self.pending_s = 0.0;
-        }
-        if let Some(start) = start {
-            let target = Duration::from_secs_f64(dt_s);
-            let elapsed = start.elapsed();
-            if elapsed < target {
-                std::thread::sleep(target - elapsed);
-            }
         }
         Ok(())
     }

@@ -159,6 +159,8 @@ fn lower_head(
                 truth: truth.as_ref(),
                 sent_rad: backend.sent_goals_rad(),
                 controller: "lower_head",
+                compute_ms: None,
+                missed_deadline: false,
             },
             events,
         )?;

@@ -5,7 +5,7 @@
 
 use super::targets::TargetSample;
 use crate::control::joint_input::{ModelState, StepOutput, Target};
-use crate::control::EstimateSource;
+use crate::control::{EstimateSource, SelectionStart, TickOutcome};
 use crate::kinematics::{Mode, ModelPhase};
 use crate::mission::script::state::StateView;
 use crate::mission::spec::{ControllerSpec, TrajectoryKind};
@@ -64,8 +64,9 @@ impl Runner<'_> {
         })
     }
 
-    /// The joint input (Eq. 12–14, 22) with mode selection every `t_σ`; `goal += u·t_s` over
-    /// the model joints.
+    /// The joint input (Eq. 12–14, 22) with mode selection every `t_σ` (started one cycle
+    /// ahead, `control::controller`); `goal += u·t_s` over the model joints. While the phase's
+    /// first selection runs on the wall clock, the goals hold.
     fn model_step(
         &mut self,
         mp: ModelPhase,
@@ -73,16 +74,33 @@ impl Runner<'_> {
         psi_model: &[f64],
         state: &StateView,
     ) -> Option<(Mode, Option<StepOutput>, Option<SelectionRecord>)> {
-        let ahead = self.targets_ahead(sample, state)?;
+        let wait = self.clock.selection_wait();
+        let candidates = &self.active.as_ref()?.candidates;
+        self.controller.collect(candidates, wait);
+        let start = self.controller.selection_start(candidates.len());
+        let ahead = self.targets_ahead(sample, state, start)?;
         let a = self.active.as_ref()?;
         let state_m = ModelState {
             head_pose: self.estimator.head_pose,
             psi: psi_model.to_vec(),
         };
-        let Some(tick) = self.controller.tick(&a.candidates, &state_m, mp, &ahead) else {
-            self.end = Some(EndReason::NoCandidates);
-            return None;
+        let tick = match self
+            .controller
+            .tick(&a.candidates, &state_m, mp, &ahead, wait)
+        {
+            Some(TickOutcome::Step(tick)) => tick,
+            Some(TickOutcome::Waiting) => return Some((self.last_mode.clone(), None, None)),
+            None => {
+                self.end = Some(EndReason::NoCandidates);
+                return None;
+            }
         };
+        if tick.selection_late_cycles > 0 {
+            self.events.push(format!(
+                "selection late: taken {} cycles after its boundary",
+                tick.selection_late_cycles
+            ));
+        }
         let selection = tick.selection.as_ref().map(|sel| SelectionRecord {
             chosen: sel.mode.to_string(),
             scores: sel
@@ -120,10 +138,17 @@ impl Runner<'_> {
         Some((tick.mode.clone(), Some(tick.step), selection))
     }
 
-    /// The targets over the coming selection period (only when a selection is due): sampled
+    /// This cycle's target, and the targets over the period of a selection starting this
+    /// cycle: `s·t_s` from now for `s < t_σ/t_s` when it starts [`SelectionStart::Now`], one
+    /// more (its period runs from the next cycle) for [`SelectionStart::NextCycle`]. Sampled
     /// ahead where the trajectory is a function of time, extrapolated at the present rate for
     /// teleoperation (whose integration only moves forward).
-    fn targets_ahead(&mut self, sample: &TargetSample, state: &StateView) -> Option<Vec<Target>> {
+    fn targets_ahead(
+        &mut self,
+        sample: &TargetSample,
+        state: &StateView,
+        start: Option<SelectionStart>,
+    ) -> Option<Vec<Target>> {
         let (head_w, head_r) = sample.head?;
         let mut w = head_w.to_vec();
         let mut w_rate = head_r.to_vec();
@@ -134,7 +159,6 @@ impl Runner<'_> {
         let a = self.active.as_mut()?;
         let phase = &self.mission.phases[a.index];
         let phase_t = self.t - a.entered_s;
-        let due = self.controller.selection_due() && a.candidates.len() > 1;
         let teleop = |k: &TrajectoryKind| matches!(k, TrajectoryKind::Teleop(_));
         let teleop = match &phase.controller {
             ControllerSpec::HeadPose { head, .. } => teleop(&head.kind),
@@ -145,10 +169,13 @@ impl Runner<'_> {
             w: w.clone(),
             w_rate: w_rate.clone(),
         }];
-        if !due {
-            return Some(ahead);
-        }
-        for j in 1..self.params.cycles_per_selection() {
+        let cycles = self.params.cycles_per_selection();
+        let count = match start {
+            None => return Some(ahead),
+            Some(SelectionStart::Now) => cycles,
+            Some(SelectionStart::NextCycle) => cycles + 1,
+        };
+        for j in 1..count {
             let tau = j as f64 * self.params.t_s;
             let future = if teleop {
                 None

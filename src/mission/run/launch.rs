@@ -264,7 +264,6 @@ fn run_prepared_in_sim(
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<Summary, LaunchError> {
     let params = SimParams {
-        realtime: false,
         cycle_s: mission.params.t_s,
         ..opts.sim.unwrap_or_default()
     };

@@ -47,6 +47,7 @@ use crate::telemetry::TelemetryError;
 
 mod abort;
 pub mod blend;
+mod clock;
 mod control_step;
 pub mod launch;
 mod outcome;

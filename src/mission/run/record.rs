@@ -37,6 +37,10 @@ pub(crate) struct TickInputs<'a> {
     pub sent_rad: Option<&'a [f64]>,
     /// The controller's name (empty outside a phase).
     pub controller: &'a str,
+    /// On the wall clock: the cycle's compute time (ms).
+    pub compute_ms: Option<f64>,
+    /// On the wall clock: the cycle's command went out after its due time.
+    pub missed_deadline: bool,
 }
 
 /// The telemetry writer of a run, or none (no file asked for).
@@ -122,6 +126,8 @@ fn tick_record(tick: &TickInputs<'_>, events: Vec<String>) -> TickRecord {
             terms.v3 * state.params.w_v[2],
         ],
         selection: tick.selection.clone(),
+        compute_ms: tick.compute_ms,
+        missed_deadline: tick.missed_deadline,
         hook: match state.hook {
             HookState::Engaged => "engaged",
             HookState::Free => "free",

@@ -2,9 +2,6 @@
 //! the order the data flows: read the backend → estimate → transitions → targets → controller
 //! → command → record.
 
-use std::collections::{BTreeMap, BTreeSet};
-use std::time::{Duration, Instant};
-
 use super::targets::TargetSample;
 use crate::backend::{Backend, BackendError, Command, SimTruth};
 use crate::control::estimator::Estimator;
@@ -16,7 +13,9 @@ use crate::mission::script::{ScriptHost, ScriptLimits};
 use crate::mission::spec::{FramePose, Mission};
 use crate::robot::Robot;
 use crate::telemetry::record::{Header, PhaseSummary, TargetRecord};
+use std::collections::{BTreeMap, BTreeSet};
 
+use super::clock::{Clock, CycleTiming};
 use super::control_step::Control;
 use super::outcome::EndReason;
 use super::phase::ActivePhase;
@@ -69,7 +68,8 @@ pub(super) struct Runner<'a> {
     pub(super) prev_psi_model: Option<Vec<f64>>,
     /// Mission time (s).
     pub(super) t: f64,
-    pub(super) clock: Instant,
+    /// Simulated time or the wall clock (`RunSetup::realtime`): the run's one clock.
+    pub(super) clock: Clock,
     pub(super) events: Vec<String>,
     pub(super) end: Option<EndReason>,
     pub(super) active: Option<ActivePhase>,
@@ -166,7 +166,7 @@ impl<'a> Runner<'a> {
             held_before: BTreeSet::new(),
             prev_psi_model: None,
             t: 0.0,
-            clock: Instant::now(),
+            clock: Clock::new(setup.realtime),
             events: Vec::new(),
             end: None,
             active: None,
@@ -184,6 +184,7 @@ impl<'a> Runner<'a> {
     /// One control cycle. A step that ends the run sets [`Runner::end`] and cuts the cycle
     /// short where the run cannot go on.
     pub(super) fn cycle(&mut self) -> Result<(), RuntimeError> {
+        self.clock.begin_cycle();
         let Some(psi) = self.read_backend()? else {
             return Ok(());
         };
@@ -210,13 +211,21 @@ impl<'a> Runner<'a> {
             return Ok(());
         };
         self.command(&control.mode);
+        let timing = self.clock.timing(self.tick_index, self.params.t_s);
+        if let Some(late) = timing.filter(|t| t.missed_deadline) {
+            self.events.push(format!(
+                "missed deadline: the cycle's command went out {:.1} ms after its due time",
+                late.late_ms
+            ));
+        }
         self.stats.observe(
             &sensed.psi,
             &self.limits,
             sensed.truth.as_ref(),
             &self.estimator,
         );
-        self.record(&state, &sensed, &control)?;
+        self.stats.observe_timing(timing);
+        self.record(&state, &sensed, &control, timing)?;
         self.next_cycle(control.step);
         Ok(())
     }
@@ -287,6 +296,8 @@ impl<'a> Runner<'a> {
                 truth: truth.as_ref(),
                 sent_rad: self.backend.sent_goals_rad(),
                 controller: "",
+                compute_ms: None,
+                missed_deadline: false,
             },
             &mut self.events,
         )?;
@@ -397,6 +408,8 @@ impl<'a> Runner<'a> {
                 truth,
                 sent_rad: self.backend.sent_goals_rad(),
                 controller: "",
+                compute_ms: None,
+                missed_deadline: false,
             },
             &mut self.events,
         )
@@ -455,6 +468,7 @@ impl<'a> Runner<'a> {
         state: &StateView,
         sensed: &Sensed,
         control: &Control,
+        timing: Option<CycleTiming>,
     ) -> Result<(), RuntimeError> {
         let controller = self
             .active
@@ -474,6 +488,8 @@ impl<'a> Runner<'a> {
                 truth: sensed.truth.as_ref(),
                 sent_rad: self.backend.sent_goals_rad(),
                 controller,
+                compute_ms: timing.map(|t| t.compute_ms),
+                missed_deadline: timing.is_some_and(|t| t.missed_deadline),
             },
             &mut self.events,
         )?;
@@ -483,8 +499,8 @@ impl<'a> Runner<'a> {
         Ok(())
     }
 
-    /// Advances mission time by `t_s`; in real time, sleeps to the cycle's due time or logs a
-    /// missed cycle.
+    /// Advances mission time by `t_s`; on the wall clock, sleeps to the cycle's due time first
+    /// (a cycle past it was counted as a missed deadline when it commanded).
     fn next_cycle(&mut self, step: Option<StepOutput>) {
         let model_phase = self.active.as_ref().and_then(|a| a.model_phase);
         self.last = if model_phase.is_some() {
@@ -492,21 +508,10 @@ impl<'a> Runner<'a> {
         } else {
             None
         };
-        self.tick_index += 1;
         let t_s = self.params.t_s;
+        self.clock.wait_for_cycle_end(self.tick_index, t_s);
+        self.tick_index += 1;
         self.t = self.tick_index as f64 * t_s;
-        if self.setup.realtime {
-            let due = self.clock.elapsed();
-            let target = Duration::from_secs_f64(self.t);
-            if due > target + Duration::from_secs_f64(t_s) {
-                self.events.push(format!(
-                    "missed cycle: {:.1} ms late",
-                    (due - target).as_secs_f64() * 1e3
-                ));
-            } else if target > due {
-                std::thread::sleep(target - due);
-            }
-        }
     }
 }
 

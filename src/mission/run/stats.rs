@@ -1,5 +1,6 @@
 //! Running statistics of a run, turned into its [`Summary`] at the end.
 
+use super::clock::CycleTiming;
 use crate::backend::SimTruth;
 use crate::control::estimator::Estimator;
 use crate::telemetry::record::{PhaseSummary, Summary};
@@ -20,6 +21,10 @@ pub(super) struct Stats {
     min_wall_clearance_m: Option<f64>,
     /// Largest distance between the estimated and the true head position (m).
     max_estimate_error_m: Option<f64>,
+    /// Cycles past their due time, on the wall clock.
+    missed_deadlines: usize,
+    /// The longest cycle compute time (ms), on the wall clock.
+    max_compute_ms: Option<f64>,
 }
 
 impl Stats {
@@ -35,6 +40,8 @@ impl Stats {
             collisions: 0,
             min_wall_clearance_m: None,
             max_estimate_error_m: None,
+            missed_deadlines: 0,
+            max_compute_ms: None,
         }
     }
 
@@ -65,6 +72,17 @@ impl Stats {
         }
     }
 
+    /// Takes in a cycle's timing on the wall clock (`None` on simulated time).
+    pub(super) fn observe_timing(&mut self, timing: Option<CycleTiming>) {
+        if let Some(t) = timing {
+            self.missed_deadlines += usize::from(t.missed_deadline);
+            self.max_compute_ms = Some(
+                self.max_compute_ms
+                    .map_or(t.compute_ms, |m| m.max(t.compute_ms)),
+            );
+        }
+    }
+
     /// The summary of a run that ended with `outcome` for `reason` at `duration_s`.
     pub(super) fn summary(
         &self,
@@ -90,6 +108,8 @@ impl Stats {
             max_estimate_error_m: self.max_estimate_error_m,
             min_wall_clearance_m: self.min_wall_clearance_m,
             sim_passed,
+            missed_deadlines: self.missed_deadlines,
+            max_compute_ms: self.max_compute_ms,
         }
     }
 }
