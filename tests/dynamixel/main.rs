@@ -20,4 +20,5 @@ mod fast_sync;
 mod fast_sync_peer;
 mod mission;
 mod peer;
+mod realtime;
 mod refusals;
