@@ -13,7 +13,9 @@
 //!   `goal(t + t_s) = goal(t) + u·t_s`, clamped to the joint limits.
 //! - The wheel mode is commanded with the goals. The backend lifts the lifted base wheels by
 //!   applying [`lift::apply`] to the goals (one shared mapping for
-//!   every backend), so the runtime never writes base pitch joints directly.
+//!   every backend), so the runtime never writes base pitch joints directly. A backend that
+//!   does reports the first-link tilt it added through [`Backend::lift_tilt_rad`], so the
+//!   mapping is solved once per cycle; the runtime solves it itself for one that does not.
 //! - No servo goal jumps: every backend bounds the change of each servo goal per command with
 //!   a [`step_limit::StepLimiter`] (the robot file's joint speed limits times the cycle), after
 //!   the lift mapping, and reports what it sent through [`Backend::sent_goals_rad`].
@@ -179,6 +181,14 @@ pub trait Backend: Send {
 
     /// Ground truth, in simulation only.
     fn sim_truth(&self) -> Option<SimTruth> {
+        None
+    }
+
+    /// The first-link tilt (rad) the lift mapping ([`lift::apply`]) added to joint `2n_h+2` in
+    /// the last command that succeeded, which the runtime takes out of the next reading. `None`
+    /// before the first command or where the backend does not apply the mapping: the runtime
+    /// then solves it itself.
+    fn lift_tilt_rad(&self) -> Option<f64> {
         None
     }
 

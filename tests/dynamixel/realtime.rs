@@ -25,10 +25,11 @@ fn selections_over_every_phase_2_mode_miss_no_deadline_on_the_emulated_bus() {
     let robot = Robot::load(&mission.robot_path).unwrap();
     let world = World::load(mission.world_path.as_ref().unwrap()).unwrap();
     let start = mission_start(&mission, &robot, &world, &world_frames(&world)).unwrap();
-    let chain = EmulatedChain::for_robot_at(&robot, &start.joints_rad.clone().unwrap())
-        .with_clock(ChainClock::PerGoalWrite {
+    let chain = EmulatedChain::for_robot_at(&robot, &start.joints_rad.clone().unwrap()).with_clock(
+        ChainClock::PerGoalWrite {
             cycle_s: mission.params.t_s,
-        });
+        },
+    );
     let out = std::env::temp_dir().join(format!("serpens-dxl-realtime-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     let mut server = PtyServer::start(std::sync::Arc::new(std::sync::Mutex::new(chain))).unwrap();
@@ -58,7 +59,9 @@ fn selections_over_every_phase_2_mode_miss_no_deadline_on_the_emulated_bus() {
         .iter()
         .filter_map(|k| k.selection.as_ref().map(|s| (k.t, s.scores.len())))
         .collect();
-    let max_ms = summary.max_compute_ms.expect("the wall clock measures each cycle");
+    let max_ms = summary
+        .max_compute_ms
+        .expect("the wall clock measures each cycle");
     eprintln!(
         "{} cycles, longest {max_ms:.1} ms, missed {:?}; selections (t, candidates) {selections:?}",
         t.ticks.len(),

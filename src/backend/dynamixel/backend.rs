@@ -147,6 +147,8 @@ pub struct DynamixelBackend<P: Port> {
     last_goal_ticks: Vec<Option<i32>>,
     /// The per-cycle bound on each goal's change, from the posture found at start-up.
     limiter: Option<StepLimiter>,
+    /// The first-link tilt the lift mapping added in the last command (rad).
+    last_tilt_rad: Option<f64>,
     block: ReadBlock,
     silence: HostSilence,
     watchdog_recoveries: u64,
@@ -224,6 +226,7 @@ impl<P: Port> DynamixelBackend<P> {
             limits_ticks,
             last_goal_ticks: vec![None; n],
             limiter: None,
+            last_tilt_rad: None,
             block: ReadBlock {
                 with_velocity: options.read_velocity,
             },
@@ -558,7 +561,7 @@ impl<P: Port> Backend for DynamixelBackend<P> {
         // and after the lift mapping has replaced the base pitch goals.
         self.refuse_non_finite(command.goals_rad)?;
         let mut goals = command.goals_rad.to_vec();
-        lift::apply(&self.robot, command.mode, &mut goals);
+        self.last_tilt_rad = Some(lift::apply(&self.robot, command.mode, &mut goals));
         self.refuse_non_finite(&goals)?;
         let Some(limiter) = self.limiter.as_mut() else {
             return Err(config(
@@ -605,6 +608,10 @@ impl<P: Port> Backend for DynamixelBackend<P> {
 
     fn advance(&mut self, _dt_s: f64) -> Result<(), BackendError> {
         Ok(())
+    }
+
+    fn lift_tilt_rad(&self) -> Option<f64> {
+        self.last_tilt_rad
     }
 
     fn sent_goals_rad(&self) -> Option<&[f64]> {

@@ -71,6 +71,8 @@ pub struct PhysicsBackend {
     capsules: Vec<Capsule>,
     limiter: StepLimiter,
     last_command_s: Option<f64>,
+    /// The first-link tilt the lift mapping added in the last command (rad).
+    last_tilt_rad: Option<f64>,
 }
 
 impl PhysicsBackend {
@@ -148,6 +150,7 @@ impl PhysicsBackend {
             capsules: Vec::with_capacity(links),
             limiter: StepLimiter::new(robot, &psi),
             last_command_s: None,
+            last_tilt_rad: None,
             world,
         };
         backend.read_state();
@@ -470,7 +473,7 @@ impl Backend for PhysicsBackend {
             .into());
         }
         let mut goals = command.goals_rad.to_vec();
-        lift::apply(&self.robot, command.mode, &mut goals);
+        self.last_tilt_rad = Some(lift::apply(&self.robot, command.mode, &mut goals));
         let now_s = self.time_s;
         let dt_s = self.last_command_s.map_or(self.params.cycle_s, |t| {
             (now_s - t).max(self.params.cycle_s)
@@ -526,6 +529,10 @@ impl Backend for PhysicsBackend {
         self.goals.copy_from_slice(&self.angles);
         self.stopped = true;
         Ok(())
+    }
+
+    fn lift_tilt_rad(&self) -> Option<f64> {
+        self.last_tilt_rad
     }
 
     fn sent_goals_rad(&self) -> Option<&[f64]> {

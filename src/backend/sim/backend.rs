@@ -125,6 +125,8 @@ pub struct SimBackend {
     limiter: StepLimiter,
     /// Simulated time of the last command (s) and whether one was sent.
     last_command_s: Option<f64>,
+    /// The first-link tilt the lift mapping added in the last command (rad).
+    last_tilt_rad: Option<f64>,
 }
 
 impl SimBackend {
@@ -194,6 +196,7 @@ impl SimBackend {
             top_capsules: Vec::with_capacity(links),
             limiter: StepLimiter::new(robot, &psi),
             last_command_s: None,
+            last_tilt_rad: None,
         };
         sim.observe();
         Ok(sim)
@@ -371,7 +374,7 @@ impl Backend for SimBackend {
             .into());
         }
         let mut goals = command.goals_rad.to_vec();
-        lift::apply(&self.robot, command.mode, &mut goals);
+        self.last_tilt_rad = Some(lift::apply(&self.robot, command.mode, &mut goals));
         let now_s = self.plant.time_s();
         let dt_s = self.last_command_s.map_or(self.params.cycle_s, |t| {
             (now_s - t).max(self.params.cycle_s)
@@ -383,6 +386,10 @@ impl Backend for SimBackend {
             servos.set_goal(j, *g);
         }
         Ok(())
+    }
+
+    fn lift_tilt_rad(&self) -> Option<f64> {
+        self.last_tilt_rad
     }
 
     fn advance(&mut self, dt_s: f64) -> Result<(), BackendError> {

@@ -435,18 +435,18 @@ impl<'a> Runner<'a> {
 
     /// Step 6: commands the backend and lets `t_s` pass; faults it raises belong to this tick.
     fn command(&mut self, mode: &Mode) {
-        // The tilt the backend's lift mapping adds to joint 2n_h+2 for this command.
-        let mut lifted = self.goals.clone();
-        self.last_tilt_rad = crate::backend::lift::apply(self.robot, mode, &mut lifted);
+        let sent = self.backend.command(Command {
+            goals_rad: &self.goals,
+            mode,
+        });
+        // The tilt the backend's lift mapping added to joint 2n_h+2 for this command; solved
+        // here only for a backend that does not report it (or a command that failed).
+        self.last_tilt_rad = match (&sent, self.backend.lift_tilt_rad()) {
+            (Ok(()), Some(tilt_rad)) => tilt_rad,
+            _ => crate::backend::lift::apply(self.robot, mode, &mut self.goals.clone()),
+        };
         let t_s = self.params.t_s;
-        if let Err(e) = self
-            .backend
-            .command(Command {
-                goals_rad: &self.goals,
-                mode,
-            })
-            .and_then(|_| self.backend.advance(t_s))
-        {
+        if let Err(e) = sent.and_then(|_| self.backend.advance(t_s)) {
             self.events.push(format!("fault: {e}"));
             self.end = Some(EndReason::Backend {
                 message: e.to_string(),

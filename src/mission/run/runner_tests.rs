@@ -20,6 +20,8 @@ struct Memory {
     commands: Vec<(Vec<f64>, Mode)>,
     faults: Vec<Fault>,
     advanced_s: f64,
+    /// The lift tilt it reports having added (rad), if any.
+    tilt_rad: Option<f64>,
 }
 
 impl Backend for Memory {
@@ -46,6 +48,9 @@ impl Backend for Memory {
     }
     fn take_faults(&mut self) -> Vec<Fault> {
         std::mem::take(&mut self.faults)
+    }
+    fn lift_tilt_rad(&self) -> Option<f64> {
+        self.tilt_rad
     }
     fn stop(&mut self) -> Result<(), BackendError> {
         Ok(())
@@ -219,4 +224,36 @@ fn record_writes_one_telemetry_line_per_cycle() {
         );
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The lift mapping is solved once per cycle: the runner takes the tilt out of the next reading
+/// as the backend reports having added it, and solves the mapping itself only for a backend
+/// that does not report one.
+#[test]
+fn the_lift_tilt_taken_out_is_the_one_the_backend_reports() {
+    let (m, r) = (mission("runner_tilt", HOLD_1S), robot());
+    // The second base wheel lifted: the first base link tilts.
+    let mode: Mode = "LLGLLGGLGLGLGLL".parse().expect("mode");
+    let k = 2 * r.n_h + 1;
+    let mut solved = vec![0.1; r.joint_count()];
+    let solved_tilt = crate::backend::lift::apply(&r, &mode, &mut solved);
+    assert!(
+        solved_tilt.abs() > 1e-3,
+        "the mode tilts the first link: {solved_tilt}"
+    );
+    for reported in [Some(0.0123), None] {
+        let mut b = memory(&r);
+        b.tilt_rad = reported;
+        let mut p = no_progress();
+        let mut run = Runner::new(&m, &r, &mut b, setup(&r, None), &mut p).expect("runner");
+        run.command(&mode);
+        let want = reported.unwrap_or(solved_tilt);
+        assert_eq!(run.last_tilt_rad, want, "reported {reported:?}");
+        let psi = run.read_backend().expect("read").expect("joints");
+        assert!(
+            (psi[k] - (0.1 - want)).abs() < 1e-15,
+            "reported {reported:?}: {}",
+            psi[k]
+        );
+    }
 }
