@@ -1,0 +1,108 @@
+# The paper's experiment (Sec. 3, 6; Fig. 4) for any door of its kind: open a self-closing door
+# by pulling its knob with the head's hook, enter tail-first while the head keeps the door open,
+# then push through by shape fitting while the door rests on the body. Every number about the
+# door and the robot comes from the run's door and robot (`door()`, `robot()`): the door library
+# `stdlib/door.rhai` builds the targets, `start: { door: {} }` the start posture in front of the
+# knob (src/door.rs). The same file passes other doors (`--world`), mirrored doors and other
+# robots; the family it passes and how often: docs/door_pass.md.
+name: door_pass
+robot: robots/paper_snake15.yaml
+world: worlds/paper_door.yaml
+params:
+  k_p: [0.8]
+stdlib: [door]
+start:
+  # A U with head and tail facing the door (Sec. 6): the head arm in front of the knob with the
+  # head raised, the hook 6 cm short of the knob, the tail arm on the free-edge side.
+  door: { hook_gap_m: 0.06 }
+phases:
+  # Phase 1 (head pose control, mode set s1): bring the hook to the knob…
+  - name: reach
+    controller: head_pose
+    modes: s1
+    on_enter: 'mem.door = door_reach_enter(mem, state, #{ tail_path: [[8.0, 0.08, -0.25], [14.0, -0.01, -0.06], [22.0, -0.27, 0.25]] })'
+    targets:
+      head: { rhai: "door_reach(t, mem.door)" }
+    transitions:
+      - { when: 'state.hook == "engaged"', next: pull }
+      - { when: 'state.phase_t >= door_reach_s(mem.door) + 1.0', next: search }
+  # …and if it has not caught it, sweep across where it should be, at two depths.
+  - name: search
+    controller: head_pose
+    modes: s1
+    on_enter: mem.door = door_from(mem.door, state)
+    targets:
+      head: { rhai: "door_search(t, mem.door)" }
+    transitions:
+      - { when: 'state.hook == "engaged"', next: pull }
+      - when: 'state.phase_t >= door_search_s(mem.door)'
+        next: abort
+        reason: "the hook did not catch the knob (searched across it at two depths)"
+  # Pull the door open along the knob's arc about the hinge, corrected by where the hook caught.
+  - name: pull
+    controller: head_pose
+    modes: s1
+    on_enter: mem.door = door_pull_enter(mem.door, state)
+    targets:
+      head: { rhai: "door_pull(t, mem.door)" }
+    transitions:
+      - when: 'state.hook != "engaged" && mem.door.tries >= 1'
+        next: abort
+        reason: "lost the knob while pulling, again after a recapture"
+      - { when: 'state.hook != "engaged"', next: recapture }
+      - { when: 'state.phase_t >= door_pull_s(mem.door) + 0.5', next: enter }
+  # A knob lost while pulling: the door closes; back off and reach for it again.
+  - name: recapture
+    controller: head_pose
+    modes: s1
+    on_enter: mem.door = door_recapture_enter(mem.door, state)
+    targets:
+      head: { rhai: "door_back_off(t, mem.door)" }
+    transitions:
+      - { when: 'state.phase_t >= door_back_off_s(mem.door)', next: reach }
+  # Phase 2 (two-point control): the head holds the door open, the tail goes in. The selection
+  # runs over every admissible phase-2 mode, not only Table 3's s2: with s2 the head drifts off
+  # the knob before the tail is through (docs/door_pass.md).
+  - name: enter
+    controller: two_point
+    modes: all
+    on_enter: mem.door = door_enter_enter(mem.door, state)
+    targets:
+      head: { hold: true }
+      tail: { rhai: "door_tail(t, mem.door)" }
+    transitions:
+      # Losing the knob before the tail is at the doorway lets the door shut in its way: abort.
+      # Once the tail is at the doorway the door comes to rest on the body: go on.
+      - when: 'state.hook != "engaged" && door_tail_inside(mem.door, state.tail) < -0.15'
+        next: abort
+        reason: "lost the knob before the tail reached the doorway"
+      - { when: 'state.hook != "engaged"', next: release }
+      - { when: 'state.phase_t >= door_tail_s(mem.door) + 1.0', next: release }
+  # Phase 3: lower the head (the hook lets go, the door swings onto the tail arm in the
+  # doorway) while the body already backs along its own shape, tail first: lowered, the head
+  # part reaches further forward than raised, and backing away keeps it off the leaf's outside
+  # face (standing still, it would squeeze the leaf against the tail arm)…
+  - name: release
+    controller: shape_fit
+    targets:
+      curve: { own_shape: {} }
+      speed_m_s: -0.12
+    transitions:
+      - { timeout_s: 2.0, next: push }
+  # …and push through: the body's own shape propagated backwards, tail first (Sec. 3).
+  - name: push
+    controller: shape_fit
+    targets:
+      # Beyond the tail the path undulates (Sec. 4.1: passive wheels need an undulating curve),
+      # so the body keeps going once all of it has left its own shape's bends.
+      curve:
+        own_shape:
+          extend: { serpenoid: { amplitude_per_m: 3.0, spatial_frequency_rad_m: 6.283 } }
+      speed_m_s: -0.08
+    transitions:
+      # The head pose estimate drifts during shape fitting (no model of the mode there), so the
+      # mission pushes for a planned distance along the body's path: the body's length plus the
+      # way from the head to beyond the doorway. Whether the robot is through and the door
+      # closed is the simulator's truth, checked by the tests.
+      - { when: 'state.phase_t >= door_push_s(mem.door)', next: done }
+expect: { outcome: passed, max_duration_s: 150 }
