@@ -359,11 +359,17 @@ fn a_phase_entered_off_the_selection_grid_predicts_with_the_coming_targets() {
         if i == 0 {
             continue;
         }
-        // The controller's state at this tick: the estimate before this tick's step (the one
-        // logged a tick earlier, the estimate integrates the commanded input) and the joints read.
+        // The selection started a tick earlier from the state predicted for this tick: that
+        // tick's joints read advanced by its input over `t_s`, and its estimate after its step
+        // (logged there: the estimate integrates the commanded input, as the prediction does).
+        let before = &track[i - 1];
+        let mut psi = g.model_part(&before.joints_measured);
+        for (p, u) in psi.iter_mut().zip(&before.u) {
+            *p += u * params.t_s;
+        }
         let state = ModelState {
-            head_pose: track[i - 1].estimate.head,
-            psi: g.model_part(&k.joints_measured),
+            head_pose: before.estimate.head,
+            psi,
         };
         let coming: Vec<Target> = (0..cycles)
             .map(|j| target_at(k.phase_t + j as f64 * params.t_s))
