@@ -15,8 +15,9 @@
 //!   after it arrives (the next selection then starts `t_σ − t_s` after that cycle).
 //!
 //! On entering a phase there is no cycle ahead: the first selection starts from the present
-//! state. With `Block` it is collected in the same cycle; with `Poll` the controller holds (no
-//! mode, the caller keeps the goals) until it arrives.
+//! state. With `Block` it is collected in the same cycle; with `Poll` too if it finishes within
+//! half a cycle, otherwise the controller holds (no mode, the caller keeps the goals) until it
+//! arrives.
 
 use std::thread::JoinHandle;
 
@@ -24,6 +25,10 @@ use crate::control::joint_input::{integrate, JointInput, ModelState, StepOutput,
 use crate::control::params::ControlParams;
 use crate::control::selection::{ModeSelector, Selection};
 use crate::kinematics::{Geometry, Mode, ModelPhase};
+
+/// With [`SelectionWait::Poll`], the share of a cycle a phase's first selection may take and
+/// still be used in the cycle it starts (a few candidates take about a millisecond).
+const ENTRY_WAIT_FRACTION: f64 = 0.5;
 
 /// How a selection boundary treats a selection that is still running.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -205,9 +210,10 @@ impl Controller {
         let start = self.selection_start(candidates.len());
         if start == Some(SelectionStart::Now) {
             self.spawn(candidates, state.clone(), phase, targets.to_vec(), 0);
-            if wait == SelectionWait::Block {
-                self.collect(candidates, wait);
+            if wait == SelectionWait::Poll {
+                self.wait_at_most(ENTRY_WAIT_FRACTION * self.params.t_s);
             }
+            self.collect(candidates, wait);
         }
         let Some(mode) = self.mode.clone() else {
             // Only a `Poll` selection still running leaves no mode.
@@ -239,6 +245,19 @@ impl Controller {
             selection_late_cycles,
             step,
         })))
+    }
+
+    /// Waits for the running selection until it has finished or `budget_s` has passed.
+    fn wait_at_most(&self, budget_s: f64) {
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs_f64(budget_s);
+        while self
+            .pending
+            .as_ref()
+            .is_some_and(|p| !p.handle.is_finished())
+            && std::time::Instant::now() < deadline
+        {
+            std::thread::sleep(std::time::Duration::from_micros(100));
+        }
     }
 
     /// Starts a selection among `candidates` from `start` on its own thread, due when
@@ -390,8 +409,10 @@ mod tests {
     #[test]
     fn a_polled_selection_never_holds_up_the_tick() {
         let (g, p, psi) = check_value_posture();
+        // A 2 ms cycle: 500 prediction steps per candidate, far more than half a cycle.
         let params = ControlParams {
             parallel: false,
+            t_s: 0.002,
             ..Default::default()
         };
         let mut c = Controller::new(&g, params.clone());
