@@ -260,6 +260,8 @@ mod tests {
             sim_passed: None,
             min_wall_clearance_m: None,
             diagnosis: Vec::new(),
+            missed_deadlines: 0,
+            max_compute_ms: None,
         };
         assert!(w.write(&Line::Summary(s)).is_err());
         drop(w);

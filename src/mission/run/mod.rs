@@ -49,6 +49,7 @@ use crate::telemetry::{TelemetryError, TickObservers};
 
 mod abort;
 pub mod blend;
+mod clock;
 mod control_step;
 pub mod launch;
 mod outcome;

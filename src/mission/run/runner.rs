@@ -2,9 +2,6 @@
 //! the order the data flows: read the backend → estimate → transitions → targets → controller
 //! → command → record.
 
-use std::collections::{BTreeMap, BTreeSet};
-use std::time::{Duration, Instant};
-
 use super::targets::TargetSample;
 use crate::backend::{Backend, BackendError, Command, SimTruth};
 use crate::control::estimator::Estimator;
@@ -16,7 +13,9 @@ use crate::mission::script::{ScriptHost, ScriptLimits};
 use crate::mission::spec::{FramePose, Mission};
 use crate::robot::Robot;
 use crate::telemetry::record::{Header, PhaseSummary, TargetRecord};
+use std::collections::{BTreeMap, BTreeSet};
 
+use super::clock::{Clock, CycleTiming};
 use super::control_step::Control;
 use super::outcome::EndReason;
 use super::phase::ActivePhase;
@@ -69,7 +68,8 @@ pub(super) struct Runner<'a> {
     pub(super) prev_psi_model: Option<Vec<f64>>,
     /// Mission time (s).
     pub(super) t: f64,
-    pub(super) clock: Instant,
+    /// Simulated time or the wall clock (`RunSetup::realtime`): the run's one clock.
+    pub(super) clock: Clock,
     pub(super) events: Vec<String>,
     pub(super) end: Option<EndReason>,
     pub(super) active: Option<ActivePhase>,
@@ -167,7 +167,7 @@ impl<'a> Runner<'a> {
             held_before: BTreeSet::new(),
             prev_psi_model: None,
             t: 0.0,
-            clock: Instant::now(),
+            clock: Clock::new(setup.realtime),
             events: Vec::new(),
             end: None,
             active: None,
@@ -185,6 +185,7 @@ impl<'a> Runner<'a> {
     /// One control cycle. A step that ends the run sets [`Runner::end`] and cuts the cycle
     /// short where the run cannot go on.
     pub(super) fn cycle(&mut self) -> Result<(), RuntimeError> {
+        self.clock.begin_cycle();
         let Some(psi) = self.read_backend()? else {
             return Ok(());
         };
@@ -211,13 +212,21 @@ impl<'a> Runner<'a> {
             return Ok(());
         };
         self.command(&control.mode);
+        let timing = self.clock.timing(self.tick_index, self.params.t_s);
+        if let Some(late) = timing.filter(|t| t.missed_deadline) {
+            self.events.push(format!(
+                "missed deadline: the cycle's command went out {:.1} ms after its due time",
+                late.late_ms
+            ));
+        }
         self.stats.observe(
             &sensed.psi,
             &self.limits,
             sensed.truth.as_ref(),
             &self.estimator,
         );
-        self.record(&state, &sensed, &control)?;
+        self.stats.observe_timing(timing);
+        self.record(&state, &sensed, &control, timing)?;
         self.next_cycle(control.step);
         Ok(())
     }
@@ -288,6 +297,8 @@ impl<'a> Runner<'a> {
                 truth: truth.as_ref(),
                 sent_rad: self.backend.sent_goals_rad(),
                 controller: "",
+                compute_ms: None,
+                missed_deadline: false,
             },
             &mut self.events,
         )?;
@@ -398,6 +409,8 @@ impl<'a> Runner<'a> {
                 truth,
                 sent_rad: self.backend.sent_goals_rad(),
                 controller: "",
+                compute_ms: None,
+                missed_deadline: false,
             },
             &mut self.events,
         )
@@ -423,18 +436,18 @@ impl<'a> Runner<'a> {
 
     /// Step 6: commands the backend and lets `t_s` pass; faults it raises belong to this tick.
     fn command(&mut self, mode: &Mode) {
-        // The tilt the backend's lift mapping adds to joint 2n_h+2 for this command.
-        let mut lifted = self.goals.clone();
-        self.last_tilt_rad = crate::backend::lift::apply(self.robot, mode, &mut lifted);
+        let sent = self.backend.command(Command {
+            goals_rad: &self.goals,
+            mode,
+        });
+        // The tilt the backend's lift mapping added to joint 2n_h+2 for this command; solved
+        // here only for a backend that does not report it (or a command that failed).
+        self.last_tilt_rad = match (&sent, self.backend.lift_tilt_rad()) {
+            (Ok(()), Some(tilt_rad)) => tilt_rad,
+            _ => crate::backend::lift::apply(self.robot, mode, &mut self.goals.clone()),
+        };
         let t_s = self.params.t_s;
-        if let Err(e) = self
-            .backend
-            .command(Command {
-                goals_rad: &self.goals,
-                mode,
-            })
-            .and_then(|_| self.backend.advance(t_s))
-        {
+        if let Err(e) = sent.and_then(|_| self.backend.advance(t_s)) {
             self.events.push(format!("fault: {e}"));
             self.end = Some(EndReason::Backend {
                 message: e.to_string(),
@@ -456,6 +469,7 @@ impl<'a> Runner<'a> {
         state: &StateView,
         sensed: &Sensed,
         control: &Control,
+        timing: Option<CycleTiming>,
     ) -> Result<(), RuntimeError> {
         let controller = self
             .active
@@ -475,6 +489,8 @@ impl<'a> Runner<'a> {
                 truth: sensed.truth.as_ref(),
                 sent_rad: self.backend.sent_goals_rad(),
                 controller,
+                compute_ms: timing.map(|t| t.compute_ms),
+                missed_deadline: timing.is_some_and(|t| t.missed_deadline),
             },
             &mut self.events,
         )?;
@@ -484,8 +500,8 @@ impl<'a> Runner<'a> {
         Ok(())
     }
 
-    /// Advances mission time by `t_s`; in real time, sleeps to the cycle's due time or logs a
-    /// missed cycle.
+    /// Advances mission time by `t_s`; on the wall clock, sleeps to the cycle's due time first
+    /// (a cycle past it was counted as a missed deadline when it commanded).
     fn next_cycle(&mut self, step: Option<StepOutput>) {
         let model_phase = self.active.as_ref().and_then(|a| a.model_phase);
         self.last = if model_phase.is_some() {
@@ -493,21 +509,10 @@ impl<'a> Runner<'a> {
         } else {
             None
         };
-        self.tick_index += 1;
         let t_s = self.params.t_s;
+        self.clock.wait_for_cycle_end(self.tick_index, t_s);
+        self.tick_index += 1;
         self.t = self.tick_index as f64 * t_s;
-        if self.setup.realtime {
-            let due = self.clock.elapsed();
-            let target = Duration::from_secs_f64(self.t);
-            if due > target + Duration::from_secs_f64(t_s) {
-                self.events.push(format!(
-                    "missed cycle: {:.1} ms late",
-                    (due - target).as_secs_f64() * 1e3
-                ));
-            } else if target > due {
-                std::thread::sleep(target - due);
-            }
-        }
     }
 }
 
