@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use super::diagnostic::Diagnostic;
 use crate::mission::script::state::StateView;
 use crate::mission::script::{
-    mission_scripts, stdlib_dir, SandboxResolver, ScriptHost, ScriptLimits, API,
+    mission_scripts, stdlib_module, SandboxResolver, ScriptHost, ScriptLimits, API,
 };
 use crate::mission::spec::{Mission, Origin, Script};
 use rhai::Map;
@@ -48,12 +48,18 @@ pub fn check_scripts(m: &Mission) -> Vec<Diagnostic> {
         .into_iter()
         .map(|(_, _, s)| s.clone())
         .collect();
-    let mut files: Vec<PathBuf> = m.script_path.iter().cloned().collect();
-    if let Some(dir) = stdlib_dir(&m.origin.file) {
-        files.extend(m.stdlib.iter().map(|n| dir.join(format!("{n}.rhai"))));
+    let mut files: Vec<(PathBuf, Option<String>)> = m
+        .script_path
+        .iter()
+        .map(|f| (f.clone(), std::fs::read_to_string(f).ok()))
+        .collect();
+    for n in &m.stdlib {
+        if let Some(module) = stdlib_module(&m.origin.file, n) {
+            files.push((module.file, Some(module.text)));
+        }
     }
-    for f in files {
-        if let Ok(text) = std::fs::read_to_string(&f) {
+    for (f, text) in files {
+        if let Some(text) = text {
             scripts.push(Script {
                 source: text,
                 origin: Origin {

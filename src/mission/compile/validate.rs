@@ -15,7 +15,7 @@ use super::source_map::SourceMap;
 use super::validate_targets::controller;
 use crate::backend::sim::{SimError, World};
 use crate::control::ControlParams;
-use crate::mission::script::{stays_inside, stdlib_dir};
+use crate::mission::script::{stays_inside, stdlib_module};
 use crate::mission::spec::*;
 use crate::number::Range;
 use crate::robot::{Robot, RobotError};
@@ -207,16 +207,14 @@ pub(crate) fn validate(f: &MissionFile, loc: &dyn Locator) -> (Mission, Vec<Diag
 
 /// Every `stdlib:` module names a file of `stdlib/`.
 fn stdlib_check(cx: &mut Ctx, file: &Path, names: &[String]) {
-    let stdlib = stdlib_dir(file);
     for (i, name) in names.iter().enumerate() {
-        let ok = stays_inside(name)
-            && stdlib
-                .as_ref()
-                .is_some_and(|d| d.join(format!("{name}.rhai")).is_file());
-        if !ok {
+        if stdlib_module(file, name).is_none() {
             cx.error(
                 &format!("stdlib[{i}]"),
-                format!("no stdlib module `{name}` (looked for stdlib/{name}.rhai)"),
+                format!(
+                    "no stdlib module `{name}` (looked for stdlib/{name}.rhai in ${}, the mission's folders and the shipped stdlib)",
+                    crate::mission::script::STDLIB_ENV
+                ),
             );
         }
     }

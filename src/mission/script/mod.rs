@@ -9,7 +9,7 @@
 //! packages — arithmetic, logic, math (`sin`, `sqrt`, `PI()`, …), arrays, maps, strings,
 //! ranges, function pointers — plus our API ([`API`]): units (`deg`), trajectory helpers and
 //! `log`. There is no file, network, time or `eval` access. `import` resolves only through
-//! [`SandboxResolver`]: the crate's `stdlib/` folder and the mission's own folder.
+//! [`SandboxResolver`]: the stdlib ([`stdlib_module`]) and the mission's own folder.
 //!
 //! ## Budget
 //! Every call (a condition, a hook, a target function) may use at most
@@ -38,8 +38,8 @@ pub mod state;
 use crate::mission::spec::{ControllerSpec, Mission, Next, Script, TrajectoryKind, Trigger};
 use sandbox::{base_scope, runtime_error, sandbox_engine, syntax_error, Budget};
 pub use sandbox::{
-    check_syntax, stays_inside, stdlib_dir, NativeFunctions, SandboxResolver, ScriptError,
-    ScriptLimits, API,
+    check_syntax, stays_inside, stdlib_module, NativeFunctions, SandboxResolver, ScriptError,
+    ScriptLimits, StdlibModule, API, STDLIB_ENV,
 };
 use state::StateView;
 
@@ -159,13 +159,24 @@ impl ScriptHost {
         functions.register_into(&mut engine);
         let mut errors = Vec::new();
         let mut lib = AST::empty();
-        let mut files: Vec<PathBuf> = Vec::new();
-        if let Some(dir) = stdlib_dir(&mission.origin.file) {
-            files.extend(mission.stdlib.iter().map(|n| dir.join(format!("{n}.rhai"))));
+        let mut files: Vec<(PathBuf, Result<String, String>)> = Vec::new();
+        for n in &mission.stdlib {
+            files.push(match stdlib_module(&mission.origin.file, n) {
+                Some(m) => (m.file, Ok(m.text)),
+                None => (
+                    PathBuf::from(format!("stdlib/{n}.rhai")),
+                    Err("no such stdlib module".to_string()),
+                ),
+            });
         }
-        files.extend(mission.script_path.iter().cloned());
-        for f in files {
-            match std::fs::read_to_string(&f) {
+        if let Some(f) = &mission.script_path {
+            files.push((
+                f.clone(),
+                std::fs::read_to_string(f).map_err(|e| format!("cannot read: {e}")),
+            ));
+        }
+        for (f, read) in files {
+            match read {
                 Ok(text) => {
                     let whole = Script {
                         source: text.clone(),
@@ -184,9 +195,9 @@ impl ScriptHost {
                         Err(e) => errors.push(syntax_error(&whole, &e)),
                     }
                 }
-                Err(e) => errors.push(ScriptError::File {
+                Err(message) => errors.push(ScriptError::File {
                     file: f.clone(),
-                    message: format!("cannot read: {e}"),
+                    message,
                 }),
             }
         }

@@ -110,25 +110,70 @@ impl ScriptError {
     }
 }
 
-/// The crate's `stdlib/` folder: the first ancestor of `mission` that has one, else the one in
-/// `CARGO_MANIFEST_DIR`.
-pub fn stdlib_dir(mission: &Path) -> Option<PathBuf> {
+/// The environment variable that names a folder searched for stdlib modules before any other.
+pub const STDLIB_ENV: &str = "SERPENS_STDLIB";
+
+/// The shipped `stdlib/*.rhai`, built into the binary so that an installed `serpens` has them.
+const SHIPPED_STDLIB: &[(&str, &str)] = &[
+    ("door", include_str!("../../../stdlib/door.rhai")),
+    ("frames", include_str!("../../../stdlib/frames.rhai")),
+    (
+        "trajectories",
+        include_str!("../../../stdlib/trajectories.rhai"),
+    ),
+    ("units", include_str!("../../../stdlib/units.rhai")),
+];
+
+/// A stdlib module found for a mission: the file it was read from (for a built-in module,
+/// `stdlib/NAME.rhai (built in)`) and its text.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StdlibModule {
+    pub file: PathBuf,
+    pub text: String,
+}
+
+/// Finds stdlib module `name` (without `.rhai`) for the mission file `mission`, in this order:
+/// the folder `$SERPENS_STDLIB` names; the nearest ancestor folder of the mission with a
+/// `stdlib/NAME.rhai` (a `stdlib/` folder without that file does not hide the others); the
+/// shipped module built into the binary. `None` if none has it or `name` leaves its folder.
+pub fn stdlib_module(mission: &Path, name: &str) -> Option<StdlibModule> {
+    if !stays_inside(name) {
+        return None;
+    }
+    let file_name = format!("{name}.rhai");
+    let read = |dir: PathBuf| -> Option<StdlibModule> {
+        let file = dir.join(&file_name);
+        let (root, canon) = (dir.canonicalize().ok()?, file.canonicalize().ok()?);
+        if !canon.starts_with(&root) || !canon.is_file() {
+            return None;
+        }
+        let text = std::fs::read_to_string(&canon).ok()?;
+        Some(StdlibModule { file, text })
+    };
+    if let Some(dir) = std::env::var_os(STDLIB_ENV).filter(|d| !d.is_empty()) {
+        if let Some(m) = read(PathBuf::from(dir)) {
+            return Some(m);
+        }
+    }
     let abs = std::path::absolute(mission).unwrap_or_else(|_| mission.to_path_buf());
-    abs.ancestors()
-        .skip(1)
-        .map(|a| a.join("stdlib"))
-        .find(|d| d.is_dir())
-        .or_else(|| {
-            let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("stdlib");
-            d.is_dir().then_some(d)
+    if let Some(m) = abs.ancestors().skip(1).find_map(|a| read(a.join("stdlib"))) {
+        return Some(m);
+    }
+    SHIPPED_STDLIB
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(n, text)| StdlibModule {
+            file: PathBuf::from(format!("stdlib/{n}.rhai (built in)")),
+            text: (*text).to_string(),
         })
 }
 
-/// Resolves `import "name"` to `stdlib/name.rhai` or `<mission folder>/name.rhai` and nothing
-/// else: absolute paths, `..` and paths that leave the two folders through links are rejected.
+/// Resolves `import "name"` to `stdlib/name.rhai` (see [`stdlib_module`]) or
+/// `<mission folder>/name.rhai` and nothing else: absolute paths, `..` and paths that leave the
+/// folders through links are rejected.
 #[derive(Debug)]
 pub struct SandboxResolver {
-    stdlib: Option<PathBuf>,
+    mission: PathBuf,
     mission_dir: PathBuf,
     cache: Mutex<HashMap<PathBuf, rhai::Shared<rhai::Module>>>,
 }
@@ -137,7 +182,7 @@ impl SandboxResolver {
     /// A resolver for the mission file `mission`.
     pub fn new(mission: &Path) -> Self {
         SandboxResolver {
-            stdlib: stdlib_dir(mission),
+            mission: mission.to_path_buf(),
             mission_dir: mission.parent().unwrap_or(Path::new(".")).to_path_buf(),
             cache: Mutex::new(HashMap::new()),
         }
@@ -145,33 +190,32 @@ impl SandboxResolver {
 
     /// The file an import path names, or why it is refused.
     pub fn file_for(&self, path: &str) -> Result<PathBuf, String> {
+        self.source_for(path).map(|m| m.file)
+    }
+
+    /// The file and text an import path names, or why it is refused.
+    pub fn source_for(&self, path: &str) -> Result<StdlibModule, String> {
         if !stays_inside(path) {
             return Err(format!(
                 "import `{path}` refused: only modules in stdlib/ or the mission folder may be imported"
             ));
         }
-        let with_ext = if path.ends_with(".rhai") {
-            path.to_string()
-        } else {
-            format!("{path}.rhai")
-        };
-        let mut candidates = Vec::new();
-        if let Some(rest) = with_ext.strip_prefix("stdlib/") {
-            candidates.extend(self.stdlib.iter().map(|d| (d.clone(), d.join(rest))));
-        } else {
-            candidates.push((self.mission_dir.clone(), self.mission_dir.join(&with_ext)));
-            candidates.extend(self.stdlib.iter().map(|d| (d.clone(), d.join(&with_ext))));
+        let stem = path.strip_suffix(".rhai").unwrap_or(path);
+        if let Some(rest) = stem.strip_prefix("stdlib/") {
+            return stdlib_module(&self.mission, rest)
+                .ok_or_else(|| format!("import `{path}`: no such module in stdlib/"));
         }
-        for (root, file) in candidates {
-            if let (Ok(root), Ok(file)) = (root.canonicalize(), file.canonicalize()) {
-                if file.starts_with(&root) && file.is_file() {
-                    return Ok(file);
+        let file = self.mission_dir.join(format!("{stem}.rhai"));
+        if let (Ok(root), Ok(canon)) = (self.mission_dir.canonicalize(), file.canonicalize()) {
+            if canon.starts_with(&root) && canon.is_file() {
+                if let Ok(text) = std::fs::read_to_string(&canon) {
+                    return Ok(StdlibModule { file: canon, text });
                 }
             }
         }
-        Err(format!(
-            "import `{path}`: no such module in stdlib/ or the mission folder"
-        ))
+        stdlib_module(&self.mission, stem).ok_or_else(|| {
+            format!("import `{path}`: no such module in stdlib/ or the mission folder")
+        })
     }
 }
 
@@ -183,14 +227,12 @@ impl ModuleResolver for SandboxResolver {
         path: &str,
         pos: Position,
     ) -> Result<rhai::Shared<rhai::Module>, Box<EvalAltResult>> {
-        let file = self
-            .file_for(path)
+        let StdlibModule { file, text } = self
+            .source_for(path)
             .map_err(|m| EvalAltResult::ErrorRuntime(Dynamic::from(m), pos))?;
         if let Some(m) = self.cache.lock().ok().and_then(|c| c.get(&file).cloned()) {
             return Ok(m);
         }
-        let text = std::fs::read_to_string(&file)
-            .map_err(|e| EvalAltResult::ErrorModuleNotFound(format!("{path}: {e}"), pos))?;
         let mut ast = engine
             .compile(&text)
             .map_err(|e| EvalAltResult::ErrorInModule(path.to_string(), Box::new(e.into()), pos))?;
@@ -337,6 +379,7 @@ pub(crate) fn sandbox_engine(
     e.register_fn("lerp", |a: f64, b: f64, s: f64| a + (b - a) * s);
     e.register_fn("clamp", |x: f64, lo: f64, hi: f64| x.max(lo).min(hi));
     e.register_fn("wrap_angle", crate::math::wrap_angle);
+    register_string_concat(&mut e);
     e.register_fn("log", move |msg: &str| {
         if let Ok(mut l) = log.lock() {
             l.push(msg.to_string());
@@ -361,6 +404,20 @@ pub(crate) fn sandbox_engine(
         });
     }
     e
+}
+
+/// `"text " + 0.65`, `2 + " s"`, `"ok: " + true` and the like: the string concatenations users
+/// write, both orders (the raw engine has only string + string and string + char). Floats print
+/// as Rhai's `to_string` does (`1.0`, `0.65`).
+fn register_string_concat(e: &mut Engine) {
+    use rhai::ImmutableString as S;
+    let float = |x: f64| format!("{x:?}");
+    e.register_fn("+", move |s: S, x: f64| format!("{s}{}", float(x)));
+    e.register_fn("+", move |x: f64, s: S| format!("{}{s}", float(x)));
+    e.register_fn("+", |s: S, x: i64| format!("{s}{x}"));
+    e.register_fn("+", |x: i64, s: S| format!("{x}{s}"));
+    e.register_fn("+", |s: S, x: bool| format!("{s}{x}"));
+    e.register_fn("+", |x: bool, s: S| format!("{x}{s}"));
 }
 
 /// The scope every script is compiled and run with.
