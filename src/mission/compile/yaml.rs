@@ -28,12 +28,44 @@ pub(crate) fn parse_yaml_partial(text: &str, path: &Path) -> (Option<Mission>, V
         Ok(f) => f,
         Err(e) => {
             let (line, column, message) = crate::robot::yaml_error_parts(&e);
+            let message = match indent_hint(text, line, column, &message) {
+                Some(hint) => format!("{message} — {hint}"),
+                None => message,
+            };
             return (None, vec![Diagnostic::error(path, line, column, message)]);
         }
     };
     let map = SourceMap::new(path, text);
     let (m, d) = validate(&file, &map);
     (Some(m), d)
+}
+
+/// For a "missing field `X`" error on the map whose first key is at `line:column`: the line
+/// below it that writes `X:` at another column (a map split by its indentation), said so.
+fn indent_hint(text: &str, line: usize, column: usize, message: &str) -> Option<String> {
+    let field = message.split("missing field `").nth(1)?.split('`').next()?;
+    let lines: Vec<&str> = text.lines().collect();
+    let key = format!("{field}:");
+    for (i, l) in lines.iter().enumerate().skip(line) {
+        let body = l.trim_start();
+        let col = l.len() - body.len() + 1;
+        // The next item of the same list or a key left of the map ends the search.
+        let ends_map = !body.is_empty()
+            && !body.starts_with('#')
+            && col < column
+            && !body.starts_with(&key)
+            && (body.starts_with("- ") || col + 2 < column);
+        if ends_map {
+            break;
+        }
+        if body.starts_with(&key) && col != column {
+            return Some(format!(
+                "line {} writes `{key}` at column {col}, the map's other fields start at column {column}: is this line indented like the others?",
+                i + 1
+            ));
+        }
+    }
+    None
 }
 
 #[cfg(test)]
@@ -58,6 +90,37 @@ mod tests {
         assert_eq!(d.len(), 1);
         assert_eq!((d[0].line, d[0].column), (6, 5), "{}", d[0]);
         assert!(d[0].message.contains("colour"), "{}", d[0]);
+    }
+
+    /// A phase written `-  name:` (three columns to `name`) whose `controller:` line is indented
+    /// like the other phases loses its controller: the error says which line is out of step.
+    #[test]
+    fn a_field_indented_unlike_its_map_is_named() {
+        let text = format!(
+            "name: m\n{}phases:\n  - name: a\n    controller: hold\n  -  name: b\n    controller: hold\n",
+            robot_line()
+        );
+        let (m, d) = parse_yaml(&text, Path::new("m.yaml"));
+        assert!(m.is_none());
+        assert_eq!(d.len(), 1, "{d:?}");
+        assert!(
+            d[0].message.contains("missing field `controller`"),
+            "{}",
+            d[0]
+        );
+        assert!(
+            d[0].message.contains(
+                "line 7 writes `controller:` at column 5, the map's other fields start at column 6"
+            ) && d[0].message.contains("indented like the others"),
+            "{}",
+            d[0]
+        );
+        // Indented like its map, the same text has no hint (and no error).
+        let (m, d) = parse_yaml(
+            &text.replace("  -  name: b\n", "  - name: b\n"),
+            Path::new("m.yaml"),
+        );
+        assert!(m.is_some(), "{d:?}");
     }
 
     #[test]
