@@ -199,6 +199,20 @@ struct RunArgs {
     /// Bus baud rate (bit/s) for --backend dynamixel; default: the robot file's.
     #[arg(long)]
     baud: Option<u32>,
+    #[command(flatten)]
+    noise: Noise,
+}
+
+/// How much a run prints.
+#[derive(clap::Args, Clone, Copy, Debug, Default)]
+struct Noise {
+    /// Print only the outcome line (and errors): no phases, no `log()` lines, no summary table.
+    #[arg(short, long, conflicts_with = "verbose")]
+    quiet: bool,
+    /// More detail: `-v` also shows each mission's phases and `log()` lines under `serpens
+    /// test` and the library's info messages; `-vv` its debug messages (RUST_LOG overrides).
+    #[arg(short, long, action = clap::ArgAction::Count)]
+    verbose: u8,
 }
 
 /// `--operator`: a file, or a live device named by its bare word.
@@ -222,6 +236,8 @@ struct TestArgs {
     /// Mission files or folders (searched for .yaml and .rhai missions).
     #[arg(default_value = "missions")]
     paths: Vec<PathBuf>,
+    #[command(flatten)]
+    noise: Noise,
 }
 
 #[derive(clap::Args)]
@@ -480,12 +496,23 @@ fn checked(path: &std::path::Path) -> Result<(), Failure> {
     Ok(())
 }
 
-fn print_summary(s: &serpens::telemetry::Summary) {
+fn print_summary(s: &serpens::telemetry::Summary, quiet: bool) {
     println!("outcome: {} ({})", s.outcome, s.reason);
+    if quiet {
+        return;
+    }
     println!("duration: {:.1} s", s.duration_s);
+    // Phase names as wide as the longest, so the times line up whatever the names.
+    let width = s
+        .phases
+        .iter()
+        .map(|p| p.name.chars().count())
+        .max()
+        .unwrap_or(0)
+        .max(16);
     for p in &s.phases {
         println!(
-            "  phase {:<16} {:>7.1} s … {:>7.1} s  {}",
+            "  phase {:<width$} {:>7.1} s … {:>7.1} s  {}",
             p.name, p.start_s, p.end_s, p.exit
         );
     }
@@ -493,7 +520,11 @@ fn print_summary(s: &serpens::telemetry::Summary) {
         "mode switches: {}   input-limit trips: {}",
         s.mode_switches, s.limit_trips
     );
-    println!("min V2: {:.4e}   min V3: {:.4e}", s.min_v2, s.min_v3);
+    if s.v_evaluated {
+        println!("min V2: {:.4e}   min V3: {:.4e}", s.min_v2, s.min_v3);
+    } else {
+        println!("min V2, V3: not evaluated (no head_pose or two_point phase ran)");
+    }
     println!(
         "largest joint angle: {:.1} % of its limit",
         100.0 * s.max_joint_ratio
@@ -551,12 +582,18 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
         sim: None,
         time_limit_s: Some(args.time_limit_s),
     };
+    let quiet = args.noise.quiet;
     let mut progress = |p: &Progress| match p {
         Progress::PhaseEntered { name, t_s } => {
             console.set_phase(name);
-            console.line(&format!("[{t_s:>7.1} s] phase {name}"));
+            if !quiet {
+                console.line(&format!("[{t_s:>7.1} s] phase {name}"));
+            }
         }
-        Progress::Event { t_s, message } => console.line(&format!("[{t_s:>7.1} s] {message}")),
+        Progress::Event { t_s, message } if !quiet => {
+            console.line(&format!("[{t_s:>7.1} s] {message}"))
+        }
+        Progress::Event { .. } => {}
     };
     let launched = match (args.backend, &args.port) {
         (BackendChoice::Sim, _) => run_in_sim(&args.mission, &opts, &mut progress),
@@ -582,9 +619,11 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
         },
         other => bad_input(other),
     })?;
-    print_summary(&summary);
-    println!("telemetry: {}", args.out.join("telemetry.jsonl").display());
-    println!("report: {}", args.out.join("report.html").display());
+    print_summary(&summary, quiet);
+    if !quiet {
+        println!("telemetry: {}", args.out.join("telemetry.jsonl").display());
+        println!("report: {}", args.out.join("report.html").display());
+    }
     if let Some(path) = &args.summary_json {
         let text = serde_json::to_string_pretty(&summary).map_err(|e| Failure {
             code: 1,
@@ -603,11 +642,24 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
 }
 
 fn test(args: &TestArgs) -> Result<(), Failure> {
-    let report = serpens::mission::testing::run_paths(&args.paths).map_err(bad_input)?;
+    use serpens::mission::testing::{run_paths_with, Verbosity};
+    let verbosity = match (args.noise.quiet, args.noise.verbose) {
+        (true, _) => Verbosity::Quiet,
+        (false, 0) => Verbosity::Normal,
+        (false, _) => Verbosity::Verbose,
+    };
+    let report = run_paths_with(&args.paths, verbosity).map_err(bad_input)?;
     for line in &report.lines {
         println!("{line}");
     }
-    println!("{} passed, {} failed", report.passed, report.failed);
+    if report.skipped > 0 && verbosity != Verbosity::Quiet {
+        println!(
+            "{} passed, {} failed ({} file(s) that are not missions skipped)",
+            report.passed, report.failed, report.skipped
+        );
+    } else {
+        println!("{} passed, {} failed", report.passed, report.failed);
+    }
     if report.failed > 0 {
         return Err(Failure {
             code: 1,
@@ -772,8 +824,18 @@ fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
+    let verbose = match &cli.command {
+        Command::Run(a) => a.noise.verbose,
+        Command::Test(a) => a.noise.verbose,
+        _ => 0,
+    };
+    let filter = match (std::env::var_os("RUST_LOG"), verbose) {
+        (None, 1) => tracing_subscriber::EnvFilter::new("info"),
+        (None, v) if v >= 2 => tracing_subscriber::EnvFilter::new("debug"),
+        _ => tracing_subscriber::EnvFilter::from_default_env(),
+    };
     tracing_subscriber::fmt()
-        .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
+        .with_env_filter(filter)
         .with_writer(std::io::stderr)
         .init();
     let result = match &cli.command {

@@ -252,6 +252,7 @@ mod tests {
             collisions: 0,
             max_joint_ratio: 0.0,
             min_v2: 0.0,
+            v_evaluated: true,
             min_v3: 0.0,
             mode_switches: 0,
             door_max_angle_rad: None,

@@ -215,8 +215,14 @@ pub struct Summary {
     pub collisions: usize,
     /// Largest `|ψ_k| / limit_k` over the run.
     pub max_joint_ratio: f64,
+    /// Smallest `V₂`, `V₃` of a model-based phase (`head_pose`, `two_point`); 0 when none ran
+    /// (then `v_evaluated` is false).
     pub min_v2: f64,
     pub min_v3: f64,
+    /// Did a model-based phase run, so that `min_v2`/`min_v3` were measured? (Files written
+    /// before this key read as true.)
+    #[serde(default = "evaluated_by_default")]
+    pub v_evaluated: bool,
     pub mode_switches: usize,
     pub door_max_angle_rad: Option<f64>,
     pub limit_trips: usize,
@@ -230,6 +236,10 @@ pub struct Summary {
     /// (m; negative: the deepest overlap). The margin behind "no collision".
     #[serde(default)]
     pub min_wall_clearance_m: Option<f64>,
+}
+
+fn evaluated_by_default() -> bool {
+    true
 }
 
 /// Any line of a telemetry file.

@@ -341,7 +341,11 @@ fn summary_section(tel: &Telemetry) -> String {
             row(
                 &mut s,
                 "minimum V2 / V3",
-                format!("{:.4e} / {:.4e}", sum.min_v2, sum.min_v3),
+                if sum.v_evaluated {
+                    format!("{:.4e} / {:.4e}", sum.min_v2, sum.min_v3)
+                } else {
+                    "not evaluated (no head_pose or two_point phase ran)".into()
+                },
             );
             row(&mut s, "mode switches", sum.mode_switches.to_string());
             row(&mut s, "input-limit trips", sum.limit_trips.to_string());

@@ -80,14 +80,38 @@ fn tick_label(v: f64, decimals: usize) -> String {
     }
 }
 
-/// Phase markers: dashed lines with labels, staggered so neighbours do not overlap.
+/// Width a marker label takes (px): the tick font's average character width, and a gap.
+fn label_width_px(label: &str) -> f64 {
+    6.5 * label.chars().count() as f64 + 6.0
+}
+
+/// The row of each label (0 = top) so that no two labels of one row overlap: a label drawn at
+/// `x + 3` goes into the first row whose last label ends left of it, or a new row.
+fn label_rows(xs: &[f64], widths: &[f64]) -> Vec<usize> {
+    let mut row_ends: Vec<f64> = Vec::new();
+    xs.iter()
+        .zip(widths)
+        .map(|(&x, &w)| {
+            let left = x + 3.0;
+            let row = match row_ends.iter().position(|&end| end <= left) {
+                Some(r) => r,
+                None => {
+                    row_ends.push(f64::NEG_INFINITY);
+                    row_ends.len() - 1
+                }
+            };
+            row_ends[row] = left + w;
+            row
+        })
+        .collect()
+}
+
+/// Phase markers: dashed lines with labels, in rows so that neighbours do not overlap.
 fn markers_svg(s: &mut String, markers: &[Marker], sx: &dyn Fn(f64) -> f64, mt: f64, ph: f64) {
-    let mut last_x = f64::NEG_INFINITY;
-    let mut row = 0;
-    for m in markers {
-        let px = sx(m.x);
-        row = if px - last_x < 70.0 { (row + 1) % 3 } else { 0 };
-        last_x = px;
+    let xs: Vec<f64> = markers.iter().map(|m| sx(m.x)).collect();
+    let widths: Vec<f64> = markers.iter().map(|m| label_width_px(m.label)).collect();
+    let rows = label_rows(&xs, &widths);
+    for ((m, px), row) in markers.iter().zip(&xs).zip(rows) {
         let _ = write!(
             s,
             r##"<line x1="{px:.1}" x2="{px:.1}" y1="{mt}" y2="{}" stroke="#666" stroke-dasharray="3,3"/>"##,
@@ -339,6 +363,42 @@ pub fn mode_raster(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Phase labels close together (a short phase between long names) never share a row where
+    /// their extents overlap, and a label far from the others goes back to the top row.
+    #[test]
+    fn phase_labels_do_not_overlap() {
+        let labels = [
+            "approach_the_door",
+            "hook",
+            "pull_open_the_door",
+            "tail_in",
+            "x",
+        ];
+        let xs = [100.0, 110.0, 125.0, 300.0, 900.0];
+        let widths: Vec<f64> = labels.iter().map(|l| label_width_px(l)).collect();
+        let rows = label_rows(&xs, &widths);
+        for i in 0..labels.len() {
+            for j in i + 1..labels.len() {
+                let (a0, a1) = (xs[i] + 3.0, xs[i] + 3.0 + widths[i]);
+                let (b0, b1) = (xs[j] + 3.0, xs[j] + 3.0 + widths[j]);
+                let overlap = a0 < b1 && b0 < a1;
+                assert!(
+                    !(overlap && rows[i] == rows[j]),
+                    "{} and {} overlap in row {}",
+                    labels[i],
+                    labels[j],
+                    rows[i]
+                );
+            }
+        }
+        assert_eq!(rows[0], 0);
+        assert_eq!(
+            rows[3], 0,
+            "a label past the others goes to the top row: {rows:?}"
+        );
+        assert_eq!(rows[4], 0, "{rows:?}");
+    }
 
     #[test]
     fn nice_ticks_are_round() {

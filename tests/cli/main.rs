@@ -19,6 +19,7 @@ mod common;
 
 mod check;
 mod export_mcap;
+mod first_hour;
 mod model;
 mod preview;
 mod run;

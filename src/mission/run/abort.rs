@@ -25,7 +25,12 @@ impl Runner<'_> {
         if outcome == Outcome::Aborted {
             self.abort(&reason, &reason_text);
         }
-        let sim_passed = self.backend.sim_truth().map(|t| t.passed);
+        // "Through the door" only means something in a world with a door.
+        let sim_passed = self
+            .backend
+            .sim_truth()
+            .filter(|t| t.door_angle_rad.is_some())
+            .map(|t| t.passed);
         if let Err(e) = self.backend.stop() {
             self.events.push(format!("stop failed: {e}"));
         }

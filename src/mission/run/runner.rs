@@ -191,7 +191,12 @@ impl<'a> Runner<'a> {
         let mut state = self.state_view(&sensed);
         self.transitions(&sensed, &mut state);
         for m in self.host.take_log() {
-            self.events.push(format!("log: {m}"));
+            let message = format!("log: {m}");
+            (self.progress)(&Progress::Event {
+                t_s: self.t,
+                message: message.clone(),
+            });
+            self.events.push(message);
         }
         if self.t >= self.setup.time_limit_s && self.end.is_none() {
             self.end = Some(EndReason::TimeLimit {

@@ -84,6 +84,7 @@ impl Stats {
             max_joint_ratio: self.max_joint_ratio,
             min_v2: finite_or_zero(self.min_v2),
             min_v3: finite_or_zero(self.min_v3),
+            v_evaluated: self.min_v2.is_finite() || self.min_v3.is_finite(),
             mode_switches: self.mode_switches,
             door_max_angle_rad: self.door_max_rad,
             limit_trips: self.limit_trips,
