@@ -624,7 +624,29 @@ fn phase_view(
         _ => Vec::new(),
     };
     for (part, traj, dim, at_start) in parts {
-        let frame = frame_of(traj)?;
+        let frame = match crate::mission::spec::entry_frame(
+            &traj.frame,
+            part == "tail",
+            &start.head,
+            &start.tail,
+        ) {
+            // Where a later phase begins is known only when the run gets there.
+            Some(_) if index > 0 => {
+                targets.push(TargetView {
+                    part: part.into(),
+                    frame: traj.frame.clone(),
+                    description: format!(
+                        "relative to phase entry (frame `{}`): the entry pose is known only when the run reaches this phase",
+                        traj.frame
+                    ),
+                    points: Vec::new(),
+                });
+                continue;
+            }
+            // The first phase begins at the start.
+            Some(f) => f,
+            None => frame_of(traj)?,
+        };
         let entry = (index == 0).then_some(at_start.as_slice());
         let s = sample(traj, &frame, dim, entry);
         let points = s

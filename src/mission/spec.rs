@@ -78,6 +78,43 @@ pub struct FramePose {
     pub yaw_rad: f64,
 }
 
+/// The frames fixed where a phase begins, built in: `entry` (the target's own pose at phase
+/// entry: the head's for a head target, the tail's for a tail target), `head_at_entry` and
+/// `tail_at_entry`. Each is placed at that point's position with its yaw (a tail frame at
+/// `z = 0`), so `[0, 0, 0.1, 0, 0, 0]` in `head_at_entry` is 10 cm above where the head was,
+/// level, facing the way it faced.
+pub const ENTRY_FRAMES: [&str; 3] = ["entry", "head_at_entry", "tail_at_entry"];
+
+/// The pose of entry frame `name` ([`ENTRY_FRAMES`]) for a head (`tail_target` false) or tail
+/// target, from the head `[x, y, z, R, P, Y]` and tail `[x, y, Y]` at phase entry (m, rad).
+/// `None` for any other name.
+pub fn entry_frame(
+    name: &str,
+    tail_target: bool,
+    head: &[f64; 6],
+    tail: &[f64; 3],
+) -> Option<FramePose> {
+    let head_frame = FramePose {
+        x_m: head[0],
+        y_m: head[1],
+        z_m: head[2],
+        yaw_rad: head[5],
+    };
+    let tail_frame = FramePose {
+        x_m: tail[0],
+        y_m: tail[1],
+        z_m: 0.0,
+        yaw_rad: tail[2],
+    };
+    match name {
+        "head_at_entry" => Some(head_frame),
+        "tail_at_entry" => Some(tail_frame),
+        "entry" if tail_target => Some(tail_frame),
+        "entry" => Some(head_frame),
+        _ => None,
+    }
+}
+
 /// Where a named frame comes from.
 #[derive(Debug, Clone, PartialEq)]
 pub enum FrameSpec {

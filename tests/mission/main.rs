@@ -21,6 +21,7 @@ mod common;
 mod check;
 mod door_family;
 mod door_pass;
+mod entry_frames;
 mod failures;
 mod head_circle;
 mod layering;

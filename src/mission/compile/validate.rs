@@ -238,8 +238,11 @@ fn frames(cx: &mut Ctx, f: &MissionFile) -> BTreeMap<String, FrameSpec> {
     let mut frames = BTreeMap::new();
     for (name, fr) in &f.frames {
         let path = format!("frames.{name}");
-        if name == "world" {
-            cx.error(&path, "`world` is built in and cannot be redefined".into());
+        if name == "world" || crate::mission::spec::ENTRY_FRAMES.contains(&name.as_str()) {
+            cx.error(
+                &path,
+                format!("`{name}` is built in and cannot be redefined"),
+            );
         }
         let fixed = fr.x_m.is_some() || fr.y_m.is_some() || fr.z_m.is_some() || fr.yaw.is_some();
         match (&fr.world, fixed) {

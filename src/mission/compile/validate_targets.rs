@@ -291,10 +291,13 @@ fn trajectory(
     frames: &BTreeMap<String, FrameSpec>,
 ) -> Option<Trajectory> {
     let frame = t.frame.clone().unwrap_or_else(|| "world".into());
-    if frame != "world" && !frames.contains_key(&frame) {
+    if frame != "world" && !ENTRY_FRAMES.contains(&frame.as_str()) && !frames.contains_key(&frame) {
         cx.error(
             &format!("{path}.frame"),
-            format!("unknown frame `{frame}` (declare it under `frames:`)"),
+            format!(
+                "unknown frame `{frame}` (declare it under `frames:`, or use world, {})",
+                ENTRY_FRAMES.join(", ")
+            ),
         );
     }
     let count = usize::from(t.waypoints.is_some())

@@ -175,10 +175,14 @@ impl TargetSampler {
         frames: &BTreeMap<String, FramePose>,
         host: &mut ScriptHost,
     ) -> Result<([f64; 6], [f64; 6]), TargetError> {
-        let frame = frames.get(&traj.frame).ok_or_else(|| TargetError::Frame {
-            phase: self.phase_name.clone(),
-            frame: traj.frame.clone(),
-        })?;
+        let built_in = entry_frame(&traj.frame, which == 1, &self.entry.head, &self.entry.tail);
+        let frame = match &built_in {
+            Some(f) => f,
+            None => frames.get(&traj.frame).ok_or_else(|| TargetError::Frame {
+                phase: self.phase_name.clone(),
+                frame: traj.frame.clone(),
+            })?,
+        };
         let dim = if which == 0 { 6 } else { 3 };
         let entry_world = if which == 0 {
             self.entry.head
