@@ -11,6 +11,9 @@ use serpens::telemetry::Telemetry;
 /// Offset of the head target in `head_at_entry`: x, y, z (m), R, P, Y (rad).
 const OFFSET: [f64; 6] = [0.03, 0.02, 0.04, 0.0, -0.1, 0.1];
 
+/// The open floor's start posture turned by 40° (so that a frame's yaw matters).
+const START: &str = "start:\n  base_xy_m: [0.2, -0.1]\n  base_yaw: { deg: 40 }\n  joints: [0, -0.3, 0, -0.3, 0, 0.7, 0.0, 0.0, 0.4304, 0.0, 0.5997, 0.0, 0.4053, 0.0, -0.035, 0.0, -0.4541, 0.0, -0.5977, 0.0, -0.3788, 0.0, 0.0699, 0.0, 0.4762, 0.0, 0.5936, 0.0, 0.351]\n";
+
 fn robot() -> PathBuf {
     common::root().join("missions/robots/paper_snake15.yaml")
 }
@@ -19,7 +22,7 @@ fn robot() -> PathBuf {
 fn yaml(frame: &str, first: bool) -> String {
     let settle = "  - name: settle\n    controller: hold\n    transitions:\n      - { timeout_s: 0.3, next: nudge }\n";
     format!(
-        "name: nudge\nrobot: {}\nworld: {}\nparams: {{ k_p: [0.5] }}\nphases:\n{}  - name: nudge\n    controller: head_pose\n    modes: s1\n    targets:\n      head:\n        frame: {frame}\n        waypoints:\n          - {{ t_s: 2.0, pose: {OFFSET:?} }}\n    transitions:\n      - {{ timeout_s: 2.5, next: done }}\n",
+        "name: nudge\nrobot: {}\nworld: {}\nparams: {{ k_p: [0.5] }}\n{START}phases:\n{}  - name: nudge\n    controller: head_pose\n    modes: s1\n    targets:\n      head:\n        frame: {frame}\n        waypoints:\n          - {{ t_s: 2.0, pose: {OFFSET:?} }}\n    transitions:\n      - {{ timeout_s: 2.5, next: done }}\n",
         robot().display(),
         common::root().join("missions/worlds/open_floor.yaml").display(),
         if first { "" } else { settle },
@@ -101,6 +104,7 @@ fn yaml_and_rhai_write_entry_frames_alike_and_unknown_frames_are_positioned() {
 m.robot("{}");
 m.world("{}");
 m.params(#{{ k_p: [0.5] }});
+m.start(#{{ base_xy_m: [0.2, -0.1], base_yaw: #{{ deg: 40 }}, joints: [0, -0.3, 0, -0.3, 0, 0.7, 0.0, 0.0, 0.4304, 0.0, 0.5997, 0.0, 0.4053, 0.0, -0.035, 0.0, -0.4541, 0.0, -0.5977, 0.0, -0.3788, 0.0, 0.0699, 0.0, 0.4762, 0.0, 0.5936, 0.0, 0.351] }});
 m.phase(#{{ name: "settle", controller: "hold", transitions: [#{{ timeout_s: 0.3, next: "nudge" }}] }});
 m.phase(#{{
     name: "nudge", controller: "head_pose", modes: "s1",
@@ -125,7 +129,7 @@ m
         .iter()
         .find(|d| d.message.contains("head_at_entr"))
         .expect("an error names the frame");
-    assert_eq!(d.line, 15, "{d}");
+    assert_eq!(d.line, 19, "{d}");
     assert!(d.message.contains("head_at_entry, tail_at_entry"), "{d}");
     // A mission's own frame may not take a built-in name.
     let clash = yaml("world", false).replace("phases:", "frames:\n  entry: { x_m: 1.0 }\nphases:");
@@ -134,7 +138,7 @@ m
     assert!(
         diags
             .iter()
-            .any(|d| d.message.contains("`entry` is built in") && d.line == 6),
+            .any(|d| d.message.contains("`entry` is built in") && d.line == 10),
         "{diags:?}"
     );
 }
