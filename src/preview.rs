@@ -712,6 +712,7 @@ fn phase_view(
                 .joints_rad
                 .iter()
                 .enumerate()
+                .filter(|(k0, _)| j.moved.as_ref().is_none_or(|m| m.contains(k0)))
                 .map(|(k0, q)| JointView {
                     angle_rad: *q,
                     limit_rad: robot.joint_limit_rad(k0 + 1),

@@ -306,9 +306,16 @@ pub struct CurveSegment {
 pub struct JointTarget {
     /// Goal angle of every joint (rad), joint k at index k−1.
     pub joints_rad: Vec<f64>,
+    /// The joints that move (indices k−1), when the phase names only those (`move:`,
+    /// `lower_head`): every other joint keeps its angle at phase entry and its entry of
+    /// `joints_rad` is not used. `None`: every joint moves.
+    pub moved: Option<Vec<usize>>,
     pub duration_s: f64,
     pub law: TimeLaw,
 }
+
+/// How long a `lower_head` phase takes when it does not say (s).
+pub const LOWER_HEAD_DEFAULT_S: f64 = 2.0;
 
 /// Rhai hooks of a phase.
 #[derive(Debug, Clone, PartialEq, Default)]

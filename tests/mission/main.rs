@@ -24,6 +24,7 @@ mod door_pass;
 mod entry_frames;
 mod failures;
 mod head_circle;
+mod joint_moves;
 mod layering;
 mod load;
 mod sampling;

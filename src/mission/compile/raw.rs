@@ -86,6 +86,8 @@ pub enum ControllerName {
     ShapeFit,
     JointPose,
     Hold,
+    /// The head part's pitch joints to 0 (head down, every other joint held): a `joint_pose`.
+    LowerHead,
 }
 
 impl ControllerName {
@@ -97,6 +99,7 @@ impl ControllerName {
             ControllerName::ShapeFit => "shape_fit",
             ControllerName::JointPose => "joint_pose",
             ControllerName::Hold => "hold",
+            ControllerName::LowerHead => "lower_head",
         }
     }
 }
@@ -171,6 +174,9 @@ pub struct TargetsRaw {
     pub curve: Option<CurveRaw>,
     #[serde(default)]
     pub speed_m_s: Option<f64>,
+    /// How long `lower_head` takes (s).
+    #[serde(default)]
+    pub duration_s: Option<f64>,
 }
 
 /// A trajectory: `frame` plus exactly one of `waypoints`, `arc`, `hold`, `rhai`, `teleop`.
@@ -241,10 +247,23 @@ pub struct TeleopRaw {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct JointsRaw {
-    pub to: Vec<Angle>,
+    /// Every joint's goal; or
+    #[serde(default)]
+    pub to: Option<Vec<Angle>>,
+    /// only the joints that change, by joint number (1-based): `{ 6: { deg: 20 } }`.
+    #[serde(default, rename = "move")]
+    pub moves: Option<BTreeMap<JointKey, Angle>>,
     pub duration_s: f64,
     #[serde(default)]
     pub law: Option<LawRaw>,
+}
+
+/// A joint number as a map key: a YAML integer (`6:`) or a Rhai map's string key (`"6"`).
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Deserialize)]
+#[serde(untagged)]
+pub enum JointKey {
+    Number(u64),
+    Text(String),
 }
 
 /// A curve: exactly one of `serpenoid`, `segments`, `own_shape`.

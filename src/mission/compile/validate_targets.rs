@@ -7,7 +7,7 @@ use super::context::Ctx;
 use super::raw::*;
 use crate::mission::spec::*;
 use crate::number::Range;
-use crate::robot::Robot;
+use crate::robot::{Angle, Robot};
 
 fn law(l: Option<LawRaw>) -> TimeLaw {
     match l {
@@ -83,7 +83,7 @@ pub(super) fn controller(
             "only `head_pose` and `two_point` phases select wheel modes".into(),
         );
     }
-    match p.controller {
+    let spec = match p.controller {
         ControllerName::HeadPose | ControllerName::TwoPoint => {
             pose_controller(cx, path, &w, robot, params, frames)
         }
@@ -93,7 +93,18 @@ pub(super) fn controller(
             w.allow(cx, [false; 4]);
             Some(ControllerSpec::Hold)
         }
+        ControllerName::LowerHead => lower_head(cx, &w, robot),
+    };
+    if p.targets.duration_s.is_some() && p.controller != ControllerName::LowerHead {
+        cx.error(
+            &format!("{path}.targets.duration_s"),
+            format!(
+                "controller `{}` takes no `duration_s` target (only `lower_head` does)",
+                p.controller.as_str()
+            ),
+        );
     }
+    spec
 }
 
 /// `head_pose` and `two_point`: the mode set and the head (and tail) targets.
@@ -175,7 +186,23 @@ fn shape_fit(cx: &mut Ctx, w: &Written) -> Option<ControllerSpec> {
     })
 }
 
-/// `joint_pose`: the joint angles to reach and how.
+/// `lower_head`: the head part's pitch joints (2, 4, …, 2n_h+2) to 0 over `duration_s`
+/// (minimum jerk), every other joint held: what the default `on_abort` does, as a phase.
+fn lower_head(cx: &mut Ctx, w: &Written, robot: Option<&Robot>) -> Option<ControllerSpec> {
+    w.allow(cx, [false; 4]);
+    let duration_s = w.p.targets.duration_s.unwrap_or(LOWER_HEAD_DEFAULT_S);
+    cx.number(&format!("{}.duration_s", w.tp), duration_s, Range::Positive);
+    let r = robot?;
+    Some(ControllerSpec::JointPose(JointTarget {
+        joints_rad: vec![0.0; r.joint_count()],
+        moved: Some((2..=2 * r.n_h + 2).step_by(2).map(|k| k - 1).collect()),
+        duration_s,
+        law: TimeLaw::MinimumJerk,
+    }))
+}
+
+/// `joint_pose`: the joint angles to reach (`to:` every joint, or `move:` only those that
+/// change) and how.
 fn joint_pose(cx: &mut Ctx, w: &Written, robot: Option<&Robot>) -> Option<ControllerSpec> {
     let t = &w.p.targets;
     w.allow(cx, [false, false, true, false]);
@@ -184,8 +211,21 @@ fn joint_pose(cx: &mut Ctx, w: &Written, robot: Option<&Robot>) -> Option<Contro
         return None;
     };
     let jp = format!("{}.joints", w.tp);
-    let joints_rad: Vec<f64> = j.to.iter().map(|a| a.radians()).collect();
-    if let Some(r) = robot {
+    let (joints_rad, moved) = match (&j.to, &j.moves) {
+        (Some(to), None) => (to.iter().map(|a| a.radians()).collect::<Vec<f64>>(), None),
+        (None, Some(moves)) => {
+            let (q, moved) = joint_moves(cx, &jp, moves, robot)?;
+            (q, Some(moved))
+        }
+        _ => {
+            cx.error(
+                &jp,
+                "give either `to: [every joint]` or `move: { JOINT: angle, .. }` (the joints that change)".into(),
+            );
+            return None;
+        }
+    };
+    if let (Some(r), None) = (robot, &moved) {
         if joints_rad.len() != r.joint_count() {
             cx.error(
                 &format!("{jp}.to"),
@@ -199,18 +239,72 @@ fn joint_pose(cx: &mut Ctx, w: &Written, robot: Option<&Robot>) -> Option<Contro
         }
     }
     for (k, q) in joints_rad.iter().enumerate() {
+        if moved.as_ref().is_some_and(|m: &Vec<usize>| !m.contains(&k)) {
+            continue;
+        }
         let range = match robot {
             Some(r) => Range::AbsAtMost(r.joint_limit_rad(k + 1)),
             None => Range::Finite,
         };
-        cx.number(&format!("{jp}.to[{k}]"), *q, range);
+        let field = if moved.is_some() {
+            format!("{jp}.move.{}", k + 1)
+        } else {
+            format!("{jp}.to[{k}]")
+        };
+        cx.number(&field, *q, range);
     }
     cx.number(&format!("{jp}.duration_s"), j.duration_s, Range::Positive);
     Some(ControllerSpec::JointPose(JointTarget {
         joints_rad,
+        moved,
         duration_s: j.duration_s,
         law: law(j.law),
     }))
+}
+
+/// The goals of `move: { JOINT: angle }`: every joint's slot (0 where it does not move) and
+/// the indices that move. Joint numbers run 1..=2n−1.
+fn joint_moves(
+    cx: &mut Ctx,
+    jp: &str,
+    moves: &BTreeMap<JointKey, Angle>,
+    robot: Option<&Robot>,
+) -> Option<(Vec<f64>, Vec<usize>)> {
+    let Some(r) = robot else {
+        return None;
+    };
+    let count = r.joint_count();
+    let mut q = vec![0.0; count];
+    let mut moved = Vec::new();
+    for (key, angle) in moves.iter() {
+        let number = match key {
+            JointKey::Number(n) => Some(*n),
+            JointKey::Text(s) => s.trim().parse::<u64>().ok(),
+        };
+        match number.and_then(|n| usize::try_from(n).ok()) {
+            Some(k) if (1..=count).contains(&k) => {
+                q[k - 1] = angle.radians();
+                moved.push(k - 1);
+            }
+            _ => cx.error(
+                &format!("{jp}.move"),
+                format!(
+                    "`{}` is not a joint of robot `{}`: joints are numbered 1 to {count}",
+                    match key {
+                        JointKey::Number(n) => n.to_string(),
+                        JointKey::Text(s) => s.clone(),
+                    },
+                    r.name
+                ),
+            ),
+        }
+    }
+    if moved.is_empty() {
+        cx.error(&format!("{jp}.move"), "names no joint".into());
+        return None;
+    }
+    moved.sort_unstable();
+    Some((q, moved))
 }
 
 fn modes(

@@ -145,7 +145,11 @@ impl TargetSampler {
                         .joints_rad
                         .iter()
                         .zip(&j.joints_rad)
-                        .map(|(a, b)| a + (b - a) * s)
+                        .enumerate()
+                        .map(|(k, (a, b))| match &j.moved {
+                            Some(moved) if !moved.contains(&k) => *a,
+                            _ => a + (b - a) * s,
+                        })
                         .collect(),
                 );
             }
