@@ -16,6 +16,7 @@ pub mod inspect;
 pub mod kinematics;
 pub mod math;
 pub mod mission;
+pub mod new;
 pub mod number;
 pub mod perf;
 pub mod preview;

@@ -34,6 +34,8 @@ enum Command {
     Check(CheckArgs),
     /// Show a mission before running it: start poses and contact, V2/V3, targets, warnings.
     Preview(PreviewArgs),
+    /// Write a commented mission to start from: door, head, transport or blank.
+    New(NewArgs),
     /// Run a mission (on the simulator by default).
     Run(RunArgs),
     /// Run every mission under the paths on the simulator against its expectations.
@@ -138,6 +140,19 @@ struct SweepDirArgs {
 struct CheckArgs {
     /// Mission file (.yaml or .rhai).
     mission: PathBuf,
+}
+
+#[derive(clap::Args)]
+struct NewArgs {
+    /// The template: door (the door pass), head (raise, look, lower the head), transport
+    /// (move the tail, head held) or blank.
+    #[arg(value_parser = clap::builder::PossibleValuesParser::new(serpens::new::TEMPLATES))]
+    template: String,
+    /// The mission's name; the file is NAME.yaml.
+    name: String,
+    /// Folder to write it into.
+    #[arg(long, default_value = ".")]
+    dir: PathBuf,
 }
 
 #[derive(clap::Args)]
@@ -471,6 +486,17 @@ fn preview(args: &PreviewArgs) -> Result<(), Failure> {
             println!("svg: {}", path.display());
         }
     }
+    Ok(())
+}
+
+fn new_mission(args: &NewArgs) -> Result<(), Failure> {
+    let file =
+        serpens::new::write_mission(&args.template, &args.name, &args.dir).map_err(bad_input)?;
+    println!("wrote {}", file.display());
+    println!(
+        "next: serpens check {0} · serpens preview {0} · serpens run {0}",
+        file.display()
+    );
     Ok(())
 }
 
@@ -843,6 +869,7 @@ fn main() -> ExitCode {
         Command::Bench(a) => bench(a),
         Command::Check(a) => check(a),
         Command::Preview(a) => preview(a),
+        Command::New(a) => new_mission(a),
         Command::Run(a) => run(a),
         Command::Test(a) => test(a),
         Command::Report(a) => report(a),

@@ -173,3 +173,74 @@ fn the_shipped_stdlib_is_found_past_an_empty_stdlib_folder_and_can_be_overridden
         text(&o)
     );
 }
+
+#[test]
+fn every_template_checks_and_runs() {
+    let dir = common::out_dir("cli-first-hour", "new");
+    std::fs::create_dir_all(&dir).unwrap();
+    // A mission folder inside the shipped tree (so paths climb to missions/ and schemas/)…
+    let inside = root()
+        .join("target")
+        .join(format!("new-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&inside);
+    std::fs::create_dir_all(&inside).unwrap();
+    for (where_, limit_s) in [(&dir, "1.5"), (&inside, "1.5")] {
+        for t in ["door", "head", "transport", "blank"] {
+            let name = format!("my_{t}");
+            let o = serpens_in(where_, &["new", t, &name]);
+            assert_eq!(o.status.code(), Some(0), "{t}: {}", text(&o));
+            let file = where_.join(format!("{name}.yaml"));
+            let body = std::fs::read_to_string(&file).unwrap();
+            let first = body.lines().next().unwrap();
+            assert!(
+                first.starts_with("# yaml-language-server: $schema="),
+                "{first}"
+            );
+            assert!(first.ends_with("mission.schema.json"), "{first}");
+            assert!(!body.contains("{{"), "{t}: a placeholder is left: {body}");
+            let o = serpens_in(where_, &["check", &format!("{name}.yaml")]);
+            assert_eq!(o.status.code(), Some(0), "{t}: {}", text(&o));
+            let out = where_.join(format!("out-{t}"));
+            let o = serpens_in(
+                where_,
+                &[
+                    "run",
+                    &format!("{name}.yaml"),
+                    "--time-limit-s",
+                    limit_s,
+                    "--out",
+                    out.to_str().unwrap(),
+                ],
+            );
+            let stdout = String::from_utf8_lossy(&o.stdout);
+            // Cut short by the limit (or done in time): it ran, nothing aborted it.
+            assert!(
+                stdout.contains("outcome: failed (time limit of 2 s reached)")
+                    || stdout.contains("outcome: passed"),
+                "{t} in {}: {}",
+                where_.display(),
+                text(&o)
+            );
+            // Writing the same name again does not overwrite it.
+            let o = serpens_in(where_, &["new", t, &name]);
+            assert_eq!(o.status.code(), Some(2), "{t}: {}", text(&o));
+        }
+    }
+    // Outside the tree the paths lead to the tree the binary was built from.
+    let blank = std::fs::read_to_string(dir.join("my_blank.yaml")).unwrap();
+    let robot = blank
+        .lines()
+        .find_map(|l| l.strip_prefix("robot: "))
+        .and_then(|r| r.split_whitespace().next())
+        .unwrap();
+    assert_eq!(
+        dir.join(robot).canonicalize().unwrap(),
+        root().join("missions/robots/paper_snake15.yaml").canonicalize().unwrap()
+    );
+    let head = std::fs::read_to_string(inside.join("my_head.yaml")).unwrap();
+    assert!(
+        head.contains("robot: ../../missions/robots/paper_snake15.yaml"),
+        "{head}"
+    );
+    let _ = std::fs::remove_dir_all(&inside);
+}
