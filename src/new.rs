@@ -84,7 +84,7 @@ pub fn write_mission(template: &str, name: &str, dir: &Path) -> Result<PathBuf, 
         })
     };
     let tree = shipped_tree(dir);
-    let mut place = |shipped: &str| -> Result<String, NewError> {
+    let place = |shipped: &str| -> Result<String, NewError> {
         match &tree {
             Some(root) => Ok(relative(dir, &root.join(shipped))),
             None => {

@@ -235,7 +235,10 @@ fn every_template_checks_and_runs() {
         .unwrap();
     assert_eq!(
         dir.join(robot).canonicalize().unwrap(),
-        root().join("missions/robots/paper_snake15.yaml").canonicalize().unwrap()
+        root()
+            .join("missions/robots/paper_snake15.yaml")
+            .canonicalize()
+            .unwrap()
     );
     let head = std::fs::read_to_string(inside.join("my_head.yaml")).unwrap();
     assert!(

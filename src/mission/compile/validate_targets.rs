@@ -270,9 +270,7 @@ fn joint_moves(
     moves: &BTreeMap<JointKey, Angle>,
     robot: Option<&Robot>,
 ) -> Option<(Vec<f64>, Vec<usize>)> {
-    let Some(r) = robot else {
-        return None;
-    };
+    let r = robot?;
     let count = r.joint_count();
     let mut q = vec![0.0; count];
     let mut moved = Vec::new();
