@@ -524,6 +524,9 @@ fn checked(path: &std::path::Path) -> Result<(), Failure> {
 
 fn print_summary(s: &serpens::telemetry::Summary, quiet: bool) {
     println!("outcome: {} ({})", s.outcome, s.reason);
+    for why in &s.diagnosis {
+        println!("  why: {why}");
+    }
     if quiet {
         return;
     }

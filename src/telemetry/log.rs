@@ -253,6 +253,7 @@ mod tests {
             max_joint_ratio: 0.0,
             min_v2: 0.0,
             v_evaluated: true,
+            diagnosis: Vec::new(),
             min_v3: 0.0,
             mode_switches: 0,
             door_max_angle_rad: None,

@@ -223,6 +223,10 @@ pub struct Summary {
     /// before this key read as true.)
     #[serde(default = "evaluated_by_default")]
     pub v_evaluated: bool,
+    /// For a run that did not pass: what the run measured that explains it (when the input
+    /// limit first acted, where V2 and V3 were smallest, a joint at its limit), in words.
+    #[serde(default)]
+    pub diagnosis: Vec<String>,
     pub mode_switches: usize,
     pub door_max_angle_rad: Option<f64>,
     pub limit_trips: usize,

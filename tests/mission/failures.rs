@@ -376,3 +376,85 @@ fn no_test_mission_makes_a_servo_jump() {
     }
     assert!(ran >= 8, "only {ran} test missions ran");
 }
+
+/// The summary of a failed run says what the run measured: for the unreachable target, when
+/// the input limit acted and where V2 and V3 were smallest, in the phase where it happened,
+/// the numbers the telemetry's ticks hold.
+#[test]
+fn an_aborted_run_names_the_input_limit_and_the_smallest_v2_v3() {
+    // Its own output folder: `an_unreachable_target_times_out_and_aborts` runs the same file.
+    let out = common::out_dir("failures", "diagnosis");
+    let opts = SimRun {
+        out_dir: Some(out.clone()),
+        ..Default::default()
+    };
+    let (_, s) = run_in_sim_with(
+        &missions().join("unreachable.yaml"),
+        &opts,
+        &NativeFunctions::default(),
+        &mut |_| {},
+    )
+    .expect("runs");
+    let t = Telemetry::read(&out.join("telemetry.jsonl")).expect("telemetry reads");
+    assert_eq!(
+        s.reason, "the head target is out of reach",
+        "the reason text stays"
+    );
+    let first_limited = t.ticks.iter().find(|k| k.limited).expect("the limit acted");
+    let limit = s
+        .diagnosis
+        .iter()
+        .find(|d| d.starts_with("the input limit first acted"))
+        .unwrap_or_else(|| panic!("{:?}", s.diagnosis));
+    assert!(
+        limit.contains(&format!("at {:.1} s in phase `reach`", first_limited.t)),
+        "{limit} (first limited tick at {} s)",
+        first_limited.t
+    );
+    let v2 = s
+        .diagnosis
+        .iter()
+        .find(|d| d.starts_with("smallest V2"))
+        .unwrap();
+    assert!(
+        v2.contains(&format!("{:.3e}", s.min_v2)),
+        "{v2} vs {}",
+        s.min_v2
+    );
+    assert!(v2.contains("in phase `reach`"), "{v2}");
+}
+
+/// A joint driven to its limit is named, with the phase it got there in.
+#[test]
+fn a_failed_run_names_the_joint_at_its_limit() {
+    let robot =
+        serpens::robot::Robot::load(&common::root().join("missions/robots/paper_snake15.yaml"))
+            .unwrap();
+    let goal = 0.98 * robot.joint_limit_rad(7);
+    let dir = common::out_dir("failures", "joint-limit");
+    std::fs::create_dir_all(&dir).unwrap();
+    let m = dir.join("m.yaml");
+    std::fs::write(
+        &m,
+        format!(
+            "name: bend\nrobot: {}\nworld: {}\nphases:\n  - name: bend\n    controller: joint_pose\n    targets:\n      joints: {{ duration_s: 1.0, move: {{ 7: {goal} }} }}\n",
+            common::root().join("missions/robots/paper_snake15.yaml").display(),
+            common::root().join("missions/worlds/open_floor.yaml").display(),
+        ),
+    )
+    .unwrap();
+    let opts = SimRun {
+        time_limit_s: Some(2.0),
+        ..Default::default()
+    };
+    let (_, s) = run_in_sim_with(&m, &opts, &NativeFunctions::default(), &mut |_| {}).unwrap();
+    assert_eq!(s.outcome, "failed", "{}", s.reason);
+    assert!(
+        s.diagnosis
+            .iter()
+            .any(|d| d.starts_with("joint 7 reached 98 % of its limit")
+                && d.contains("phase `bend`")),
+        "{:?}",
+        s.diagnosis
+    );
+}

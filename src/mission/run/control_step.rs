@@ -115,8 +115,8 @@ impl Runner<'_> {
                 message: f.to_string(),
             });
         }
-        self.stats.min_v2 = self.stats.min_v2.min(tick.step.terms.v2);
-        self.stats.min_v3 = self.stats.min_v3.min(tick.step.terms.v3);
+        self.stats
+            .note_terms(tick.step.terms.v2, tick.step.terms.v3, tick.step.limited);
         Some((tick.mode.clone(), Some(tick.step), selection))
     }
 

@@ -211,6 +211,7 @@ impl<'a> Runner<'a> {
         let Some(sample) = self.targets(&state) else {
             return Ok(());
         };
+        self.stats.at(state.t_s, &state.phase);
         let Some(control) = self.control(&sensed, &state, &sample) else {
             return Ok(());
         };

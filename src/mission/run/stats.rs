@@ -4,13 +4,24 @@ use crate::backend::SimTruth;
 use crate::control::estimator::Estimator;
 use crate::telemetry::record::{PhaseSummary, Summary};
 
+/// Where and when an extreme of the run was measured.
+#[derive(Debug, Clone, PartialEq)]
+struct At {
+    value: f64,
+    t_s: f64,
+    phase: String,
+}
+
+/// A joint at or above this share of its limit is named in the diagnosis.
+const NEAR_LIMIT: f64 = 0.95;
+
 /// Running statistics for the summary.
 pub(super) struct Stats {
     /// Largest `|ψ_k| / limit_k` measured.
     max_joint_ratio: f64,
     /// Smallest `V₂`, `V₃` of the joint input's evaluation terms.
-    pub min_v2: f64,
-    pub min_v3: f64,
+    min_v2: f64,
+    min_v3: f64,
     pub mode_switches: usize,
     pub last_mode: Option<String>,
     /// Largest door angle the simulator reported (rad).
@@ -20,6 +31,14 @@ pub(super) struct Stats {
     min_wall_clearance_m: Option<f64>,
     /// Largest distance between the estimated and the true head position (m).
     max_estimate_error_m: Option<f64>,
+    /// The mission time (s) and phase of the cycle being measured.
+    now: (f64, String),
+    min_v2_at: Option<At>,
+    min_v3_at: Option<At>,
+    /// The first time the input limit was active.
+    first_limit_at: Option<At>,
+    /// The joint (number) nearest its limit and when.
+    joint_at: Option<(usize, At)>,
 }
 
 impl Stats {
@@ -35,7 +54,86 @@ impl Stats {
             collisions: 0,
             min_wall_clearance_m: None,
             max_estimate_error_m: None,
+            now: (0.0, String::new()),
+            min_v2_at: None,
+            min_v3_at: None,
+            first_limit_at: None,
+            joint_at: None,
         }
+    }
+
+    /// The cycle measured next: mission time (s) and the phase in force.
+    pub(super) fn at(&mut self, t_s: f64, phase: &str) {
+        if self.now.1 != phase {
+            self.now.1 = phase.to_string();
+        }
+        self.now.0 = t_s;
+    }
+
+    fn here(&self, value: f64) -> At {
+        At {
+            value,
+            t_s: self.now.0,
+            phase: self.now.1.clone(),
+        }
+    }
+
+    /// Takes in the evaluation terms `V₂`, `V₃` of a model-based step and whether the input
+    /// limit was active.
+    pub(super) fn note_terms(&mut self, v2: f64, v3: f64, limited: bool) {
+        if v2 < self.min_v2 {
+            self.min_v2 = v2;
+            self.min_v2_at = Some(self.here(v2));
+        }
+        if v3 < self.min_v3 {
+            self.min_v3 = v3;
+            self.min_v3_at = Some(self.here(v3));
+        }
+        if limited && self.first_limit_at.is_none() {
+            self.first_limit_at = Some(self.here(1.0));
+        }
+    }
+
+    /// What the run measured that explains an end other than `passed`: when the input limit
+    /// first acted, where `V₂` and `V₃` were smallest, a joint at its limit.
+    pub(super) fn diagnosis(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if let Some(a) = &self.first_limit_at {
+            out.push(format!(
+                "the input limit first acted at {:.1} s in phase `{}` ({} cycles in all)",
+                a.t_s, a.phase, self.limit_trips
+            ));
+        }
+        for (name, at, what) in [
+            (
+                "V2",
+                &self.min_v2_at,
+                "det(AᵀA), Eq. 25: near 0 at a singular configuration of A",
+            ),
+            (
+                "V3",
+                &self.min_v3_at,
+                "det(BBᵀ), Eq. 26: near 0 at a singular configuration of B",
+            ),
+        ] {
+            if let Some(a) = at {
+                out.push(format!(
+                    "smallest {name} ({what}): {:.3e} at {:.1} s in phase `{}`",
+                    a.value, a.t_s, a.phase
+                ));
+            }
+        }
+        if let Some((k, a)) = &self.joint_at {
+            if a.value >= NEAR_LIMIT {
+                out.push(format!(
+                    "joint {k} reached {:.0} % of its limit at {:.1} s in phase `{}`",
+                    100.0 * a.value,
+                    a.t_s,
+                    a.phase
+                ));
+            }
+        }
+        out
     }
 
     /// Takes in what was measured this tick: joints `psi` (rad) against their `limits` (rad),
@@ -47,8 +145,12 @@ impl Stats {
         truth: Option<&SimTruth>,
         estimator: &Estimator,
     ) {
-        for (p, lim) in psi.iter().zip(limits) {
-            self.max_joint_ratio = self.max_joint_ratio.max(p.abs() / lim);
+        for (k0, (p, lim)) in psi.iter().zip(limits).enumerate() {
+            let r = p.abs() / lim;
+            if r > self.max_joint_ratio {
+                self.max_joint_ratio = r;
+                self.joint_at = Some((k0 + 1, self.here(r)));
+            }
         }
         if let Some(tr) = truth {
             self.collisions = tr.collisions;
@@ -85,6 +187,11 @@ impl Stats {
             min_v2: finite_or_zero(self.min_v2),
             min_v3: finite_or_zero(self.min_v3),
             v_evaluated: self.min_v2.is_finite() || self.min_v3.is_finite(),
+            diagnosis: if outcome == "passed" {
+                Vec::new()
+            } else {
+                self.diagnosis()
+            },
             mode_switches: self.mode_switches,
             door_max_angle_rad: self.door_max_rad,
             limit_trips: self.limit_trips,
