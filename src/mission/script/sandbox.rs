@@ -258,7 +258,11 @@ pub const API: &[(&str, usize, &str)] = &[
     ("lerp", 3, "lerp(a, b, s) = a + (b − a)·s"),
     ("clamp", 3, "clamp(x, lo, hi)"),
     ("wrap_angle", 1, "angle wrapped to (−π, π]"),
-    ("log", 1, "adds a line to the mission log"),
+    (
+        "log",
+        1,
+        "adds a line to the mission log (telemetry and terminal)",
+    ),
 ];
 
 /// Native Rust functions a library user adds to the sandbox (see `docs/missions.md`).
