@@ -125,7 +125,7 @@ const SHIPPED_STDLIB: &[(&str, &str)] = &[
 ];
 
 /// A stdlib module found for a mission: the file it was read from (for a built-in module,
-/// `stdlib/NAME.rhai (built in)`) and its text.
+/// `(built in)/stdlib/NAME.rhai`) and its text.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StdlibModule {
     pub file: PathBuf,
@@ -163,7 +163,7 @@ pub fn stdlib_module(mission: &Path, name: &str) -> Option<StdlibModule> {
         .iter()
         .find(|(n, _)| *n == name)
         .map(|(n, text)| StdlibModule {
-            file: PathBuf::from(format!("stdlib/{n}.rhai (built in)")),
+            file: PathBuf::from(format!("(built in)/stdlib/{n}.rhai")),
             text: (*text).to_string(),
         })
 }
