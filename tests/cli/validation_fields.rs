@@ -234,7 +234,8 @@ fn out_of_range(format: &str, field: &str) -> Option<Option<f64>> {
                     "head.arc.radius_m" | "head.arc.duration_s" => v(0.0),
                     "head.teleop.x.rate" => any,
                     "joints.to[]" => v(4.0),
-                    "joints.duration_s" => v(0.0),
+                    "joints.duration_s" | "duration_s" => v(0.0),
+                    "joints.move.7" => v(4.0),
                     "curve.serpenoid.amplitude_per_m"
                     | "curve.serpenoid.spatial_frequency_rad_m"
                     | "curve.serpenoid.phase.deg"

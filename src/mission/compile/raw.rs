@@ -259,11 +259,29 @@ pub struct JointsRaw {
 }
 
 /// A joint number as a map key: a YAML integer (`6:`) or a Rhai map's string key (`"6"`).
-#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Deserialize)]
+#[serde(try_from = "JointKeyRaw")]
+pub struct JointKey(pub u64);
+
+#[derive(Deserialize)]
 #[serde(untagged)]
-pub enum JointKey {
+enum JointKeyRaw {
     Number(u64),
     Text(String),
+}
+
+impl TryFrom<JointKeyRaw> for JointKey {
+    type Error = String;
+    fn try_from(k: JointKeyRaw) -> Result<Self, String> {
+        match k {
+            JointKeyRaw::Number(n) => Ok(JointKey(n)),
+            JointKeyRaw::Text(s) => s
+                .trim()
+                .parse()
+                .map(JointKey)
+                .map_err(|_| format!("`{s}` is not a joint number")),
+        }
+    }
 }
 
 /// A curve: exactly one of `serpenoid`, `segments`, `own_shape`.

@@ -275,10 +275,7 @@ fn joint_moves(
     let mut q = vec![0.0; count];
     let mut moved = Vec::new();
     for (key, angle) in moves.iter() {
-        let number = match key {
-            JointKey::Number(n) => Some(*n),
-            JointKey::Text(s) => s.trim().parse::<u64>().ok(),
-        };
+        let number = Some(key.0);
         match number.and_then(|n| usize::try_from(n).ok()) {
             Some(k) if (1..=count).contains(&k) => {
                 q[k - 1] = angle.radians();
@@ -288,11 +285,7 @@ fn joint_moves(
                 &format!("{jp}.move"),
                 format!(
                     "`{}` is not a joint of robot `{}`: joints are numbered 1 to {count}",
-                    match key {
-                        JointKey::Number(n) => n.to_string(),
-                        JointKey::Text(s) => s.clone(),
-                    },
-                    r.name
+                    key.0, r.name
                 ),
             ),
         }

@@ -133,5 +133,16 @@ phases:
         duration_s: 2.0
         law: linear
     transitions:
-      - { timeout_s: 2.0, next: done }
+      - { timeout_s: 2.0, next: nudge_joint }
+  - name: nudge_joint
+    controller: joint_pose
+    targets:
+      joints: { move: { "7": 0.1 }, duration_s: 1.0 }
+    transitions:
+      - { timeout_s: 1.0, next: lower }
+  - name: lower
+    controller: lower_head
+    targets: { duration_s: 1.0 }
+    transitions:
+      - { timeout_s: 1.0, next: done }
 expect: { outcome: passed, max_duration_s: 60 }
