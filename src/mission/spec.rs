@@ -90,6 +90,43 @@ impl FramePose {
     }
 }
 
+/// The frames fixed where a phase begins, built in: `entry` (the target's own pose at phase
+/// entry: the head's for a head target, the tail's for a tail target), `head_at_entry` and
+/// `tail_at_entry`. Each is placed at that point's position with its yaw (a tail frame at
+/// `z = 0`), so `[0, 0, 0.1, 0, 0, 0]` in `head_at_entry` is 10 cm above where the head was,
+/// level, facing the way it faced.
+pub const ENTRY_FRAMES: [&str; 3] = ["entry", "head_at_entry", "tail_at_entry"];
+
+/// The pose of entry frame `name` ([`ENTRY_FRAMES`]) for a head (`tail_target` false) or tail
+/// target, from the head `[x, y, z, R, P, Y]` and tail `[x, y, Y]` at phase entry (m, rad).
+/// `None` for any other name.
+pub fn entry_frame(
+    name: &str,
+    tail_target: bool,
+    head: &[f64; 6],
+    tail: &[f64; 3],
+) -> Option<FramePose> {
+    let head_frame = FramePose {
+        x_m: head[0],
+        y_m: head[1],
+        z_m: head[2],
+        yaw_rad: head[5],
+    };
+    let tail_frame = FramePose {
+        x_m: tail[0],
+        y_m: tail[1],
+        z_m: 0.0,
+        yaw_rad: tail[2],
+    };
+    match name {
+        "head_at_entry" => Some(head_frame),
+        "tail_at_entry" => Some(tail_frame),
+        "entry" if tail_target => Some(tail_frame),
+        "entry" => Some(head_frame),
+        _ => None,
+    }
+}
+
 /// Where a named frame comes from.
 #[derive(Debug, Clone, PartialEq)]
 pub enum FrameSpec {
@@ -292,9 +329,16 @@ pub struct CurveSegment {
 pub struct JointTarget {
     /// Goal angle of every joint (rad), joint k at index k−1.
     pub joints_rad: Vec<f64>,
+    /// The joints that move (indices k−1), when the phase names only those (`move:`,
+    /// `lower_head`): every other joint keeps its angle at phase entry and its entry of
+    /// `joints_rad` is not used. `None`: every joint moves.
+    pub moved: Option<Vec<usize>>,
     pub duration_s: f64,
     pub law: TimeLaw,
 }
+
+/// How long a `lower_head` phase takes when it does not say (s).
+pub const LOWER_HEAD_DEFAULT_S: f64 = 2.0;
 
 /// Rhai hooks of a phase.
 #[derive(Debug, Clone, PartialEq, Default)]

@@ -252,6 +252,8 @@ mod tests {
             collisions: 0,
             max_joint_ratio: 0.0,
             min_v2: 0.0,
+            v_evaluated: true,
+            diagnosis: Vec::new(),
             min_v3: 0.0,
             mode_switches: 0,
             door_max_angle_rad: None,
@@ -259,7 +261,6 @@ mod tests {
             max_estimate_error_m: None,
             sim_passed: None,
             min_wall_clearance_m: None,
-            diagnosis: Vec::new(),
             missed_deadlines: 0,
             max_compute_ms: None,
         };

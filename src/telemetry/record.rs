@@ -245,8 +245,20 @@ pub struct Summary {
     pub collisions: usize,
     /// Largest `|ψ_k| / limit_k` over the run.
     pub max_joint_ratio: f64,
+    /// Smallest `V₂`, `V₃` of a model-based phase (`head_pose`, `two_point`); 0 when none ran
+    /// (then `v_evaluated` is false).
     pub min_v2: f64,
     pub min_v3: f64,
+    /// Did a model-based phase run, so that `min_v2`/`min_v3` were measured? (Files written
+    /// before this key read as true.)
+    #[serde(default = "evaluated_by_default")]
+    pub v_evaluated: bool,
+    /// What explains the run, one sentence each: first, in simulation, what the truth shows
+    /// that the robot could not sense (e.g. the true ground contact differed from the commanded
+    /// mode); then, for a run that did not pass, what the run measured (when the input limit
+    /// first acted, where V2 and V3 were smallest, a joint at its limit). Absent when empty.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub diagnosis: Vec<String>,
     pub mode_switches: usize,
     pub door_max_angle_rad: Option<f64>,
     pub limit_trips: usize,
@@ -260,11 +272,6 @@ pub struct Summary {
     /// (m; negative: the deepest overlap). The margin behind "no collision".
     #[serde(default)]
     pub min_wall_clearance_m: Option<f64>,
-    /// In simulation: what the truth shows that the robot could not sense and that explains a
-    /// failure (e.g. the true ground contact differed from the commanded mode), one sentence
-    /// each. Absent when empty.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub diagnosis: Vec<String>,
     /// Control cycles whose command went out after their due time, on the wall clock (0 on
     /// simulated time, which has no deadlines).
     #[serde(default)]
@@ -272,6 +279,10 @@ pub struct Summary {
     /// The longest compute time of a cycle (ms), on the wall clock; `None` on simulated time.
     #[serde(default)]
     pub max_compute_ms: Option<f64>,
+}
+
+fn evaluated_by_default() -> bool {
+    true
 }
 
 /// Any line of a telemetry file.

@@ -421,7 +421,11 @@ fn summary_section(tel: &Telemetry) -> String {
             row(
                 &mut s,
                 "minimum V2 / V3",
-                format!("{:.4e} / {:.4e}", sum.min_v2, sum.min_v3),
+                if sum.v_evaluated {
+                    format!("{:.4e} / {:.4e}", sum.min_v2, sum.min_v3)
+                } else {
+                    "not evaluated (no head_pose or two_point phase ran)".into()
+                },
             );
             row(&mut s, "mode switches", sum.mode_switches.to_string());
             row(&mut s, "input-limit trips", sum.limit_trips.to_string());
@@ -454,13 +458,13 @@ fn summary_section(tel: &Telemetry) -> String {
     s
 }
 
-/// What the simulator's truth shows that the robot could not sense (the summary's diagnosis);
+/// What explains the run (the summary's diagnosis: the simulator's truth, then the run's own);
 /// empty if nothing.
 fn diagnosis_section(tel: &Telemetry) -> String {
     let Some(sum) = tel.summary.as_ref().filter(|s| !s.diagnosis.is_empty()) else {
         return String::new();
     };
-    let mut s = String::from("<h2>Diagnosis (simulator truth)</h2><ul class=\"diagnosis\">");
+    let mut s = String::from("<h2>Diagnosis</h2><ul class=\"diagnosis\">");
     for d in &sum.diagnosis {
         let _ = write!(s, "<li>{}</li>", escape(d));
     }

@@ -20,6 +20,7 @@ mod common;
 mod check;
 mod export_mcap;
 mod live;
+mod first_hour;
 mod model;
 mod preview;
 mod run;

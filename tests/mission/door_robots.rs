@@ -90,7 +90,7 @@ fn a_robot_that_tips_with_its_head_raised_is_diagnosed() {
     );
     // The report shows the diagnosis and the door the run used (the paper door's file).
     let html = serpens::telemetry::report::render(&telemetry);
-    assert!(html.contains("<h2>Diagnosis (simulator truth)</h2>"));
+    assert!(html.contains("<h2>Diagnosis</h2>"));
     assert!(html.contains("true ground contact differed from the commanded mode"));
     let door = World::load(&root().join("missions/worlds/paper_door.yaml"))
         .expect("world")

@@ -112,6 +112,8 @@ pub enum ControllerName {
     JointPose,
     /// Keep the posture at entry.
     Hold,
+    /// The head part's pitch joints to 0 (head down, every other joint held): a `joint_pose`.
+    LowerHead,
 }
 
 impl ControllerName {
@@ -123,6 +125,7 @@ impl ControllerName {
             ControllerName::ShapeFit => "shape_fit",
             ControllerName::JointPose => "joint_pose",
             ControllerName::Hold => "hold",
+            ControllerName::LowerHead => "lower_head",
         }
     }
 }
@@ -238,6 +241,9 @@ pub struct TargetsRaw {
     /// Speed of the head along the curve of `shape_fit` (m/s; negative: tail first).
     #[serde(default)]
     pub speed_m_s: Option<f64>,
+    /// How long `lower_head` takes (s).
+    #[serde(default)]
+    pub duration_s: Option<f64>,
 }
 
 /// A trajectory: `frame` plus exactly one of `waypoints`, `arc`, `hold`, `rhai`, `teleop`.
@@ -331,13 +337,57 @@ pub struct TeleopRaw {
 #[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct JointsRaw {
-    /// All `2n-1` joint angles to reach.
-    pub to: Vec<Angle>,
+    /// Every joint's goal; or
+    #[serde(default)]
+    pub to: Option<Vec<Angle>>,
+    /// only the joints that change, by joint number (1-based): `{ 6: { deg: 20 } }`.
+    #[serde(default, rename = "move")]
+    pub moves: Option<BTreeMap<JointKey, Angle>>,
     /// Time to get there (s).
     pub duration_s: f64,
     /// Time law; default `min_jerk`.
     #[serde(default)]
     pub law: Option<LawRaw>,
+}
+
+/// A joint number as a map key: a YAML integer (`6:`) or a Rhai map's string key (`"6"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Deserialize)]
+#[serde(try_from = "JointKeyRaw")]
+pub struct JointKey(pub u64);
+
+impl schemars::JsonSchema for JointKey {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "JointNumber".into()
+    }
+
+    fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        schemars::json_schema!({
+            "description": "A joint number, 1 to 2n - 1.",
+            "type": "string",
+            "pattern": "^[1-9][0-9]*$"
+        })
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum JointKeyRaw {
+    Number(u64),
+    Text(String),
+}
+
+impl TryFrom<JointKeyRaw> for JointKey {
+    type Error = String;
+    fn try_from(k: JointKeyRaw) -> Result<Self, String> {
+        match k {
+            JointKeyRaw::Number(n) => Ok(JointKey(n)),
+            JointKeyRaw::Text(s) => s
+                .trim()
+                .parse()
+                .map(JointKey)
+                .map_err(|_| format!("`{s}` is not a joint number")),
+        }
+    }
 }
 
 /// A curve: exactly one of `serpenoid`, `segments`, `own_shape`.

@@ -15,7 +15,7 @@ use super::source_map::SourceMap;
 use super::validate_targets::controller;
 use crate::backend::sim::{SimError, World};
 use crate::control::ControlParams;
-use crate::mission::script::{stays_inside, stdlib_dir};
+use crate::mission::script::{stays_inside, stdlib_module};
 use crate::mission::spec::*;
 use crate::number::Range;
 use crate::robot::{Posture, Robot, RobotError};
@@ -198,16 +198,14 @@ pub(crate) fn validate(f: &MissionFile, loc: &dyn Locator) -> (Mission, Vec<Diag
 
 /// Every `stdlib:` module names a file of `stdlib/`.
 fn stdlib_check(cx: &mut Ctx, file: &Path, names: &[String]) {
-    let stdlib = stdlib_dir(file);
     for (i, name) in names.iter().enumerate() {
-        let ok = stays_inside(name)
-            && stdlib
-                .as_ref()
-                .is_some_and(|d| d.join(format!("{name}.rhai")).is_file());
-        if !ok {
+        if stdlib_module(file, name).is_none() {
             cx.error(
                 &format!("stdlib[{i}]"),
-                format!("no stdlib module `{name}` (looked for stdlib/{name}.rhai)"),
+                format!(
+                    "no stdlib module `{name}` (looked for stdlib/{name}.rhai in ${}, the mission's folders and the shipped stdlib)",
+                    crate::mission::script::STDLIB_ENV
+                ),
             );
         }
     }
@@ -231,8 +229,11 @@ fn frames(cx: &mut Ctx, f: &MissionFile) -> BTreeMap<String, FrameSpec> {
     let mut frames = BTreeMap::new();
     for (name, fr) in &f.frames {
         let path = format!("frames.{name}");
-        if name == "world" {
-            cx.error(&path, "`world` is built in and cannot be redefined".into());
+        if name == "world" || crate::mission::spec::ENTRY_FRAMES.contains(&name.as_str()) {
+            cx.error(
+                &path,
+                format!("`{name}` is built in and cannot be redefined"),
+            );
         }
         let fixed = fr.x_m.is_some() || fr.y_m.is_some() || fr.z_m.is_some() || fr.yaw.is_some();
         match (&fr.world, fixed) {

@@ -25,8 +25,12 @@ impl Runner<'_> {
         if outcome == Outcome::Aborted {
             self.abort(&reason, &reason_text);
         }
+        // "Through the door" only means something in a world with a door.
         let truth = self.backend.sim_truth();
-        let sim_passed = truth.as_ref().map(|t| t.passed);
+        let sim_passed = truth
+            .as_ref()
+            .filter(|t| t.door_angle_rad.is_some())
+            .map(|t| t.passed);
         let diagnosis = truth.as_ref().map(SimTruth::diagnosis).unwrap_or_default();
         if let Err(e) = self.backend.stop() {
             self.events.push(format!("stop failed: {e}"));
