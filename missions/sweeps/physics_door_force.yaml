@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../schemas/sweep.schema.json
 # The paper's open question on the physics backend (docs/physics.md): the largest closing force
 # the robot opens and passes, against its total mass and its servos' stall torque. The door
 # mission unchanged; the servos' Position P Gain raised to 200 N·m/rad (the finding of

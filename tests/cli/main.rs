@@ -19,8 +19,8 @@ mod common;
 
 mod check;
 mod export_mcap;
-mod live;
 mod first_hour;
+mod live;
 mod model;
 mod preview;
 mod run;

@@ -210,7 +210,10 @@ impl Stats {
             diagnosis: if outcome == "passed" {
                 truth_diagnosis
             } else {
-                truth_diagnosis.into_iter().chain(self.diagnosis()).collect()
+                truth_diagnosis
+                    .into_iter()
+                    .chain(self.diagnosis())
+                    .collect()
             },
             mode_switches: self.mode_switches,
             door_max_angle_rad: self.door_max_rad,
