@@ -293,7 +293,9 @@ fn out_of_range(format: &str, field: &str) -> Option<Option<f64>> {
             | "physics.wheel_mass_kg"
             | "physics.wheel_width_m"
             | "physics.wheel_track_m"
-            | "physics.hook_pull_off_n" => v(0.0),
+            | "physics.hook_pull_off_n"
+            | "physics.servo_stall_torque_n_m"
+            | "physics.servo_stiffness_n_m_per_rad" => v(0.0),
             "physics.wheel_friction" | "physics.body_friction" => v(11.0),
             _ => None,
         },

@@ -28,6 +28,8 @@ physics:
   wheel_friction: 1.0
   body_friction: 0.3
   hook_pull_off_n: 15.0
+  servo_stall_torque_n_m: 10.6
+  servo_stiffness_n_m_per_rad: 60.0
 mode_sets:
   # Table 3 of the paper.
   s1:
