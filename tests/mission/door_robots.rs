@@ -81,7 +81,13 @@ fn a_robot_that_tips_with_its_head_raised_is_diagnosed() {
     let (_, summary) = result.expect("mission runs");
     let telemetry = telemetry.expect("telemetry reads");
     assert_ne!(summary.outcome, "passed", "{}", summary.reason);
-    assert_eq!(summary.diagnosis.len(), 1, "{:?}", summary.diagnosis);
+    // The truth's sentence comes first, then what the run measured (V2, V3, limits).
+    let from_truth = summary
+        .diagnosis
+        .iter()
+        .filter(|d| d.starts_with("true ground contact"))
+        .count();
+    assert_eq!(from_truth, 1, "{:?}", summary.diagnosis);
     let d = &summary.diagnosis[0];
     assert!(
         d.starts_with("true ground contact differed from the commanded mode from t = ")

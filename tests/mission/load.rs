@@ -96,7 +96,7 @@ fn bad_field_has_yaml_line_and_column() {
     let p = dir.join("m.yaml");
     std::fs::write(&p, text).unwrap();
     let err = Mission::load(&p).unwrap_err().to_string();
-    assert!(err.contains("m.yaml:23:5:"), "{err}");
+    assert!(err.contains("m.yaml:24:5:"), "{err}");
     assert!(err.contains("on_entre"), "{err}");
 }
 
@@ -131,8 +131,8 @@ fn inline_scripts_know_their_yaml_position() {
     let Trigger::When(w) = &m.phases[0].transitions[0].trigger else {
         panic!("when expected")
     };
-    assert_eq!((w.origin.line, w.origin.column), (25, 15));
+    assert_eq!((w.origin.line, w.origin.column), (26, 15));
     let tick = m.phases[1].hooks.on_tick.as_ref().unwrap();
-    assert_eq!((tick.origin.line, tick.origin.column), (37, 7));
-    assert_eq!(tick.file_position(2, 4), (38, 10));
+    assert_eq!((tick.origin.line, tick.origin.column), (38, 7));
+    assert_eq!(tick.file_position(2, 4), (39, 10));
 }
