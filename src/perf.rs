@@ -10,7 +10,7 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::backend::sim::{SimBackend, SimParams, World};
-use crate::backend::{Backend, Command};
+use crate::backend::{Backend, BackendError, Command};
 use crate::control::joint_input::{controlled_variable, JointInput, ModelState, Target};
 use crate::control::selection::ModeSelector;
 use crate::control::ControlParams;
@@ -172,35 +172,12 @@ pub fn sim_realtime_factor(robot: &Robot, world: &World, repeats: usize) -> Resu
         .mode_set("s1")
         .and_then(|(_, m)| m.first().cloned())
         .unwrap_or_else(|| Mode::all_grounded(robot.n));
-    let l = robot.link_length_m;
-    let omega = 2.0 * std::f64::consts::TAU / 2.955;
     let mut failure = None;
     let seconds = time_median(repeats.max(1), || {
         let mut sim = start.clone();
-        for cycle in 1..=10 {
-            let s_h = 0.01 * f64::from(cycle);
-            let goals: Vec<f64> = (1..=robot.joint_count())
-                .map(|i| {
-                    if i % 2 == 1 {
-                        (omega * l).sin() * (omega * (s_h - i as f64 * l)).sin()
-                    } else {
-                        0.0
-                    }
-                })
-                .collect();
-            let step = sim
-                .read_joints()
-                .and_then(|_| {
-                    sim.command(Command {
-                        goals_rad: &goals,
-                        mode: &mode,
-                    })
-                })
-                .and_then(|_| sim.advance(0.1));
-            if let Err(e) = step {
-                failure = Some(e.to_string());
-                return;
-            }
+        if let Err(e) = simulated_second(&mut sim, robot, &mode) {
+            failure = Some(e.to_string());
+            return;
         }
         std::hint::black_box(&sim);
     });
@@ -208,6 +185,37 @@ pub fn sim_realtime_factor(robot: &Robot, world: &World, repeats: usize) -> Resu
         Some(e) => Err(e),
         None => Ok(1.0 / seconds),
     }
+}
+
+/// One simulated second on `backend`: a serpenoid wave of `robot`'s yaw joints (pitch joints
+/// 0) commanded in `mode` every 0.1 s, 10 cycles of read, command, advance. The workload of
+/// [`sim_realtime_factor`] and of `benches/simulator.rs`.
+pub fn simulated_second(
+    backend: &mut dyn Backend,
+    robot: &Robot,
+    mode: &Mode,
+) -> Result<(), BackendError> {
+    let l = robot.link_length_m;
+    let omega = 2.0 * std::f64::consts::TAU / 2.955;
+    for cycle in 1..=10 {
+        let s_h = 0.01 * f64::from(cycle);
+        let goals: Vec<f64> = (1..=robot.joint_count())
+            .map(|i| {
+                if i % 2 == 1 {
+                    (omega * l).sin() * (omega * (s_h - i as f64 * l)).sin()
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        backend.read_joints()?;
+        backend.command(Command {
+            goals_rad: &goals,
+            mode,
+        })?;
+        backend.advance(0.1)?;
+    }
+    Ok(())
 }
 
 /// The real-time factor of a whole simulated mission run (no telemetry files): its mission

@@ -31,12 +31,37 @@ use std::path::Path;
 
 use serpens::backend::dynamixel::emulator::{ChainClock, EmulatedChain, PtyServer};
 use serpens::backend::sim::World;
-use serpens::mission::launch::{mission_start, run_in_sim, run_on_dynamixel, world_frames, SimRun};
+use serpens::mission::launch::{
+    mission_start, run_in_sim, run_on_dynamixel, world_frames, LaunchError, SimRun,
+};
 use serpens::mission::Mission;
 use serpens::robot::Robot;
-use serpens::telemetry::Telemetry;
+use serpens::telemetry::{Summary, Telemetry};
 
 const TICK_RAD: f64 = std::f64::consts::TAU / 4096.0;
+
+/// Runs the mission at `path` on `chain` served over a pseudo-terminal, telemetry in `out`,
+/// at most 10 s of mission time.
+pub(crate) fn run_on_emulated_bus(
+    path: &Path,
+    chain: EmulatedChain,
+    out: &Path,
+) -> Result<(Mission, Summary), LaunchError> {
+    let mut server = PtyServer::start(std::sync::Arc::new(std::sync::Mutex::new(chain))).unwrap();
+    let run = run_on_dynamixel(
+        path,
+        &server.path,
+        None,
+        &SimRun {
+            out_dir: Some(out.to_path_buf()),
+            time_limit_s: Some(10.0),
+            ..Default::default()
+        },
+        &mut |_| {},
+    );
+    server.stop();
+    run
+}
 
 fn out_dir(name: &str) -> std::path::PathBuf {
     std::env::temp_dir().join(format!("serpens-dxl-mission-{name}-{}", std::process::id()))
@@ -66,20 +91,8 @@ fn head_arc_on_the_emulated_bus_matches_the_simulator() {
     });
     let dxl_out = out_dir("bus");
     let _ = std::fs::remove_dir_all(&dxl_out);
-    let mut server = PtyServer::start(std::sync::Arc::new(std::sync::Mutex::new(chain))).unwrap();
-    let run = run_on_dynamixel(
-        &path,
-        &server.path,
-        None,
-        &SimRun {
-            out_dir: Some(dxl_out.clone()),
-            time_limit_s: Some(10.0),
-            ..Default::default()
-        },
-        &mut |_| {},
-    );
-    server.stop();
-    let (_, dxl) = run.expect("mission runs on the emulated bus");
+    let (_, dxl) =
+        run_on_emulated_bus(&path, chain, &dxl_out).expect("mission runs on the emulated bus");
     let sim_out = out_dir("sim");
     let (_, sim) = run_in_sim(
         &path,

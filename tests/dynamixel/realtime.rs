@@ -11,9 +11,9 @@
 
 use std::path::Path;
 
-use serpens::backend::dynamixel::emulator::{ChainClock, EmulatedChain, PtyServer};
+use serpens::backend::dynamixel::emulator::{ChainClock, EmulatedChain};
 use serpens::backend::sim::World;
-use serpens::mission::launch::{mission_start, run_on_dynamixel, world_frames, SimRun};
+use serpens::mission::launch::{mission_start, world_frames};
 use serpens::mission::Mission;
 use serpens::robot::Robot;
 use serpens::telemetry::Telemetry;
@@ -25,27 +25,15 @@ fn selections_over_every_phase_2_mode_miss_no_deadline_on_the_emulated_bus() {
     let robot = Robot::load(&mission.robot_path).unwrap();
     let world = World::load(mission.world_path.as_ref().unwrap()).unwrap();
     let start = mission_start(&mission, &robot, &world, &world_frames(&world)).unwrap();
-    let chain = EmulatedChain::for_robot_at(&robot, &start.joints_rad.clone().unwrap()).with_clock(
+    let chain = EmulatedChain::for_robot_at(&robot, &start.joints_for(&robot).unwrap()).with_clock(
         ChainClock::PerGoalWrite {
             cycle_s: mission.params.t_s,
         },
     );
     let out = std::env::temp_dir().join(format!("serpens-dxl-realtime-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let mut server = PtyServer::start(std::sync::Arc::new(std::sync::Mutex::new(chain))).unwrap();
-    let run = run_on_dynamixel(
-        &path,
-        &server.path,
-        None,
-        &SimRun {
-            out_dir: Some(out.clone()),
-            time_limit_s: Some(10.0),
-            ..Default::default()
-        },
-        &mut |_| {},
-    );
-    server.stop();
-    let (_, summary) = run.expect("mission runs on the emulated bus");
+    let (_, summary) = crate::mission::run_on_emulated_bus(&path, chain, &out)
+        .expect("mission runs on the emulated bus");
     assert_eq!(summary.outcome, "passed", "{}", summary.reason);
     let t = Telemetry::read(&out.join("telemetry.jsonl")).unwrap();
     let missed: Vec<f64> = t

@@ -8,6 +8,33 @@ use serpens::backend::{Backend, Command};
 use serpens::kinematics::Mode;
 use serpens::robot::Robot;
 
+/// Moves the yaw joints of a robot of `joints` joints in a travelling sine (pitch joints 0) in
+/// one fixed mode for `cycles` cycles of 0.1 s on `backend`; the readings of every cycle.
+pub(crate) fn wiggle(backend: &mut dyn Backend, joints: usize, cycles: usize) -> Vec<Vec<f64>> {
+    let mode: Mode = "LLGGGLGGLLGGLLG".parse().unwrap();
+    let mut readings = Vec::new();
+    for c in 0..cycles {
+        readings.push(backend.read_joints().unwrap().positions_rad);
+        let goals: Vec<f64> = (1..=joints)
+            .map(|k| {
+                if k % 2 == 1 {
+                    0.3 * (0.5 * k as f64 - 0.4 * c as f64).sin()
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        backend
+            .command(Command {
+                goals_rad: &goals,
+                mode: &mode,
+            })
+            .unwrap();
+        backend.advance(0.1).unwrap();
+    }
+    readings
+}
+
 fn run(seed: u64) -> (String, Vec<Vec<f64>>) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let r = Robot::load(&root.join("missions/robots/paper_snake15.yaml")).unwrap();
@@ -21,26 +48,7 @@ fn run(seed: u64) -> (String, Vec<Vec<f64>>) {
     };
     let mut sim = SimBackend::new(&r, Some(w), None, params).unwrap();
     sim.set_door_angle(0.8);
-    let mode: Mode = "LLGGGLGGLLGGLLG".parse().unwrap();
-    let mut readings = Vec::new();
-    for c in 0..20 {
-        readings.push(sim.read_joints().unwrap().positions_rad);
-        let goals: Vec<f64> = (1..=r.joint_count())
-            .map(|k| {
-                if k % 2 == 1 {
-                    0.3 * (0.5 * k as f64 - 0.4 * c as f64).sin()
-                } else {
-                    0.0
-                }
-            })
-            .collect();
-        sim.command(Command {
-            goals_rad: &goals,
-            mode: &mode,
-        })
-        .unwrap();
-        sim.advance(0.1).unwrap();
-    }
+    let readings = wiggle(&mut sim, r.joint_count(), 20);
     // `{:?}` prints every f64 exactly (shortest round-trip form), so equal strings mean
     // bit-identical values.
     (format!("{:?}", sim.sim_truth().unwrap()), readings)

@@ -162,26 +162,7 @@ fn wiggle() -> (String, Vec<Vec<f64>>) {
     let r = robot();
     let w = World::load(&manifest("missions/worlds/paper_door.yaml")).unwrap();
     let mut b = PhysicsBackend::new(&r, Some(w), None, PhysicsParams::default()).unwrap();
-    let mode: Mode = "LLGGGLGGLLGGLLG".parse().unwrap();
-    let mut readings = Vec::new();
-    for c in 0..10 {
-        readings.push(b.read_joints().unwrap().positions_rad);
-        let goals: Vec<f64> = (1..=r.joint_count())
-            .map(|k| {
-                if k % 2 == 1 {
-                    0.3 * (0.5 * k as f64 - 0.4 * c as f64).sin()
-                } else {
-                    0.0
-                }
-            })
-            .collect();
-        b.command(Command {
-            goals_rad: &goals,
-            mode: &mode,
-        })
-        .unwrap();
-        b.advance(0.1).unwrap();
-    }
+    let readings = crate::determinism::wiggle(&mut b, r.joint_count(), 10);
     (format!("{:?}", b.sim_truth().unwrap()), readings)
 }
 

@@ -63,14 +63,7 @@ fn root() -> &'static Path {
 
 /// A mission of the given phases on the paper robot, compiled from YAML.
 fn mission(name: &str, phases: &str) -> Mission {
-    let robot = root().join("missions/robots/paper_snake15.yaml");
-    let text = format!(
-        "name: {name}\nrobot: {}\nphases:\n{phases}",
-        robot.display()
-    );
-    let path = root().join(format!("tests/missions/{name}.yaml"));
-    let (m, d) = parse_yaml(&text, &path);
-    m.unwrap_or_else(|| panic!("mission {name}: {d:?}"))
+    mission_with(name, "", phases)
 }
 
 const HOLD_1S: &str =
