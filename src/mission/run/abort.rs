@@ -35,17 +35,10 @@ impl Runner<'_> {
         if let Err(e) = self.backend.stop() {
             self.events.push(format!("stop failed: {e}"));
         }
-        let outcome = outcome_str(outcome);
         (self.progress)(&Progress::Event {
             t_s: self.t,
-            message: format!("{outcome}: {reason_text}"),
+            message: format!("{}: {reason_text}", outcome_str(outcome)),
         });
-        for d in &diagnosis {
-            (self.progress)(&Progress::Event {
-                t_s: self.t,
-                message: format!("diagnosis (simulator truth): {d}"),
-            });
-        }
         let summary = self.stats.summary(
             outcome,
             reason_text,

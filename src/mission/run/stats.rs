@@ -1,8 +1,10 @@
 //! Running statistics of a run, turned into its [`Summary`] at the end.
 
 use super::clock::CycleTiming;
+use super::outcome::outcome_str;
 use crate::backend::SimTruth;
 use crate::control::estimator::Estimator;
+use crate::mission::spec::Outcome;
 use crate::telemetry::record::{PhaseSummary, Summary};
 
 /// Where and when an extreme of the run was measured.
@@ -189,7 +191,7 @@ impl Stats {
     /// `truth_diagnosis` from the simulator's truth, then (when it did not pass) the run's own.
     pub(super) fn summary(
         &self,
-        outcome: &str,
+        outcome: Outcome,
         reason: String,
         duration_s: f64,
         phases: Vec<PhaseSummary>,
@@ -198,7 +200,7 @@ impl Stats {
     ) -> Summary {
         let finite_or_zero = |v: f64| if v.is_finite() { v } else { 0.0 };
         Summary {
-            outcome: outcome.to_string(),
+            outcome: outcome_str(outcome).to_string(),
             reason,
             duration_s,
             phases,
@@ -207,7 +209,7 @@ impl Stats {
             min_v2: finite_or_zero(self.min_v2),
             min_v3: finite_or_zero(self.min_v3),
             v_evaluated: self.min_v2.is_finite() || self.min_v3.is_finite(),
-            diagnosis: if outcome == "passed" {
+            diagnosis: if outcome == Outcome::Passed {
                 truth_diagnosis
             } else {
                 truth_diagnosis
