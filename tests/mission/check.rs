@@ -32,10 +32,10 @@ fn transition_to_nowhere_and_unreachable_phase() {
     let d = check("bad_goto.yaml");
     assert!(has_errors(&d));
     let g = find(&d, "unknown phase `opne_door`");
-    assert_eq!((g.line, g.column), (9, 9), "{g}");
+    assert_eq!((g.origin.line, g.origin.column), (9, 9), "{g}");
     let u = find(&d, "unreachable");
     assert!(!u.is_error());
-    assert_eq!(u.line, 10, "{u}");
+    assert_eq!(u.origin.line, 10, "{u}");
     assert!(g.to_string().contains("bad_goto.yaml:9:9: "), "{g}");
 }
 
@@ -45,16 +45,16 @@ fn syntax_errors_point_into_the_yaml() {
     assert_eq!(d.len(), 2, "{d:#?}");
     let hook = &d[0];
     assert!(hook.message.contains("syntax"), "{hook}");
-    assert_eq!(hook.line, 9, "{hook}");
-    assert_eq!(hook.column, 18, "{hook}");
-    assert_eq!(d[1].line, 11, "{}", d[1]);
+    assert_eq!(hook.origin.line, 9, "{hook}");
+    assert_eq!(hook.origin.column, 18, "{hook}");
+    assert_eq!(d[1].origin.line, 11, "{}", d[1]);
 }
 
 #[test]
 fn sim_truth_in_a_hardware_mission() {
     let d = check("hardware_sim_truth.yaml");
     let s = find(&d, "sim_truth");
-    assert_eq!((s.line, s.column), (9, 21), "{s}");
+    assert_eq!((s.origin.line, s.origin.column), (9, 21), "{s}");
 }
 
 #[test]
@@ -65,22 +65,26 @@ fn escapes_are_flagged() {
         2,
         "{d:#?}"
     );
-    assert_eq!(find(&d, "../../Cargo").line, 8);
+    assert_eq!(find(&d, "../../Cargo").origin.line, 8);
 }
 
 #[test]
 fn mode_sets_counts_targets_and_arity() {
     let d = check("check_kinds.yaml");
-    assert_eq!(find(&d, "no mode set `s3`").line, 7);
-    assert_eq!(find(&d, "k ≥ 1").line, 15);
-    assert_eq!(find(&d, "admissible").line, 23);
+    assert_eq!(find(&d, "no mode set `s3`").origin.line, 7);
+    assert_eq!(find(&d, "k ≥ 1").origin.line, 15);
+    assert_eq!(find(&d, "admissible").origin.line, 23);
     let tails = d
         .iter()
         .filter(|x| x.message.contains("`tail` target"))
         .count();
     assert_eq!(tails, 2, "{d:#?}");
     let arity = find(&d, "`deg` takes 1 argument, got 2");
-    assert_eq!((arity.line, arity.column), (11, 31), "{arity}");
+    assert_eq!(
+        (arity.origin.line, arity.origin.column),
+        (11, 31),
+        "{arity}"
+    );
     // And on its own.
     let dir = std::env::temp_dir().join(format!("serpens-arity-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -95,7 +99,7 @@ fn mode_sets_counts_targets_and_arity() {
     .unwrap();
     let d = check_mission(&p);
     assert_eq!(d.len(), 1, "{d:#?}");
-    assert_eq!((d[0].line, d[0].column), (7, 25), "{}", d[0]);
+    assert_eq!((d[0].origin.line, d[0].origin.column), (7, 25), "{}", d[0]);
     assert!(
         d[0].message.contains("`deg` takes 1 argument, got 2"),
         "{}",
@@ -112,7 +116,7 @@ fn unknown_field_and_missing_file() {
     let p = dir.join("m.yaml");
     std::fs::write(&p, "name: a\nrobot: r.yaml\nphasez: []\n").unwrap();
     let d = check_mission(&p);
-    assert_eq!(d[0].line, 3, "{}", d[0]);
+    assert_eq!(d[0].origin.line, 3, "{}", d[0]);
     assert!(d[0].message.contains("phasez"), "{}", d[0]);
 }
 
@@ -131,7 +135,7 @@ fn world_frames_on_hardware_and_inline_errors_in_rhai_missions() {
     )
     .unwrap();
     let d = check_mission(&p);
-    assert_eq!(find(&d, "measured pose").line, 5, "{d:#?}");
+    assert_eq!(find(&d, "measured pose").origin.line, 5, "{d:#?}");
     let p = dir.join("m.rhai");
     std::fs::write(
         &p,
@@ -140,7 +144,7 @@ fn world_frames_on_hardware_and_inline_errors_in_rhai_missions() {
     .unwrap();
     let d = check_mission(&p);
     assert_eq!(d.len(), 1, "{d:#?}");
-    assert_eq!(d[0].line, 4, "{}", d[0]);
-    assert!(d[0].column > 26, "{}", d[0]);
+    assert_eq!(d[0].origin.line, 4, "{}", d[0]);
+    assert!(d[0].origin.column > 26, "{}", d[0]);
     assert!(d[0].message.contains("syntax"), "{}", d[0]);
 }

@@ -5,7 +5,7 @@ use crate::common;
 
 use std::path::{Path, PathBuf};
 
-use serpens::mission::launch::{run_in_sim, SimRun};
+use serpens::mission::launch::{run_in_sim, RunOptions, SimRun};
 use serpens::telemetry::Telemetry;
 
 /// Offset of the head target in `head_at_entry`: x, y, z (m), R, P, Y (rad).
@@ -55,10 +55,10 @@ fn a_head_target_at_entry_is_offset_from_where_the_head_was() {
         let dir = common::out_dir("entry-frames", frame);
         let m = write(&dir, "m.yaml", &yaml(frame, false));
         let out = dir.join("out");
-        let opts = SimRun {
+        let opts = SimRun::from(RunOptions {
             out_dir: Some(out.clone()),
             ..Default::default()
-        };
+        });
         let (_, summary) = run_in_sim(&m, &opts, &mut |_| {}).expect("runs");
         assert_eq!(summary.outcome, "passed", "{frame}: {}", summary.reason);
         let t = Telemetry::read(&out.join("telemetry.jsonl")).unwrap();
@@ -129,7 +129,7 @@ m
         .iter()
         .find(|d| d.message.contains("head_at_entr"))
         .expect("an error names the frame");
-    assert_eq!(d.line, 19, "{d}");
+    assert_eq!(d.origin.line, 19, "{d}");
     assert!(d.message.contains("head_at_entry, tail_at_entry"), "{d}");
     // A mission's own frame may not take a built-in name.
     let clash = yaml("world", false).replace("phases:", "frames:\n  entry: { x_m: 1.0 }\nphases:");
@@ -138,7 +138,7 @@ m
     assert!(
         diags
             .iter()
-            .any(|d| d.message.contains("`entry` is built in") && d.line == 10),
+            .any(|d| d.message.contains("`entry` is built in") && d.origin.line == 10),
         "{diags:?}"
     );
 }

@@ -5,7 +5,7 @@ use crate::common;
 
 use std::path::PathBuf;
 
-use serpens::mission::launch::{run_in_sim, SimRun};
+use serpens::mission::launch::{run_in_sim, RunOptions, SimRun};
 use serpens::telemetry::Telemetry;
 
 /// Runs `phase` (YAML lines of the second phase, after 0.3 s of `hold`) on the open floor.
@@ -20,10 +20,10 @@ fn run(name: &str, phase: &str) -> Telemetry {
     let m: PathBuf = dir.join("m.yaml");
     std::fs::write(&m, text).unwrap();
     let out = dir.join("out");
-    let opts = SimRun {
+    let opts = SimRun::from(RunOptions {
         out_dir: Some(out.clone()),
         ..Default::default()
-    };
+    });
     let (_, s) = run_in_sim(&m, &opts, &mut |_| {}).expect("runs");
     assert_eq!(s.outcome, "passed", "{name}: {}", s.reason);
     common::assert_no_joint_jumps(
@@ -106,7 +106,7 @@ fn move_names_joints_of_the_robot_only() {
             .iter()
             .any(|d| d.message.contains("`30` is not a joint")
                 && d.message.contains("1 to 29")
-                && d.line == 7),
+                && d.origin.line == 7),
         "{diags:?}"
     );
 }

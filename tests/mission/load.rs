@@ -111,7 +111,7 @@ fn bad_value_in_rhai_mission_points_at_the_phase_call() {
     let (m, d) = compile(&p).unwrap();
     assert!(m.is_none());
     assert_eq!(d.len(), 1, "{d:?}");
-    assert_eq!(d[0].line, 39, "{}", d[0]);
+    assert_eq!(d[0].origin.line, 39, "{}", d[0]);
     assert!(d[0].message.contains("hould"), "{}", d[0]);
 }
 
@@ -120,9 +120,9 @@ fn rhai_syntax_error_has_file_position() {
     let (m, d) = compile(&missions().join("syntax_error.rhai")).unwrap();
     assert!(m.is_none());
     assert_eq!(d.len(), 1);
-    assert!(d[0].file.ends_with("syntax_error.rhai"));
-    assert_eq!(d[0].line, 4, "{}", d[0]);
-    assert!(d[0].column > 40, "{}", d[0]);
+    assert!(d[0].origin.file.ends_with("syntax_error.rhai"));
+    assert_eq!(d[0].origin.line, 4, "{}", d[0]);
+    assert!(d[0].origin.column > 40, "{}", d[0]);
 }
 
 #[test]

@@ -192,6 +192,6 @@ fn a_runaway_rhai_mission_is_stopped_at_load() {
     let (m, d) = serpens::mission::compile(&p).unwrap();
     assert!(m.is_none());
     assert_eq!(d.len(), 1);
-    assert_eq!(d[0].line, 3, "{}", d[0]);
+    assert_eq!(d[0].origin.line, 3, "{}", d[0]);
     assert!(d[0].message.contains("script stopped"), "{}", d[0]);
 }

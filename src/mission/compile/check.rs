@@ -28,7 +28,10 @@ pub fn check_mission(path: &Path) -> Vec<Diagnostic> {
     if let Some(m) = &mission {
         diags.extend(check_scripts(m));
     }
-    diags.sort_by(|a, b| (&a.file, a.line, a.column).cmp(&(&b.file, b.line, b.column)));
+    diags.sort_by(|a, b| {
+        let (a, b) = (&a.origin, &b.origin);
+        (&a.file, a.line, a.column).cmp(&(&b.file, b.line, b.column))
+    });
     diags.dedup();
     diags
 }
@@ -49,16 +52,16 @@ pub fn diagnostics_json(mission: &Path, diags: &[Diagnostic]) -> serde_json::Val
         .iter()
         .map(|d| {
             let text = texts
-                .entry(d.file.as_path())
-                .or_insert_with(|| std::fs::read_to_string(&d.file).ok());
+                .entry(d.origin.file.as_path())
+                .or_insert_with(|| std::fs::read_to_string(&d.origin.file).ok());
             let end = text
                 .as_deref()
-                .and_then(|t| token_end(t, d.line, d.column))
-                .map(|column| serde_json::json!({ "line": d.line, "column": column }));
+                .and_then(|t| token_end(t, d.origin.line, d.origin.column))
+                .map(|column| serde_json::json!({ "line": d.origin.line, "column": column }));
             serde_json::json!({
-                "file": d.file.display().to_string(),
-                "line": d.line,
-                "column": d.column,
+                "file": d.origin.file.display().to_string(),
+                "line": d.origin.line,
+                "column": d.origin.column,
                 "end": end,
                 "severity": if d.is_error() { "error" } else { "warning" },
                 "message": d.message,
@@ -449,7 +452,12 @@ mod tests {
     fn unknown_state_fields_are_errors_at_their_name() {
         let d = state_field_errors(&script("state.t > 1.0 && state.phase_time >= 1.0"));
         assert_eq!(d.len(), 1, "{d:?}");
-        assert_eq!((d[0].line, d[0].column), (7, 14 + 23), "{}", d[0]);
+        assert_eq!(
+            (d[0].origin.line, d[0].origin.column),
+            (7, 14 + 23),
+            "{}",
+            d[0]
+        );
         assert!(d[0].message.contains("`phase_time`"), "{}", d[0]);
         assert!(d[0].message.contains("phase_t"), "{}", d[0]);
         let d = state_field_errors(&script("state.params.kv > 0.0 || state.operator.button"));

@@ -4,6 +4,7 @@ use std::fmt;
 use std::path::PathBuf;
 
 use crate::mission::script::ScriptError;
+use crate::origin::Origin;
 
 /// How bad a diagnostic is. Errors make a mission unloadable (`serpens check` exits with 2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -13,33 +14,33 @@ pub enum Severity {
 }
 
 /// One finding about a mission, with its position (line and column 1-based, 0 when unknown).
+///
+/// Two diagnostics compare by severity and message, not position (see [`Origin`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Diagnostic {
     pub severity: Severity,
-    pub file: PathBuf,
-    pub line: usize,
-    pub column: usize,
+    pub origin: Origin,
     pub message: String,
 }
 
 impl Diagnostic {
     /// An error at a position.
     pub fn error(file: impl Into<PathBuf>, line: usize, column: usize, message: String) -> Self {
+        Diagnostic::at(Severity::Error, Origin::new(file, line, column), message)
+    }
+
+    /// A finding of `severity` at `origin`.
+    pub fn at(severity: Severity, origin: Origin, message: String) -> Self {
         Diagnostic {
-            severity: Severity::Error,
-            file: file.into(),
-            line,
-            column,
+            severity,
+            origin,
             message,
         }
     }
 
     /// A warning at a position.
     pub fn warning(file: impl Into<PathBuf>, line: usize, column: usize, message: String) -> Self {
-        Diagnostic {
-            severity: Severity::Warning,
-            ..Diagnostic::error(file, line, column, message)
-        }
+        Diagnostic::at(Severity::Warning, Origin::new(file, line, column), message)
     }
 
     /// Is this an error?
@@ -62,13 +63,6 @@ impl fmt::Display for Diagnostic {
             Severity::Warning => "warning: ",
             Severity::Error => "",
         };
-        write!(
-            f,
-            "{}:{}:{}: {tag}{}",
-            self.file.display(),
-            self.line,
-            self.column,
-            self.message
-        )
+        write!(f, "{}: {tag}{}", self.origin, self.message)
     }
 }

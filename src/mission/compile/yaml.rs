@@ -88,7 +88,7 @@ mod tests {
         let (m, d) = parse_yaml(&text, Path::new("m.yaml"));
         assert!(m.is_none());
         assert_eq!(d.len(), 1);
-        assert_eq!((d[0].line, d[0].column), (6, 5), "{}", d[0]);
+        assert_eq!((d[0].origin.line, d[0].origin.column), (6, 5), "{}", d[0]);
         assert!(d[0].message.contains("colour"), "{}", d[0]);
     }
 
@@ -130,7 +130,7 @@ mod tests {
             robot_line()
         );
         let (_, d) = parse_yaml(&text, Path::new("m.yaml"));
-        assert_eq!((d[0].line, d[0].column), (5, 17), "{}", d[0]);
+        assert_eq!((d[0].origin.line, d[0].origin.column), (5, 17), "{}", d[0]);
         assert!(d[0].message.contains("hed_pose"), "{}", d[0]);
     }
 
@@ -144,7 +144,7 @@ mod tests {
         assert!(m.is_none());
         assert!(
             d.iter()
-                .any(|x| x.message.contains("`tail`") && x.line == 7),
+                .any(|x| x.message.contains("`tail`") && x.origin.line == 7),
             "{d:?}"
         );
     }
@@ -156,7 +156,7 @@ mod tests {
             robot_line()
         );
         let (_, d) = parse_yaml(&text, Path::new("m.yaml"));
-        assert_eq!(d[0].line, 6, "{}", d[0]);
+        assert_eq!(d[0].origin.line, 6, "{}", d[0]);
         assert!(d[0].message.contains("generate: k"), "{}", d[0]);
         let text = text.replace("modes: 3", "modes: { generate: 2, extra: 1 }");
         let (_, d) = parse_yaml(&text, Path::new("m.yaml"));
