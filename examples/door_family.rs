@@ -16,7 +16,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 
 use serpens::door::family::{DoorSample, FamilyRanges, Verdict};
-use serpens::mission::launch::{run_in_sim, SimRun};
+use serpens::mission::launch::{run_in_sim, RunOptions, SimRun};
 
 struct Args {
     n: u64,
@@ -75,10 +75,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 {
                     Err(e) => Verdict::Outcome(format!("cannot write {}: {e}", world.display())),
                     Ok(()) => {
-                        let opts = SimRun {
+                        let opts = SimRun::from(RunOptions {
                             world: Some(world.clone()),
                             ..Default::default()
-                        };
+                        });
                         match run_in_sim(&args.mission, &opts, &mut |_| {}) {
                             Ok((_, s)) => Verdict::of(&s),
                             Err(e) => Verdict::Outcome(format!("did not start: {e}")),

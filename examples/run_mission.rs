@@ -5,7 +5,7 @@
 
 use std::path::PathBuf;
 
-use serpens::mission::launch::{run_in_sim, SimRun};
+use serpens::mission::launch::{run_in_sim, RunOptions, SimRun};
 use serpens::mission::runtime::Progress;
 use serpens::telemetry::Telemetry;
 
@@ -19,10 +19,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .next()
         .map(PathBuf::from)
         .unwrap_or_else(|| std::env::temp_dir().join("serpens-run-mission"));
-    let opts = SimRun {
+    let opts = SimRun::from(RunOptions {
         out_dir: Some(out.clone()),
         ..Default::default()
-    };
+    });
     // Progress arrives as the mission runs: phase entries and the end.
     let mut progress = |p: &Progress| match p {
         Progress::PhaseEntered { name, t_s } => println!("[{t_s:6.1} s] phase {name}"),

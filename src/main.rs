@@ -646,7 +646,7 @@ fn print_summary(s: &serpens::telemetry::Summary, quiet: bool) {
 fn run(args: &RunArgs) -> Result<(), Failure> {
     use serpens::backend::physics::PhysicsParams;
     use serpens::mission::launch::{
-        run_in_physics, run_in_sim, run_on_dynamixel, LaunchError, SimRun,
+        run_in_physics, run_in_sim, run_on_dynamixel, LaunchError, RunOptions, SimRun,
     };
     use serpens::mission::runtime::Progress;
     // Checked first, as `serpens check` does: a mission with errors does not start.
@@ -667,19 +667,18 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
             console.line(&line);
         }
     }
-    let opts = SimRun {
+    let opts = RunOptions {
         world: args.world.clone(),
         out_dir: Some(args.out.clone()),
-        realtime: args.realtime || live.is_some() || args.live.is_some(),
         operator: match &args.operator {
             Some(OperatorArg::File(p)) => Some(p.clone()),
             _ => None,
         },
         live_operator: live.as_ref().map(LiveOperator::source),
-        sim: None,
         time_limit_s: Some(args.time_limit_s),
         observers: run_observers(args, live.is_some())?,
     };
+    let realtime = args.realtime || live.is_some() || args.live.is_some();
     let quiet = args.noise.quiet;
     let mut progress = |p: &Progress| match p {
         Progress::PhaseEntered { name, t_s } => {
@@ -694,12 +693,20 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
         Progress::Event { .. } => {}
     };
     let launched = match (args.backend, &args.port) {
-        (BackendChoice::Sim, _) => run_in_sim(&args.mission, &opts, &mut progress),
+        (BackendChoice::Sim, _) => {
+            let opts = SimRun {
+                run: opts,
+                realtime,
+                sim: None,
+            };
+            run_in_sim(&args.mission, &opts, &mut progress)
+        }
         (BackendChoice::Physics, _) => {
             let d = PhysicsParams::default();
             let params = PhysicsParams {
                 step_s: args.physics_step_s.unwrap_or(d.step_s),
                 solver_iterations: args.physics_iterations.unwrap_or(d.solver_iterations),
+                realtime,
                 ..d
             };
             params

@@ -8,7 +8,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use serpens::mission::launch::{run_in_sim, SimRun};
+use serpens::mission::launch::{run_in_sim, RunOptions, SimRun};
 
 // The mission whose report is checked: the main job's.
 const MISSION: &str = "missions/door_pass.yaml";
@@ -48,10 +48,10 @@ fn report_draws_plots_and_the_slider_moves_the_robot() {
     };
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let out = std::env::temp_dir().join(format!("serpens-report-browser-{}", std::process::id()));
-    let opts = SimRun {
+    let opts = SimRun::from(RunOptions {
         out_dir: Some(out.clone()),
         ..Default::default()
-    };
+    });
     run_in_sim(&root.join(MISSION), &opts, &mut |_| {}).expect("mission runs");
     let report = out.join("report.html");
     assert!(report.exists());

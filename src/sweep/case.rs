@@ -13,7 +13,7 @@ use super::path::FileKind;
 use super::spec::{BackendKind, Sweep, Trees};
 use crate::backend::physics::PhysicsParams;
 use crate::backend::sim::World;
-use crate::mission::launch::{run_loaded_in_physics, run_loaded_in_sim, SimRun};
+use crate::mission::launch::{run_loaded_in_physics, run_loaded_in_sim, RunOptions, SimRun};
 
 use crate::mission::{Mission, MissionError};
 use crate::robot::Robot;
@@ -241,13 +241,16 @@ pub fn run_case(sweep: &Sweep, trees: &Trees, i: u64, dir: &Path, keep_passed: b
     let result = drawn.map_err(CaseError::Draw).and_then(|case| {
         let (mission, robot, world) = load(sweep, &apply(sweep, trees, &case)?)?;
         let _ = std::fs::remove_dir_all(&out);
-        let opts = SimRun {
+        let opts = RunOptions {
             out_dir: Some(out.clone()),
             time_limit_s: sweep.time_limit_s,
             ..Default::default()
         };
         match sweep.backend {
-            BackendKind::Kinematic => run_loaded_in_sim(&mission, robot, world, &opts, &mut |_| {}),
+            BackendKind::Kinematic => {
+                let opts = SimRun::from(opts);
+                run_loaded_in_sim(&mission, robot, world, &opts, &mut |_| {})
+            }
             BackendKind::Physics => run_loaded_in_physics(
                 &mission,
                 robot,

@@ -4,16 +4,16 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::Command;
 
-use serpens::mission::launch::{run_in_sim, SimRun};
+use serpens::mission::launch::{run_in_sim, RunOptions, SimRun};
 use serpens::telemetry::Telemetry;
 
 #[test]
 fn head_circle_exports_frames_scene_and_series() {
     let out = std::env::temp_dir().join(format!("serpens-mcap-{}", std::process::id()));
-    let opts = SimRun {
+    let opts = SimRun::from(RunOptions {
         out_dir: Some(out.clone()),
         ..Default::default()
-    };
+    });
     let mission = Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/head_circle.yaml");
     run_in_sim(&mission, &opts, &mut |_| {}).expect("mission runs");
     let telemetry = out.join("telemetry.jsonl");

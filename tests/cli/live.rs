@@ -9,7 +9,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
-use serpens::mission::launch::{run_in_sim, SimRun};
+use serpens::mission::launch::{run_in_sim, RunOptions, SimRun};
 use serpens::telemetry::live::{LivePublisher, SUBPROTOCOL};
 use serpens::telemetry::{Telemetry, TickObservers};
 use tungstenite::client::IntoClientRequest;
@@ -85,9 +85,12 @@ fn a_client_subscribes_to_two_channels_and_gets_the_ticks_of_the_run() {
     let addr = server.addr();
     let (obs, _keep) = observers(server);
     let opts = SimRun {
-        out_dir: Some(dir.clone()),
+        run: RunOptions {
+            out_dir: Some(dir.clone()),
+            observers: obs,
+            ..Default::default()
+        },
         realtime: true,
-        observers: obs,
         ..Default::default()
     };
     let run = std::thread::spawn(move || run_in_sim(&mission, &opts, &mut |_| {}).map(|(_, s)| s));
@@ -160,11 +163,11 @@ fn a_client_that_stops_reading_does_not_hold_the_loop_up() {
     let addr = server.addr();
     let (obs, publisher) = observers(server);
     let mut ws = connect(addr);
-    let opts = SimRun {
+    let opts = SimRun::from(RunOptions {
         out_dir: Some(dir),
         observers: obs,
         ..Default::default()
-    };
+    });
     let run = std::thread::spawn(move || {
         let start = Instant::now();
         run_in_sim(&mission, &opts, &mut |_| {}).map(|(_, s)| (s, start.elapsed()))

@@ -32,7 +32,7 @@ use std::path::Path;
 use serpens::backend::dynamixel::emulator::{ChainClock, EmulatedChain, PtyServer};
 use serpens::backend::sim::World;
 use serpens::mission::launch::{
-    mission_start, run_in_sim, run_on_dynamixel, world_frames, LaunchError, SimRun,
+    mission_start, run_in_sim, run_on_dynamixel, world_frames, LaunchError, RunOptions, SimRun,
 };
 use serpens::mission::Mission;
 use serpens::robot::Robot;
@@ -52,7 +52,7 @@ pub(crate) fn run_on_emulated_bus(
         path,
         &server.path,
         None,
-        &SimRun {
+        &RunOptions {
             out_dir: Some(out.to_path_buf()),
             time_limit_s: Some(10.0),
             ..Default::default()
@@ -96,10 +96,10 @@ fn head_arc_on_the_emulated_bus_matches_the_simulator() {
     let sim_out = out_dir("sim");
     let (_, sim) = run_in_sim(
         &path,
-        &SimRun {
+        &SimRun::from(RunOptions {
             out_dir: Some(sim_out.clone()),
             ..Default::default()
-        },
+        }),
         &mut |_| {},
     )
     .expect("mission runs on the simulator");

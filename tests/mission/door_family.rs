@@ -8,18 +8,18 @@ use crate::common;
 use std::path::{Path, PathBuf};
 
 use serpens::door::family::{DoorSample, FamilyRanges, Verdict};
-use serpens::mission::launch::{run_in_sim, SimRun};
+use serpens::mission::launch::{run_in_sim, RunOptions, SimRun};
 use serpens::telemetry::{Summary, Telemetry};
 
 fn run(world: &Path, time_limit_s: Option<f64>) -> (Summary, Telemetry) {
     let name = world.file_stem().and_then(|s| s.to_str()).unwrap_or("door");
     let out = common::out_dir("door-family", name);
-    let opts = SimRun {
+    let opts = SimRun::from(RunOptions {
         world: Some(world.to_path_buf()),
         out_dir: Some(out.clone()),
         time_limit_s,
         ..Default::default()
-    };
+    });
     let mission = common::root().join("missions/door_pass.yaml");
     let (_, summary) = run_in_sim(&mission, &opts, &mut |_| {}).expect("mission runs");
     let t = Telemetry::read(&out.join("telemetry.jsonl")).expect("telemetry");

@@ -9,7 +9,7 @@ use crate::common;
 
 use std::path::{Path, PathBuf};
 
-use serpens::mission::launch::{run_in_sim, SimRun};
+use serpens::mission::launch::{run_in_sim, RunOptions, SimRun};
 use serpens::telemetry::{Summary, Telemetry};
 
 fn run(mission: &str, operator: Option<&str>, world: Option<PathBuf>) -> (Summary, Telemetry) {
@@ -19,12 +19,12 @@ fn run(mission: &str, operator: Option<&str>, world: Option<PathBuf>) -> (Summar
         std::process::id(),
         world.is_some()
     ));
-    let opts = SimRun {
+    let opts = SimRun::from(RunOptions {
         out_dir: Some(out.clone()),
         operator: operator.map(|o| root.join(o)),
         world,
         ..Default::default()
-    };
+    });
     let (_, summary) = run_in_sim(&root.join(mission), &opts, &mut |_| {}).expect("mission runs");
     let t = Telemetry::read(&out.join("telemetry.jsonl")).expect("telemetry reads");
     let _ = std::fs::remove_dir_all(&out);
@@ -42,10 +42,10 @@ fn run_variant(name: &str, from: &str, to: &str) -> (Summary, Telemetry) {
         .join(format!(".{name}-{}.yaml", std::process::id()));
     std::fs::write(&path, text.replacen(from, to, 1)).expect("write mission");
     let out = std::env::temp_dir().join(format!("serpens-{name}-{}", std::process::id()));
-    let opts = SimRun {
+    let opts = SimRun::from(RunOptions {
         out_dir: Some(out.clone()),
         ..Default::default()
-    };
+    });
     let result = run_in_sim(&path, &opts, &mut |_| {});
     let _ = std::fs::remove_file(&path);
     let (_, summary) = result.expect("mission runs");
@@ -157,10 +157,10 @@ fn yaml_and_rhai_door_missions_write_identical_telemetry() {
             std::process::id(),
             texts.len()
         ));
-        let opts = SimRun {
+        let opts = SimRun::from(RunOptions {
             out_dir: Some(out.clone()),
             ..Default::default()
-        };
+        });
         let (_, summary) = run_in_sim(&root.join(m), &opts, &mut |_| {}).expect("mission runs");
         assert_eq!(summary.outcome, "passed", "{m}");
         texts.push(std::fs::read_to_string(out.join("telemetry.jsonl")).expect("telemetry"));

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use serpens::backend::sim::World;
 use serpens::kinematics::mode::{enumerate, spread_set};
 use serpens::kinematics::ModelPhase;
-use serpens::mission::launch::{run_in_sim, SimRun};
+use serpens::mission::launch::{run_in_sim, RunOptions, SimRun};
 use serpens::mission::{ControllerSpec, Mission};
 use serpens::robot::Robot;
 use serpens::telemetry::Telemetry;
@@ -70,10 +70,10 @@ fn the_door_mission_takes_table_3_or_modes_derived_from_the_robot() {
 fn a_robot_that_tips_with_its_head_raised_is_diagnosed() {
     let path = door_mission_with("snake10_h3.yaml", "tips");
     let out = std::env::temp_dir().join(format!("serpens-door-tips-{}", std::process::id()));
-    let opts = SimRun {
+    let opts = SimRun::from(RunOptions {
         out_dir: Some(out.clone()),
         ..Default::default()
-    };
+    });
     let result = run_in_sim(&path, &opts, &mut |_| {});
     let _ = std::fs::remove_file(&path);
     let telemetry = Telemetry::read(&out.join("telemetry.jsonl"));

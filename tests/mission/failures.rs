@@ -6,7 +6,7 @@ use crate::common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use serpens::mission::launch::{run_in_sim, run_in_sim_with, SimRun};
+use serpens::mission::launch::{run_in_sim, run_in_sim_with, RunOptions, SimRun};
 use serpens::mission::script::NativeFunctions;
 use serpens::telemetry::{Summary, Telemetry};
 
@@ -22,10 +22,10 @@ fn out_dir(name: &str) -> PathBuf {
 /// readable and to end with the same summary.
 fn run_with(file: &str, functions: &NativeFunctions) -> (Summary, Telemetry) {
     let out = out_dir(file);
-    let opts = SimRun {
+    let opts = SimRun::from(RunOptions {
         out_dir: Some(out.clone()),
         ..Default::default()
-    };
+    });
     let (_, summary) =
         run_in_sim_with(&missions().join(file), &opts, functions, &mut |_| {}).expect("runs");
     let t = Telemetry::read(&out.join("telemetry.jsonl")).expect("telemetry reads");
@@ -353,11 +353,11 @@ fn no_test_mission_makes_a_servo_jump() {
         };
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
         let out = out_dir(&format!("steps-{name}"));
-        let opts = SimRun {
+        let opts = SimRun::from(RunOptions {
             out_dir: Some(out.clone()),
             time_limit_s: Some(20.0),
             ..Default::default()
-        };
+        });
         if run_in_sim(&path, &opts, &mut |_| {}).is_err() {
             continue; // needs what this test does not give (an operator file, natives)
         }
@@ -385,10 +385,10 @@ fn no_test_mission_makes_a_servo_jump() {
 fn an_aborted_run_names_the_input_limit_and_the_smallest_v2_v3() {
     // Its own output folder: `an_unreachable_target_times_out_and_aborts` runs the same file.
     let out = common::out_dir("failures", "diagnosis");
-    let opts = SimRun {
+    let opts = SimRun::from(RunOptions {
         out_dir: Some(out.clone()),
         ..Default::default()
-    };
+    });
     let (_, s) = run_in_sim_with(
         &missions().join("unreachable.yaml"),
         &opts,
@@ -444,10 +444,10 @@ fn a_failed_run_names_the_joint_at_its_limit() {
         ),
     )
     .unwrap();
-    let opts = SimRun {
+    let opts = SimRun::from(RunOptions {
         time_limit_s: Some(2.0),
         ..Default::default()
-    };
+    });
     let (_, s) = run_in_sim_with(&m, &opts, &NativeFunctions::default(), &mut |_| {}).unwrap();
     assert_eq!(s.outcome, "failed", "{}", s.reason);
     assert!(

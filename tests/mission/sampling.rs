@@ -266,7 +266,7 @@ fn a_phase_entered_off_the_selection_grid_predicts_with_the_coming_targets() {
     use serpens::control::joint_input::{ModelState, Target};
     use serpens::control::selection::ModeSelector;
     use serpens::kinematics::{head_pose_for_base, Geometry, ModelPhase};
-    use serpens::mission::launch::{run_in_sim, SimRun};
+    use serpens::mission::launch::{run_in_sim, RunOptions, SimRun};
     use serpens::robot::Robot;
     use serpens::telemetry::Telemetry;
 
@@ -304,10 +304,10 @@ fn a_phase_entered_off_the_selection_grid_predicts_with_the_coming_targets() {
         ),
     );
     let out = std::env::temp_dir().join(format!("serpens-off-grid-{}", std::process::id()));
-    let opts = SimRun {
+    let opts = SimRun::from(RunOptions {
         out_dir: Some(out.clone()),
         ..Default::default()
-    };
+    });
     let (_, summary) = run_in_sim(&path, &opts, &mut |_| {}).expect("runs");
     assert_eq!(summary.outcome, "passed", "{}", summary.reason);
     let t = Telemetry::read(&out.join("telemetry.jsonl")).expect("telemetry reads");

@@ -4,16 +4,16 @@ use crate::common;
 
 use std::path::Path;
 
-use serpens::mission::launch::{run_in_sim, SimRun};
+use serpens::mission::launch::{run_in_sim, RunOptions, SimRun};
 use serpens::telemetry::Telemetry;
 
 #[test]
 fn tail_reaches_its_target_while_the_head_holds() {
     let out = std::env::temp_dir().join(format!("serpens-tail-transport-{}", std::process::id()));
-    let opts = SimRun {
+    let opts = SimRun::from(RunOptions {
         out_dir: Some(out.clone()),
         ..Default::default()
-    };
+    });
     let mission = Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/tail_transport.yaml");
     let (_, summary) = run_in_sim(&mission, &opts, &mut |_| {}).expect("mission runs");
     assert_eq!(summary.outcome, "passed", "{}", summary.reason);

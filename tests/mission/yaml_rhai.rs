@@ -6,7 +6,7 @@ use crate::common;
 
 use std::path::{Path, PathBuf};
 
-use serpens::mission::launch::{run_in_sim, SimRun};
+use serpens::mission::launch::{run_in_sim, RunOptions, SimRun};
 use serpens::telemetry::Telemetry;
 
 fn missions() -> PathBuf {
@@ -20,10 +20,10 @@ fn out_dir(name: &str) -> PathBuf {
 /// Runs a mission on the simulator and returns its telemetry lines as JSON values.
 fn run(file: &str) -> (serpens::telemetry::Summary, Vec<serde_json::Value>, PathBuf) {
     let out = out_dir(file);
-    let opts = SimRun {
+    let opts = SimRun::from(RunOptions {
         out_dir: Some(out.clone()),
         ..Default::default()
-    };
+    });
     let (_, summary) =
         run_in_sim(&missions().join(file), &opts, &mut |_| {}).expect("mission runs");
     let path = out.join("telemetry.jsonl");

@@ -7,7 +7,7 @@ use crate::common;
 use serpens::backend::sim::{Obstacle, Posture, SimBackend, SimParams, World};
 use serpens::backend::{Backend, Command};
 use serpens::kinematics::Mode;
-use serpens::mission::launch::{run_in_sim, SimRun};
+use serpens::mission::launch::{run_in_sim, RunOptions, SimRun};
 use serpens::robot::Robot;
 use serpens::telemetry::Telemetry;
 
@@ -161,10 +161,10 @@ impl Leaf {
 #[test]
 fn on_the_door_run_the_leaf_moves_within_its_bound_and_never_passes_a_link() {
     let out = common::out_dir("sim-door", "run");
-    let opts = SimRun {
+    let opts = SimRun::from(RunOptions {
         out_dir: Some(out.clone()),
         ..Default::default()
-    };
+    });
     let (_, summary) = run_in_sim(
         &common::root().join("missions/door_pass.yaml"),
         &opts,

@@ -321,13 +321,13 @@ fn robot_files_with_zero_negative_or_non_finite_masses_or_friction_are_refused()
 
 #[test]
 fn the_same_mission_twice_writes_bit_identical_telemetry() {
-    use serpens::mission::launch::{run_in_physics, SimRun};
+    use serpens::mission::launch::{run_in_physics, RunOptions};
     let run = |tag: &str| {
         let out = std::env::temp_dir().join(format!(
             "serpens-physics-determinism-{tag}-{}",
             std::process::id()
         ));
-        let opts = SimRun {
+        let opts = RunOptions {
             out_dir: Some(out.clone()),
             time_limit_s: Some(0.6),
             ..Default::default()

@@ -62,25 +62,49 @@ pub enum LaunchError {
     Runtime(#[from] super::RuntimeError),
 }
 
-/// Options of one simulated run.
+/// What every run takes, whatever its backend: the files around the mission, where its
+/// telemetry goes, the operator, the time limit and what watches it go.
 #[derive(Debug, Clone, Default)]
-pub struct SimRun {
-    /// Replaces the mission's world file (perturbation studies).
+pub struct RunOptions {
+    /// Replaces the mission's world file (perturbation studies; on the bus, the measured door).
     pub world: Option<PathBuf>,
     /// Folder for `telemetry.jsonl` and `report.html`; none: no files.
     pub out_dir: Option<PathBuf>,
-    pub realtime: bool,
     /// Scripted operator input (a YAML or CSV operator file).
     pub operator: Option<PathBuf>,
     /// Live operator input (keyboard, gamepad), instead of `operator`; the caller keeps a clone
-    /// to feed it and paces the run in real time (`realtime`).
+    /// to feed it, and a simulated run with it is paced in real time.
     pub live_operator: Option<SharedOperator>,
-    /// Simulator parameters (defaults if none).
-    pub sim: Option<SimParams>,
     /// Mission time limit (s); default 600.
     pub time_limit_s: Option<f64>,
     /// Shown every tick record as it is made (progress bar, live view).
     pub observers: crate::telemetry::TickObservers,
+}
+
+/// A run on the kinematic simulator: every run's options and the simulator's own.
+///
+/// ```
+/// use serpens::mission::launch::{RunOptions, SimRun};
+/// let opts = SimRun::from(RunOptions { time_limit_s: Some(5.0), ..Default::default() });
+/// assert!(!opts.realtime && opts.sim.is_none());
+/// ```
+#[derive(Debug, Clone, Default)]
+pub struct SimRun {
+    pub run: RunOptions,
+    /// Paces the simulated run on the wall clock (a live operator or a live view needs it).
+    pub realtime: bool,
+    /// Simulator parameters (defaults if none).
+    pub sim: Option<SimParams>,
+}
+
+impl From<RunOptions> for SimRun {
+    /// As fast as it computes, with the simulator's default parameters.
+    fn from(run: RunOptions) -> Self {
+        SimRun {
+            run,
+            ..Default::default()
+        }
+    }
 }
 
 /// The world as the telemetry draws it.
@@ -160,7 +184,7 @@ struct Prepared {
 fn prepare(
     mission: &Mission,
     world_path: Option<&Path>,
-    opts: &SimRun,
+    opts: &RunOptions,
 ) -> Result<Prepared, LaunchError> {
     let robot = Robot::load(&mission.robot_path)?;
     let world = match world_path {
@@ -175,7 +199,7 @@ fn prepare_loaded(
     mission: &Mission,
     robot: Robot,
     world: World,
-    opts: &SimRun,
+    opts: &RunOptions,
 ) -> Result<Prepared, LaunchError> {
     let frames = world_frames(&world);
     let posture = mission_start(mission, &robot, &world, &frames)?;
@@ -201,7 +225,7 @@ fn run_setup(
     world: &World,
     start: Posture,
     operator: Option<Box<dyn OperatorSource>>,
-    opts: &SimRun,
+    opts: &RunOptions,
     realtime: bool,
     functions: NativeFunctions,
 ) -> RunSetup {
@@ -234,11 +258,11 @@ fn write_report_if(
 ///
 /// ```
 /// use std::path::Path;
-/// use serpens::mission::launch::{run_in_sim, SimRun};
+/// use serpens::mission::launch::{run_in_sim, RunOptions, SimRun};
 ///
 /// let mission = Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/tail_transport.yaml");
 /// let out = std::env::temp_dir().join(format!("serpens-doc-run-in-sim-{}", std::process::id()));
-/// let opts = SimRun { out_dir: Some(out.clone()), ..Default::default() };
+/// let opts = SimRun::from(RunOptions { out_dir: Some(out.clone()), ..Default::default() });
 /// let (m, summary) = run_in_sim(&mission, &opts, &mut |_| {})?;
 /// assert_eq!((m.name.as_str(), summary.outcome.as_str()), ("tail_transport", "passed"));
 /// assert!(out.join("telemetry.jsonl").exists() && out.join("report.html").exists());
@@ -261,15 +285,19 @@ pub fn run_in_sim_with(
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<(Mission, Summary), LaunchError> {
     let mission = Mission::load(path)?;
-    let world_path = opts.world.clone().or_else(|| mission.world_path.clone());
-    let prepared = prepare(&mission, world_path.as_deref(), opts)?;
+    let world_path = opts
+        .run
+        .world
+        .clone()
+        .or_else(|| mission.world_path.clone());
+    let prepared = prepare(&mission, world_path.as_deref(), &opts.run)?;
     let summary = run_prepared_in_sim(&mission, prepared, opts, functions, progress)?;
     Ok((mission, summary))
 }
 
 /// Runs a mission already loaded and validated on the simulator, with its robot and world given
 /// instead of read from the mission's files (`serpens sweep` changes fields of all three before
-/// validating them). `opts.world` is not used.
+/// validating them). `opts.run.world` is not used.
 pub fn run_loaded_in_sim(
     mission: &Mission,
     robot: Robot,
@@ -277,7 +305,7 @@ pub fn run_loaded_in_sim(
     opts: &SimRun,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<Summary, LaunchError> {
-    let prepared = prepare_loaded(mission, robot, world, opts)?;
+    let prepared = prepare_loaded(mission, robot, world, &opts.run)?;
     run_prepared_in_sim(
         mission,
         prepared,
@@ -306,7 +334,18 @@ fn run_prepared_in_sim(
             params,
         )?)
     };
-    run_prepared(mission, prepared, opts, functions, build, progress)
+    let paced = Paced {
+        opts: &opts.run,
+        realtime: opts.realtime,
+    };
+    run_prepared(mission, prepared, paced, functions, build, progress)
+}
+
+/// Every run's options and whether a simulated run is paced on the wall clock.
+#[derive(Clone, Copy)]
+struct Paced<'a> {
+    opts: &'a RunOptions,
+    realtime: bool,
 }
 
 /// Runs a prepared mission on the backend `build` makes from the robot, the world and the start
@@ -314,7 +353,7 @@ fn run_prepared_in_sim(
 fn run_prepared<B: crate::backend::Backend>(
     mission: &Mission,
     prepared: Prepared,
-    opts: &SimRun,
+    paced: Paced<'_>,
     functions: &NativeFunctions,
     build: impl FnOnce(&Robot, &World, Posture) -> Result<B, LaunchError>,
     progress: &mut dyn FnMut(&Progress),
@@ -334,22 +373,22 @@ fn run_prepared<B: crate::backend::Backend>(
         &world,
         posture,
         operator,
-        opts,
-        opts.realtime,
+        paced.opts,
+        paced.realtime,
         functions,
     );
     let telemetry_path = setup.telemetry_path.clone();
     let summary = super::run(mission, &robot, &mut backend, setup, progress)?;
-    write_report_if(&telemetry_path, &opts.out_dir)?;
+    write_report_if(&telemetry_path, &paced.opts.out_dir)?;
     Ok(summary)
 }
 
 /// Loads a mission and runs it to the end on the physics backend (`docs/physics.md`) with
-/// `params`; of `opts`, everything but `sim` is used. The mission file is the same as for the
-/// kinematic simulator.
+/// `params` (`params.realtime` paces the run on the wall clock). The mission file is the same
+/// as for the kinematic simulator.
 pub fn run_in_physics(
     path: &Path,
-    opts: &SimRun,
+    opts: &RunOptions,
     params: PhysicsParams,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<(Mission, Summary), LaunchError> {
@@ -365,7 +404,7 @@ pub fn run_loaded_in_physics(
     mission: &Mission,
     robot: Robot,
     world: World,
-    opts: &SimRun,
+    opts: &RunOptions,
     params: PhysicsParams,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<Summary, LaunchError> {
@@ -376,10 +415,15 @@ pub fn run_loaded_in_physics(
 fn run_prepared_in_physics(
     mission: &Mission,
     prepared: Prepared,
-    opts: &SimRun,
+    opts: &RunOptions,
     params: PhysicsParams,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<Summary, LaunchError> {
+    // The run's clock paces the cycles; the backend itself never sleeps.
+    let paced = Paced {
+        opts,
+        realtime: params.realtime,
+    };
     let params = PhysicsParams {
         realtime: false,
         cycle_s: mission.params.t_s,
@@ -394,7 +438,7 @@ fn run_prepared_in_physics(
         )?)
     };
     let none = NativeFunctions::default();
-    run_prepared(mission, prepared, opts, &none, build, progress)
+    run_prepared(mission, prepared, paced, &none, build, progress)
 }
 
 /// The start posture: the mission's (its base pose taken from its frame into the world, or the
@@ -469,15 +513,13 @@ pub fn door_functions(world: &World, robot: &Robot) -> NativeFunctions {
 /// (the mission's, else its world file's, else straight at the origin) is the origin of the head
 /// estimate: put the robot there before starting. The world file (`opts.world`, else the
 /// mission's) only places the mission's frames, describes the measured door (`door()`, the door
-/// start) and draws the report; there is no ground truth. Of `opts`, `world`, `out_dir`,
-/// `operator`, `live_operator` and `time_limit_s` are used (`sim` and `realtime` are simulation
-/// options).
+/// start) and draws the report; there is no ground truth.
 #[cfg(unix)]
 pub fn run_on_dynamixel(
     path: &Path,
     port: &str,
     baud: Option<u32>,
-    opts: &SimRun,
+    opts: &RunOptions,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<(Mission, Summary), LaunchError> {
     use crate::backend::dynamixel::{DynamixelBackend, DynamixelOptions};

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::launch::{run_in_sim, SimRun};
+use super::launch::{run_in_sim, RunOptions, SimRun};
 use crate::mission::spec::Outcome;
 
 /// One line per mission and the counts.
@@ -223,10 +223,10 @@ fn test_one(f: &Path, verbosity: Verbosity, lines: &mut Vec<String>) -> (bool, S
     };
     let result = run_in_sim(
         f,
-        &SimRun {
+        &SimRun::from(RunOptions {
             operator: scripted_operator(f),
             ..Default::default()
-        },
+        }),
         &mut progress,
     );
     match result {
