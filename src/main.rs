@@ -849,6 +849,7 @@ fn print_collected(dir: &std::path::Path, c: &serpens::sweep::store::Collected) 
         "{} cases: {passed} passed, {failed} failed, {invalid} invalid",
         c.records.len()
     );
+    println!("{}", serpens::sweep::report::text_summary(&c.records));
     if !c.missing.is_empty() {
         let list: Vec<String> = c.missing.iter().map(u64::to_string).collect();
         println!("did not run: {}", list.join(" "));

@@ -15,8 +15,6 @@
 //! is on the left seen from the outside (the paper's door); otherwise the door is the mirror
 //! image, and so is every manoeuvre built in its frame ([`Door::hand`]).
 
-pub mod family;
-
 use serde::Serialize;
 use thiserror::Error;
 

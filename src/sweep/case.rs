@@ -193,8 +193,9 @@ pub fn value_text(v: &Value) -> String {
     }
 }
 
-/// Judges a summary: the mission's expectation, then the sweep's criteria. Empty: passed.
-fn judge(sweep: &Sweep, mission: &Mission, s: &Summary) -> String {
+/// Judges a run's summary as the sweep judges its cases: the mission's expectation, then the
+/// sweep's `pass` criteria; the first that fails is the reason. Empty: passed.
+pub fn judge(sweep: &Sweep, mission: &Mission, s: &Summary) -> String {
     let want = mission
         .expect
         .as_ref()

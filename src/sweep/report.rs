@@ -174,6 +174,54 @@ fn link(c: &CaseRecord) -> String {
     }
 }
 
+/// The cases not passed grouped by reason, the most frequent reason first (then by reason).
+pub fn failures_by_reason(cases: &[CaseRecord]) -> Vec<(String, Vec<&CaseRecord>)> {
+    let mut groups: BTreeMap<&str, Vec<&CaseRecord>> = BTreeMap::new();
+    for c in cases.iter().filter(|c| c.status != Status::Passed) {
+        groups.entry(c.reason.as_str()).or_default().push(c);
+    }
+    let mut groups: Vec<(String, Vec<&CaseRecord>)> = groups
+        .into_iter()
+        .map(|(r, list)| (r.to_string(), list))
+        .collect();
+    groups.sort_by(|a, b| b.1.len().cmp(&a.1.len()).then(a.0.cmp(&b.0)));
+    groups
+}
+
+/// The pass rate with its 95 % Wilson interval and the failures by reason, as lines of text
+/// (`serpens sweep run`, `collect` and `report` print them):
+///
+/// ```text
+/// pass rate 95.0 % (38 of 40), 95 % Wilson interval 83.5–98.6 %
+///   2 × aborted: lost the knob while pulling: cases 6 37
+/// ```
+pub fn text_summary(cases: &[CaseRecord]) -> String {
+    let n = cases.len() as u64;
+    let passed = cases.iter().filter(|c| c.status == Status::Passed).count() as u64;
+    let (lo, hi) = wilson(passed, n, Z95);
+    let mut s = format!(
+        "pass rate {:.1} % ({passed} of {n}), 95 % Wilson interval {:.1}–{:.1} %",
+        100.0 * passed as f64 / n.max(1) as f64,
+        100.0 * lo,
+        100.0 * hi
+    );
+    for (reason, list) in failures_by_reason(cases) {
+        let which: Vec<String> = list.iter().map(|c| c.index.to_string()).collect();
+        let reason = if reason.is_empty() {
+            "(no reason)"
+        } else {
+            &reason
+        };
+        let _ = write!(
+            s,
+            "\n  {} × {reason}: cases {}",
+            list.len(),
+            which.join(" ")
+        );
+    }
+    s
+}
+
 /// The page.
 pub fn render(plan: &Plan, cases: &[CaseRecord]) -> String {
     let n = cases.len() as u64;
@@ -212,18 +260,14 @@ pub fn render(plan: &Plan, cases: &[CaseRecord]) -> String {
         s.push_str(&bin_plot(c, &bins(c, cases)));
     }
     s.push_str("<h2>Failures by reason</h2>");
-    let mut groups: BTreeMap<&str, Vec<&CaseRecord>> = BTreeMap::new();
-    for c in cases.iter().filter(|c| c.status != Status::Passed) {
-        groups.entry(c.reason.as_str()).or_default().push(c);
-    }
-    let mut groups: Vec<_> = groups.into_iter().collect();
-    groups.sort_by(|a, b| b.1.len().cmp(&a.1.len()).then(a.0.cmp(b.0)));
+    let groups = failures_by_reason(cases);
     if groups.is_empty() {
         s.push_str("<p>None.</p>");
     } else {
         s.push_str("<table class=\"summary\" id=\"failures\"><tr><th>reason</th><th>cases</th><th>which (links: their reports)</th></tr>");
         for (reason, list) in &groups {
             let links: Vec<String> = list.iter().map(|c| link(c)).collect();
+            let reason = reason.as_str();
             let _ = write!(
                 s,
                 "<tr><td>{}</td><td>{}</td><td>{}</td></tr>",
@@ -301,6 +345,33 @@ mod tests {
             wall_s: 0.0,
             telemetry: None,
         }
+    }
+
+    #[test]
+    fn the_text_summary_gives_the_rate_its_interval_and_the_failures_by_reason() {
+        // 81 of 263 passed: Newcombe (1998), Table I, gives 0.2553–0.3662.
+        let mut cases: Vec<CaseRecord> = (0..263)
+            .map(|i| record(i, Value::from(0.0), i < 81))
+            .collect();
+        for c in cases.iter_mut().skip(81) {
+            c.reason = if c.index < 90 { "b".into() } else { "a".into() };
+        }
+        let text = text_summary(&cases);
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(
+            lines[0],
+            "pass rate 30.8 % (81 of 263), 95 % Wilson interval 25.5–36.6 %"
+        );
+        assert!(
+            lines[1].starts_with("  173 × a: cases 90 91 "),
+            "{}",
+            lines[1]
+        );
+        assert_eq!(
+            lines[2], "  9 × b: cases 81 82 83 84 85 86 87 88 89",
+            "{text}"
+        );
+        assert_eq!(lines.len(), 3);
     }
 
     #[test]

@@ -1,14 +1,15 @@
 //! The door mission on doors other than the paper's: the named doors of `missions/worlds/`, a
-//! small seeded sample of the door family (`serpens::door::family`; the full measurement is
-//! `cargo run --release --example door_family`, docs/door_pass.md), and the placement error
-//! that the simulator applies to the truth only.
+//! small seeded sample of the door family measured as the full measurement is (`serpens sweep
+//! run missions/sweeps/door_family.yaml`, docs/door_pass.md), and the placement error that the
+//! simulator applies to the truth only.
 
 use crate::common;
 
 use std::path::{Path, PathBuf};
 
-use serpens::door::family::{DoorSample, FamilyRanges, Verdict};
 use serpens::mission::launch::{run_in_sim, SimRun};
+use serpens::mission::Mission;
+use serpens::sweep::{case, local, report, Status, Sweep};
 use serpens::telemetry::{Summary, Telemetry};
 
 fn run(world: &Path, time_limit_s: Option<f64>) -> (Summary, Telemetry) {
@@ -33,45 +34,67 @@ fn write_world(name: &str, text: &str) -> PathBuf {
     path
 }
 
-/// Every named door of the family passes with the one mission file, cleanly by the family's
-/// criterion, and the hook lets go only in `release`.
+fn family_sweep() -> Sweep {
+    let path = common::root().join("missions/sweeps/door_family.yaml");
+    Sweep::load(&path).expect("the family sweep loads").0
+}
+
+/// Every named door of the family passes with the one mission file, by the family
+/// measurement's own verdict, and after the centring the hook lets go only in `release`.
 #[test]
 fn the_named_doors_pass() {
+    let sweep = family_sweep();
+    let mission = Mission::load(&common::root().join("missions/door_pass.yaml")).expect("loads");
     for name in ["narrow", "wide", "high_knob", "mirrored", "stiff"] {
         let world = common::root().join(format!("missions/worlds/{name}_door.yaml"));
         let (summary, t) = run(&world, None);
         assert_eq!(
-            Verdict::of(&summary),
-            Verdict::Passed,
+            case::judge(&sweep, &mission, &summary),
+            "",
             "{name}: {summary:?}"
         );
         let first_free = t
             .ticks
             .iter()
-            .skip_while(|k| k.phase == "reach" || k.phase == "search")
+            .skip_while(|k| k.phase != "pull")
             .find(|k| k.hook != "engaged")
             .expect("the hook lets go");
         assert_eq!(first_free.phase, "release", "{name}");
     }
 }
 
-/// A seeded sample of the family passes (the doors are drawn, not chosen: a regression of the
-/// mission or the library on the family shows here first).
+/// A seeded sample of the family passes, run as the full measurement runs it (the doors are
+/// drawn, not chosen: a regression of the mission or the library on the family shows here).
 #[test]
 fn a_seeded_sample_of_the_family_passes() {
-    let ranges = FamilyRanges::paper_kind();
-    for i in 0..2 {
-        let door = DoorSample::draw(&ranges, 2026, i);
-        let world = write_world(&format!("family-{i}"), &door.world_yaml("family"));
-        let (summary, _) = run(&world, None);
-        let _ = std::fs::remove_file(&world);
+    let (mut sweep, trees) =
+        Sweep::load(&common::root().join("missions/sweeps/door_family.yaml")).expect("loads");
+    sweep.samples = 2;
+    sweep.seed = 2026;
+    let dir = common::out_dir("door-family", "sample");
+    let opts = local::RunOptions {
+        jobs: 1,
+        keep_passed: false,
+        progress: false,
+    };
+    let c = local::run(&sweep, &trees, &dir, &opts).expect("the sweep runs");
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(c.records.len(), 2);
+    for r in &c.records {
         assert_eq!(
-            Verdict::of(&summary),
-            Verdict::Passed,
-            "{}: {summary:?}",
-            door.describe()
+            r.status,
+            Status::Passed,
+            "case {}: {} {:?}",
+            r.index,
+            r.reason,
+            r.values
         );
     }
+    assert!(
+        report::text_summary(&c.records).starts_with("pass rate 100.0 % (2 of 2)"),
+        "{}",
+        report::text_summary(&c.records)
+    );
 }
 
 /// The world's placement error moves the simulated robot; the estimate starts where the mission
