@@ -22,20 +22,27 @@ fn head_phase(name, enter, target, transitions) {
     }
 }
 
-// Phase 1: reach for the knob, search for it if not caught, pull along its arc, recapture it
-// once if lost.
+// Phase 1: reach for the knob, search for it if not caught, find its middle along the leaf,
+// pull along its arc, recapture it once if lost.
 m.phase(head_phase("reach", "door_reach_enter(mem, state)", "door_reach(t, mem.door)", [
-    #{ when: `state.hook == "engaged"`, next: "pull" },
+    #{ when: `state.hook == "engaged"`, next: "centre" },
     #{ when: `state.phase_t >= door_reach_s(mem.door) + 1.0`, next: "search" },
 ]));
-m.phase(head_phase("search", "door_from(mem.door, state)", "door_search(t, mem.door)", [
-    #{ when: `state.hook == "engaged"`, next: "pull" },
+m.phase(head_phase("search", "door_search_enter(mem.door, state)", "door_search(t, mem.door)", [
+    #{ when: `state.hook == "engaged"`, next: "centre" },
     #{
         when: `state.phase_t >= door_search_s(mem.door)`,
         next: "abort",
         reason: "the hook did not catch the knob (searched across it at two depths)",
     },
 ]));
+let centre = head_phase("centre", "door_centre_enter(mem.door, state)", "door_centre(t, mem.door)", [
+    #{ when: `door_centred(mem.door, state)`, next: "pull" },
+    #{ when: `state.phase_t >= door_centre_s(mem.door) && state.hook == "engaged"`, next: "pull" },
+    #{ when: `state.phase_t >= door_centre_s(mem.door)`, next: "recapture" },
+]);
+centre.on_tick = "mem.door = door_centre_tick(mem.door, state)";
+m.phase(centre);
 m.phase(head_phase("pull", "door_pull_enter(mem.door, state)", "door_pull(t, mem.door)", [
     #{
         when: `state.hook != "engaged" && mem.door.tries >= 1`,

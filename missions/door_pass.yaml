@@ -26,21 +26,37 @@ phases:
     targets:
       head: { rhai: "door_reach(t, mem.door)" }
     transitions:
-      - { when: 'state.hook == "engaged"', next: pull }
+      - { when: 'state.hook == "engaged"', next: centre }
       - { when: 'state.phase_t >= door_reach_s(mem.door) + 1.0', next: search }
   # …and if it has not caught it, sweep across where it should be, at two depths.
   - name: search
     controller: head_pose
     modes: { set: s1, otherwise: { generate: 5 } }
-    on_enter: mem.door = door_from(mem.door, state)
+    on_enter: mem.door = door_search_enter(mem.door, state)
     targets:
       head: { rhai: "door_search(t, mem.door)" }
     transitions:
-      - { when: 'state.hook == "engaged"', next: pull }
+      - { when: 'state.hook == "engaged"', next: centre }
       - when: 'state.phase_t >= door_search_s(mem.door)'
         next: abort
         reason: "the hook did not catch the knob (searched across it at two depths)"
-  # Pull the door open along the knob's arc about the hinge, corrected by where the hook caught.
+  # Caught: but where along the leaf the knob is, the hook knows only to within its capture
+  # distance, and that is the radius of the pull arc. Feel for it: along the leaf until the
+  # hook loses it, back across it until it loses it on the other side, then to the middle.
+  - name: centre
+    controller: head_pose
+    modes: { set: s1, otherwise: { generate: 5 } }
+    on_enter: mem.door = door_centre_enter(mem.door, state)
+    on_tick: mem.door = door_centre_tick(mem.door, state)
+    targets:
+      head: { rhai: "door_centre(t, mem.door)" }
+    transitions:
+      - { when: 'door_centred(mem.door, state)', next: pull }
+      # Out of time: pull from where the hook has it, or reach for it again.
+      - { when: 'state.phase_t >= door_centre_s(mem.door) && state.hook == "engaged"', next: pull }
+      - { when: 'state.phase_t >= door_centre_s(mem.door)', next: recapture }
+  # Pull the door open along the knob's arc about the hinge, corrected by where the hook found
+  # the knob.
   - name: pull
     controller: head_pose
     modes: { set: s1, otherwise: { generate: 5 } }

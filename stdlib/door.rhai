@@ -6,7 +6,9 @@
 //
 // A mission keeps its plan in `mem.door` (a hook of each phase updates it, the targets read it):
 //   reach:     on_enter `mem.door = door_reach_enter(mem, state)`,  head `door_reach(t, mem.door)`
-//   search:    on_enter `mem.door = door_from(mem.door, state)`,    head `door_search(t, mem.door)`
+//   search:    on_enter `mem.door = door_search_enter(mem.door, state)`, head `door_search(t, mem.door)`
+//   centre:    on_enter `mem.door = door_centre_enter(mem.door, state)`, on_tick
+//              `mem.door = door_centre_tick(mem.door, state)`, head `door_centre(t, mem.door)`
 //   pull:      on_enter `mem.door = door_pull_enter(mem.door, state)`, head `door_pull(t, mem.door)`
 //   recapture: on_enter `mem.door = door_recapture_enter(mem.door, state)`, head `door_back_off(t, mem.door)`
 //   enter:     on_enter `mem.door = door_enter_enter(mem.door, state)`, tail `door_tail(t, mem.door)`
@@ -34,8 +36,16 @@ fn door_defaults() {
         pull_chord_m: 0.36,
         pull_s: 12.0,
         pull_ramp_s: 2.5,
-        // Where the hook is, along the normal, relative to the knob centre when it catches (m).
+        // Where the hook is, along the normal, relative to the knob centre when it catches in
+        // the search's lateral sweeps (m); a catch in the reach's approach is placed from the
+        // centring (door_pull_enter).
         engaged_depth_m: -0.015,
+        // Centring after the catch: the hook moves along the leaf until it loses the knob, back
+        // across it until it loses it on the other side, then to the middle; each probe goes at
+        // most centre_probe_m (m) at centre_speed_m_s (m/s) with centre_ramp_s (s) ramps.
+        centre_probe_m: 0.075,
+        centre_speed_m_s: 0.02,
+        centre_ramp_s: 0.5,
         // Back-off before a recapture: how far out (m) and how long (s).
         back_off_m: 0.05,
         back_off_s: 3.0,
@@ -112,7 +122,7 @@ fn door_plan(opts) {
     // cap + depth1): safe then, and its capture band meets the first one's.
     let depth2 = depth1 + cap + door_lesser(safe, cap) - 0.005;
     #{ o: o, d: d, r: r, depth: [depth1, depth2], fix: [0.0, 0.0], tries: 0,
-       facing: door_yaw(d, PI() / 2.0), from: [] }
+       facing: door_yaw(d, PI() / 2.0), from: [], caught_in: "reach" }
 }
 
 /// World hook point `lateral_m` along the leaf and `depth_m` toward it from the knob estimate.
@@ -184,8 +194,83 @@ fn door_search(t, p) {
                door_head_at(p, 0.0, p.depth[1])])
 }
 
+/// Entry of `search`: a catch from here on comes from a lateral sweep.
+fn door_search_enter(p, state) {
+    p.caught_in = "search";
+    door_from(p, state)
+}
+
 /// Duration of `search` (s).
 fn door_search_s(p) { 6.0 * p.o.search_sweep_s + 1.0 }
+
+/// Door-frame coordinates `[along, inside]` of the estimated hook tip.
+fn door_hook_coords(p, state) { door_coords(p.d, door_hook_of(state.head, p.r.hook_offset_m)) }
+
+/// A probe of the centring: the hook from `along_m` toward `to_m` along the leaf, at the
+/// catch's inside coordinate and the knob's height, starting at phase time `t0_s`.
+fn door_probe(p, t0_s, along_m, to_m) {
+    #{ t0: t0_s, along: along_m, to: to_m,
+       s: abs(to_m - along_m) / p.o.centre_speed_m_s + p.o.centre_ramp_s }
+}
+
+/// Entry of `centre` (the hook has just caught the knob): where along the leaf the hook
+/// caught it says where the knob is only to within the capture distance, the radius of the
+/// pull arc. So the hook first moves toward the hinge until it loses the knob. After a
+/// recapture the knob's place along the leaf is known: no probe (stage 4).
+fn door_centre_enter(p, state) {
+    let h = door_hook_coords(p, state);
+    let stage = if "knob_along_m" in p { 4 } else { 0 };
+    let to = if stage == 4 { h[0] } else { h[0] - p.o.centre_probe_m };
+    p.centre = #{ stage: stage, inside: h[1], caught_at: h[0], lost: [],
+                  probe: door_probe(p, 0.0, h[0], to) };
+    p
+}
+
+/// Every cycle of `centre`: the hook state's changes drive the probe. Lost toward the hinge
+/// (stage 0): back across the knob (1), caught again (2), lost on the far side: to the middle
+/// of the two places it was lost at (3), where it catches it again.
+fn door_centre_tick(p, state) {
+    let c = p.centre;
+    let engaged = state.hook == "engaged";
+    let a = door_hook_coords(p, state)[0];
+    if c.stage == 0 && !engaged {
+        c.lost.push(a);
+        c.stage = 1;
+        c.probe = door_probe(p, state.phase_t, a, a + p.o.centre_probe_m + p.d.capture_distance_m);
+    } else if c.stage == 1 && engaged {
+        c.stage = 2;
+    } else if c.stage == 2 && !engaged {
+        c.lost.push(a);
+        c.stage = 3;
+        c.probe = door_probe(p, state.phase_t, a, 0.5 * (c.lost[0] + c.lost[1]));
+    }
+    p.centre = c;
+    p
+}
+
+/// `centre`: the present probe at constant speed between ramps, the head facing the door.
+fn door_centre(t, p) {
+    let c = p.centre.probe;
+    let law = door_ramped(t - c.t0, c.s, p.o.centre_ramp_s);
+    let a = c.along + (c.to - c.along) * law[0];
+    let hook = door_point(p.d, a, p.centre.inside, p.d.knob.height_m);
+    let v = door_vector(p.d, (c.to - c.along) * law[1], 0.0);
+    #{ pose: door_head_for(hook, p.o.head_pitch_rad, p.facing, p.r.hook_offset_m),
+       rate: [v[0], v[1], 0.0, 0.0, 0.0, 0.0] }
+}
+
+/// Has the centring ended with the hook on the knob at its middle (or no probe was needed)?
+fn door_centred(p, state) {
+    let c = p.centre;
+    state.hook == "engaged"
+        && (c.stage == 4 || (c.stage == 3 && state.phase_t >= c.probe.t0 + c.probe.s))
+}
+
+/// The longest the centring may take (s): both probes and the move to the middle, plus 2 s.
+fn door_centre_s(p) {
+    let probe = p.o.centre_probe_m / p.o.centre_speed_m_s + p.o.centre_ramp_s;
+    3.0 * probe + 2.0
+}
 
 /// The door opening (rad) at which the free edge has moved by `pull_chord_m`, short of the stop.
 fn door_pull_opening(p) {
@@ -194,16 +279,29 @@ fn door_pull_opening(p) {
     door_lesser(theta, p.d.max_opening_rad - 0.1)
 }
 
-/// Entry of `pull`: the hook has the knob. On the first catch, the estimated hook tip gives
-/// where the knob is, up to the hook's catch (`engaged_depth_m`): the knob estimate is
-/// corrected by it, and the pull arc is centred on the hinge moved with the knob. On a
-/// recapture the correction stays; the arc starts where the hook caught the (closing) knob.
+/// Entry of `pull`: the hook has the knob. On the first catch the knob estimate is corrected:
+/// along the leaf by the middle the centring found, along the normal by where the hook caught
+/// it (a catch in the reach's approach along the normal is on the near side of the capture
+/// sphere, `capture_distance_m` from the centre: `√(c² − δ²)` short of it for a catch `δ` to
+/// the side; a catch in a lateral sweep is assumed `engaged_depth_m` off). The pull arc is
+/// centred on the hinge moved with the knob. On a recapture the correction stays; the arc
+/// starts where the hook caught the (closing) knob.
 fn door_pull_enter(p, state) {
-    let hook = door_hook_of(state.head, p.r.hook_offset_m);
-    let h = door_coords(p.d, hook);
+    let h = door_coords(p.d, door_hook_of(state.head, p.r.hook_offset_m));
     let k = p.d.knob.door_m;
     if !("pull" in p) {
-        p.fix = [h[0] - k[0], h[1] - k[1] - p.o.engaged_depth_m];
+        let depth = p.o.engaged_depth_m;
+        let along = h[0];
+        if "centre" in p && p.centre.stage == 3 {
+            along = 0.5 * (p.centre.lost[0] + p.centre.lost[1]);
+            p.knob_along_m = along;
+            if p.caught_in == "reach" {
+                let side = p.centre.caught_at - along;
+                let cap = p.d.capture_distance_m;
+                depth = if abs(side) < cap { -sqrt(cap * cap - side * side) } else { 0.0 };
+            }
+        }
+        p.fix = [along - k[0], h[1] - k[1] - depth];
         let a = h[0] - p.fix[0];
         let i = h[1] - p.fix[1];
         let from = atan(-i, a);
