@@ -21,8 +21,8 @@ use crate::kinematics::rank::{gram_det_columns, gram_det_rows};
 use crate::kinematics::{head_pose_for_base, Chain, Geometry, Mode, ModelPhase, ModelRows};
 use crate::mission::run::launch::{mission_start, world_frames, world_info, LaunchError};
 use crate::mission::spec::{
-    arc, head_to_world, waypoints, ControllerSpec, Curve, FramePose, Mission, Trajectory,
-    TrajectoryKind,
+    arc, head_to_world, waypoints, ControllerSpec, Curve, FramePose, Mission, MissionStart,
+    Trajectory, TrajectoryKind,
 };
 use crate::robot::Robot;
 use crate::telemetry::record::WorldInfo;
@@ -237,6 +237,11 @@ pub fn preview(path: &Path, world: Option<&Path>) -> Result<Preview, LaunchError
     let contact = contact_view(&mission, &robot, &world, &posture, &evaluation)
         .map_err(LaunchError::Preview)?;
     contact_warnings(&contact, &mut warnings);
+    if let (Some(MissionStart::Door { hook_gap_m }), Some(door)) =
+        (&mission.start, crate::door::Door::of_world(&world))
+    {
+        warnings.extend(crate::door::gap_warning(&door, &robot, *hook_gap_m));
+    }
     let start_warnings = warnings.len();
 
     let reach = Reach::of(&g, robot.wheel_radius_m);

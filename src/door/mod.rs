@@ -248,6 +248,99 @@ pub enum DoorStartError {
     },
 }
 
+/// How much body the door manoeuvre needs behind the head part, and how much the robot has.
+///
+/// While the head holds the door open (phase 2), the head part stays at the knob and the rest
+/// of the body must bring the tail round into the room: from the head part's last joint `B`,
+/// which in the start posture stands [`GapReach::wall_distance_m`] in front of the wall with the
+/// body behind it heading away from the wall, the body turns back toward the wall (yaw bends
+/// of at most the joint limit each, one link pair apart) and reaches through the gap to
+/// [`GapReach::depth_m`] beyond the wall plane. Holding the knob of an open door puts `B`
+/// farther out still, so [`GapReach::needed_m`] is a lower bound: a robot with less body than
+/// that behind its head part cannot pass, whatever the controller does.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GapReach {
+    /// Distance of the head part's last joint from the wall plane in the start posture (m).
+    pub wall_distance_m: f64,
+    /// How far beyond the wall plane the tail must reach (m).
+    pub depth_m: f64,
+    /// Yaw bends the turn back toward the wall needs (each at most the yaw joint limit).
+    pub bends: usize,
+    /// The least body length behind the head part that can do it (m).
+    pub needed_m: f64,
+    /// The body length behind the head part: from its last joint to the tail tip (m).
+    pub available_m: f64,
+}
+
+/// How far beyond the wall plane the tail must reach while the head holds the door (m): the
+/// door library's tail path ends 25 cm into the room (`stdlib/door.rhai`, `tail_path`) before
+/// the hook lets go.
+pub const TAIL_DEPTH_M: f64 = 0.25;
+
+/// [`GapReach`] of `robot` in front of `door`, from the door start posture `psi`
+/// ([`start_joints`], right-handed; the mirror image needs the same) with the hook
+/// `hook_gap_m` short of the knob.
+pub fn gap_reach(door: &Door, robot: &Robot, psi: &[f64], hook_gap_m: f64) -> GapReach {
+    let g = Geometry::of(robot);
+    let head = head_pose_for_base(&g, 0.0, 0.0, std::f64::consts::FRAC_PI_2, psi);
+    let chain = crate::kinematics::Chain::new(&g, &head, psi);
+    let b_joint = 2 * robot.n_h + 2;
+    let points: Vec<DVec3> = (b_joint..=robot.joint_count())
+        .map(|k| chain.joint_position(k))
+        .chain([chain.tail_tip()])
+        .collect();
+    let available_m: f64 = points.windows(2).map(|w| w[0].distance(w[1])).sum();
+    // The start puts the hook `hook_gap` short of the knob; B is behind the hook along the
+    // head arm (door frame of `start_hook_door`: base at the origin, head arm along +y).
+    let hook = start_hook_door(robot, psi);
+    let k = door.knob_door(0.0);
+    let wall_distance_m = (hook.y - points[0].y) - k[1] + hook_gap_m;
+    let l = robot.link_length_m;
+    let limit = robot.joint_limit_rad(b_joint + 1).min(std::f64::consts::PI);
+    let bends = (std::f64::consts::PI / limit).ceil() as usize;
+    // B to the first yaw joint (one link, away from the wall), the turn (link pairs between
+    // the bends; after the last bend but one the heading is at most one limit short of facing
+    // the wall), then straight to the depth.
+    let turn_m = 2.0 * l * (bends - 1) as f64;
+    let toward_m = turn_m * (-limit.cos()).max(0.0);
+    let depth_m = TAIL_DEPTH_M;
+    let needed_m = l + turn_m + (wall_distance_m + l + depth_m - toward_m).max(0.0);
+    GapReach {
+        wall_distance_m,
+        depth_m,
+        bends,
+        needed_m,
+        available_m,
+    }
+}
+
+/// The start check's warning when `robot` has less body behind its head part than the door
+/// manoeuvre needs ([`gap_reach`]): it can take the start posture and hook the knob, but not
+/// bring its tail through the gap while the head holds the door. `None` when it has enough or
+/// has no door start posture at all (refused by [`start_posture`]).
+pub fn gap_warning(door: &Door, robot: &Robot, hook_gap_m: f64) -> Option<String> {
+    let psi = start_joints(robot).ok()?;
+    let g = gap_reach(door, robot, &psi, hook_gap_m);
+    let b_joint = 2 * robot.n_h + 2;
+    (g.available_m < g.needed_m).then(|| {
+        format!(
+            "robot `{}` is too short for the door's gap: it has {:.3} m of body behind its head \
+             part (joint {b_joint} to the tail tip), the manoeuvre needs at least {:.3} m while \
+             the head holds the knob (joint {b_joint} stands {:.3} m in front of the wall, the \
+             body behind it turns back toward the wall with {} yaw bends of at most {:.0}° and \
+             reaches {:.2} m into the room through the gap); it will lose the knob before the \
+             tail is through",
+            robot.name,
+            g.available_m,
+            g.needed_m,
+            g.wall_distance_m,
+            g.bends,
+            robot.joint_limit_rad(b_joint + 1).to_degrees(),
+            g.depth_m
+        )
+    })
+}
+
 /// The door start posture's head raise: each lifted head-part wheel's pitch joint bends by
 /// this (rad), and the last head-part joint lifts the head back so that the head pitches
 /// [`HEAD_PITCH_RAD`] (the paper robot: joints 2, 4, 6 at −0.3, −0.3, 0.75).
@@ -468,6 +561,42 @@ mod tests {
             (head[5].abs() - std::f64::consts::PI).abs() < 1e-9,
             "{head:?}"
         );
+    }
+
+    #[test]
+    fn the_gap_reach_counts_the_body_behind_the_head_part_and_the_way_round() {
+        let d = paper_door();
+        let full = robot("paper_snake15");
+        let mut short = full.clone();
+        short.n = 8;
+        for r in [&full, &short] {
+            let psi = start_joints(r).unwrap();
+            let g = gap_reach(&d, r, &psi, 0.06);
+            // Behind joint 2 n_h + 2 = 6: the links 6..2n, each l long, straight or bent.
+            let links = (2 * r.n - (2 * r.n_h + 2)) as f64;
+            assert!(
+                (g.available_m - links * r.link_length_m).abs() < 1e-9,
+                "{g:?}"
+            );
+            // Independently: joint 6 of the start posture placed in the world stands that far
+            // outside the wall plane (world x > 0 is outside the paper door).
+            let s = start_posture(&d, r, 0.06).unwrap();
+            let q = s.joints_rad.clone().unwrap();
+            let geo = Geometry::of(r);
+            let head = head_pose_for_base(&geo, s.base_x_m, s.base_y_m, s.base_yaw_rad, &q);
+            let b = Chain::new(&geo, &head, &q).joint_position(6);
+            assert!((b.x - g.wall_distance_m).abs() < 1e-9, "{b} {g:?}");
+            // Yaw joints up to 100°: two bends turn the body round.
+            assert_eq!(g.bends, 2);
+        }
+        let (gf, gs) = (
+            gap_reach(&d, &full, &start_joints(&full).unwrap(), 0.06),
+            gap_reach(&d, &short, &start_joints(&short).unwrap(), 0.06),
+        );
+        assert!(gap_warning(&d, &full, 0.06).is_none(), "{gf:?}");
+        let w = gap_warning(&d, &short, 0.06).expect("cut to 8 wheel pairs: too short");
+        assert!(w.contains("0.985 m of body behind its head part"), "{w}");
+        assert!(gs.needed_m > gs.available_m && gf.needed_m == gs.needed_m);
     }
 
     #[test]

@@ -120,3 +120,41 @@ fn a_robot_that_tips_with_its_head_raised_is_diagnosed() {
     // The paper door's placement error is zero: no row for it.
     assert!(!door_section.contains("placement error"));
 }
+
+/// The paper robot cut to 8 wheel pairs takes the door start and hooks the knob, but has too
+/// little body behind its head part to bring its tail through the gap while the head holds the
+/// door: the start check (`serpens check`, and `serpens run` before it starts) says so, with
+/// the numbers. The paper robot itself gets no such warning.
+#[test]
+fn a_robot_too_short_for_the_gap_is_warned_of_at_the_start() {
+    let paper =
+        std::fs::read_to_string(root().join("missions/robots/paper_snake15.yaml")).expect("robot");
+    // Eight wheel pairs, without Table 3's sets (their modes have 15 wheels).
+    let without_sets = &paper[..paper.find("mode_sets:").expect("mode sets")];
+    let short = without_sets.replacen("wheel_pairs: 15 ", "wheel_pairs: 8 ", 1);
+    assert_ne!(short, without_sets);
+    let name = format!(".short8-{}.yaml", std::process::id());
+    let robot_path = root().join("missions/robots").join(&name);
+    std::fs::write(&robot_path, short).expect("write robot");
+    let mission = door_mission_with(&name, "gap");
+    let warnings = serpens::preview::start_check(&mission, None);
+    let _ = std::fs::remove_file(&mission);
+    let _ = std::fs::remove_file(&robot_path);
+    let warnings = warnings.expect("the start posture exists");
+    let gap: Vec<&String> = warnings
+        .iter()
+        .filter(|w| w.contains("too short for the door's gap"))
+        .collect();
+    assert_eq!(gap.len(), 1, "{warnings:?}");
+    // 10 links of 0.0985 m behind joint 6; the paper door's knob puts joint 6 0.659 m out.
+    assert!(
+        gap[0].contains("0.985 m of body behind its head part (joint 6 to the tail tip)")
+            && gap[0].contains("stands 0.659 m in front of the wall"),
+        "{}",
+        gap[0]
+    );
+    let mission = door_mission_with("paper_snake15.yaml", "nogap");
+    let warnings = serpens::preview::start_check(&mission, None);
+    let _ = std::fs::remove_file(&mission);
+    assert!(warnings.expect("starts").is_empty());
+}
