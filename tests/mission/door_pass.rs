@@ -2,8 +2,9 @@
 //!
 //! What a successful run must show, checked on the simulator's truth: every link inside and the
 //! door closed again (`passed`), no collision with walls or door frame, every joint within its
-//! limit, V2 and V3 positive, and the hook holding the knob from the start of the pull until the
-//! tail is through the doorway (it lets go only when the mission lowers the head in `release`).
+//! limit, V2 and V3 positive, the hook holding the knob through the whole pull, and the door
+//! handed over to the body open: when the hook lets go, the leaf comes to rest on the body while
+//! the doorway is still open wider than the body.
 
 use crate::common;
 
@@ -54,6 +55,53 @@ fn run_variant(name: &str, from: &str, to: &str) -> (Summary, Telemetry) {
     (summary, t)
 }
 
+/// What must hold when the hook hands the door over to the body, on the simulator's truth:
+/// after the hook lets go of the knob (the first tick from the pull on without it), the leaf
+/// comes to rest on the body before its free edge has swung back to less than the body's width
+/// (two body radii) from its closed place, so the doorway stays open for the body. (A hook that
+/// lets go with the tail still out of the leaf's way lets the door shut.)
+pub fn assert_door_handed_over_open(t: &Telemetry) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let world = serpens::backend::sim::World::load(&root.join("missions/worlds/paper_door.yaml"))
+        .expect("world");
+    let width_m = world.door.expect("door").width_m;
+    let robot = serpens::robot::Robot::load(&root.join("missions/robots/paper_snake15.yaml"))
+        .expect("robot");
+    let body_width_m = 2.0 * robot.body_radius_m;
+    let after: Vec<_> = t
+        .ticks
+        .iter()
+        .skip_while(|k| k.phase != "pull")
+        .skip_while(|k| k.hook == "engaged")
+        .collect();
+    let let_go = after.first().expect("the hook lets go");
+    let mut rested = false;
+    for k in &after {
+        let tr = k.truth.as_ref().expect("truth");
+        let angle = tr.door_angle_rad.expect("door");
+        let edge_moved_m = 2.0 * width_m * (0.5 * angle).sin();
+        assert!(
+            edge_moved_m >= body_width_m,
+            "the hook let go at t = {:.1} s ({}); at t = {:.1} s the free edge is {:.3} m from \
+             its closed place, less than the body's width {:.3} m, and the leaf does not rest \
+             on the body",
+            let_go.t,
+            let_go.phase,
+            k.t,
+            edge_moved_m,
+            body_width_m
+        );
+        if tr.door_contact {
+            rested = true;
+            break;
+        }
+    }
+    assert!(
+        rested,
+        "the leaf never came to rest on the body after the hook let go"
+    );
+}
+
 /// Asserts a clean pass, on the simulator's truth.
 pub fn assert_passed_cleanly(summary: &Summary, t: &Telemetry) {
     assert_eq!(summary.outcome, "passed", "{}", summary.reason);
@@ -98,29 +146,7 @@ pub fn assert_passed_cleanly(summary: &Summary, t: &Telemetry) {
         "door opened only {:.1}°",
         opened.to_degrees()
     );
-    // The hook keeps the knob through phase 2 until the tail is at the doorway: the first tick
-    // after the pull without the knob is in `release`, or in `enter` with the true tail tip
-    // within the mission's 15 cm of the wall plane (x = 0; the door then comes to rest on the
-    // tail arm, the planned hand-over).
-    let released = t
-        .ticks
-        .iter()
-        .skip_while(|k| k.phase != "pull")
-        .find(|k| k.hook != "engaged")
-        .expect("release");
-    let tail = released.truth.as_ref().expect("truth").poses.tail;
-    assert!(
-        released.phase == "release" || released.phase == "enter",
-        "the hook let go during {} at t = {:.1} s, the tail at x = {:.2} m",
-        released.phase,
-        released.t,
-        tail[0]
-    );
-    assert!(
-        tail[0] < 0.15,
-        "the hook let go with the tail at x = {:.2} m (not at the doorway)",
-        tail[0]
-    );
+    assert_door_handed_over_open(t);
     // No servo goal jumps, and the mission's own goals do not either: lowering the raised head
     // on entering `release` is a ramp, not a step.
     common::assert_no_joint_jumps(t, "missions/robots/paper_snake15.yaml");
@@ -130,7 +156,10 @@ pub fn assert_passed_cleanly(summary: &Summary, t: &Telemetry) {
 fn the_robot_opens_the_door_and_passes() {
     let (summary, t) = run("missions/door_pass.yaml", None, None);
     let names: Vec<&str> = summary.phases.iter().map(|p| p.name.as_str()).collect();
-    assert_eq!(names, ["reach", "centre", "pull", "enter", "release", "push"]);
+    assert_eq!(
+        names,
+        ["reach", "centre", "pull", "enter", "release", "push"]
+    );
     assert_passed_cleanly(&summary, &t);
     // The true ground contact of the base wheels stayed the commanded mode's through phase 1
     // (reach, centre, pull): the hook's work rests on the model. In phase 2 the robot tips back
