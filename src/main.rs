@@ -308,9 +308,19 @@ struct ReportArgs {
     #[arg(long)]
     out: Option<PathBuf>,
     /// Also write Fig. 9(b) (the weighted evaluation functions and the mode raster) as one
-    /// standalone SVG, DIR/fig9b.svg, for a paper (docs/report.md).
+    /// standalone SVG, DIR/fig9b.svg, for a paper, and as DIR/fig9b.png for slides
+    /// (docs/report.md).
     #[arg(long, value_name = "DIR")]
     figures: Option<PathBuf>,
+    /// Pixels of fig9b.png per SVG unit (the SVG is 900 units wide), 0.25 to 8.
+    #[arg(
+        long,
+        value_name = "FACTOR",
+        default_value_t = serpens::telemetry::raster::DEFAULT_SCALE,
+        value_parser = png_scale,
+        requires = "figures"
+    )]
+    png_scale: f64,
 }
 
 #[derive(clap::Args)]
@@ -793,6 +803,12 @@ fn test(args: &TestArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+/// `--png-scale`: a number in the range `raster::check_scale` accepts.
+fn png_scale(text: &str) -> Result<f64, String> {
+    let v: f64 = text.parse().map_err(|e| format!("{text}: {e}"))?;
+    serpens::telemetry::raster::check_scale(v).map_err(|e| e.to_string())
+}
+
 fn report(args: &ReportArgs) -> Result<(), Failure> {
     let out = args
         .out
@@ -801,10 +817,11 @@ fn report(args: &ReportArgs) -> Result<(), Failure> {
     serpens::telemetry::report::write_report(&args.telemetry, &out).map_err(bad_input)?;
     println!("report: {}", out.display());
     if let Some(dir) = &args.figures {
-        std::fs::create_dir_all(dir).map_err(|e| bad_input(format!("{}: {e}", dir.display())))?;
-        let svg = dir.join("fig9b.svg");
-        serpens::telemetry::report::write_summary_svg(&args.telemetry, &svg).map_err(bad_input)?;
-        println!("svg: {}", svg.display());
+        let figures =
+            serpens::telemetry::report::write_figures(&args.telemetry, dir, args.png_scale)
+                .map_err(bad_input)?;
+        println!("svg: {}", figures.svg.display());
+        println!("png: {}", figures.png.display());
     }
     Ok(())
 }

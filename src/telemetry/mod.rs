@@ -3,7 +3,7 @@
 //! - [`record`]: the schema (version 1).
 //! - [`log`]: writing (flushed per line) and reading back.
 //! - [`report`]: the self-contained HTML report with plots and a replay.
-//! - [`svg`]: small SVG plots written directly.
+//! - [`svg`]: small SVG plots written directly; [`raster`]: a PNG of one of them.
 //! - [`observer`]: what a run shows as it goes gets each tick record ([`progress`]: the bar).
 //! - [`mcap`]: export to MCAP with Foxglove's schemas ([`foxglove`]: the schemas, as JSON).
 
@@ -13,6 +13,7 @@ pub mod log;
 pub mod mcap;
 pub mod observer;
 pub mod progress;
+pub mod raster;
 pub mod record;
 pub mod report;
 mod snapshots;

@@ -5,9 +5,10 @@
 //! transitions.
 
 use std::fmt::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use crate::telemetry::log::{Telemetry, TelemetryError};
+use crate::telemetry::raster::{self, RasterError};
 use crate::telemetry::record::{TickRecord, WorldInfo};
 use crate::telemetry::svg::{escape, line_plot, mode_raster, Marker, Series};
 
@@ -379,6 +380,49 @@ pub fn write_summary_svg(telemetry_path: &Path, out: &Path) -> Result<(), Teleme
         path: out.to_path_buf(),
         source,
     })
+}
+
+/// What `serpens report --figures DIR` wrote.
+#[derive(Debug)]
+pub struct Figures {
+    /// `DIR/fig9b.svg`: [`summary_svg`].
+    pub svg: PathBuf,
+    /// `DIR/fig9b.png`: the same SVG rasterised at `png_scale` pixels per SVG unit.
+    pub png: PathBuf,
+}
+
+/// Why the figures could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum FiguresError {
+    #[error(transparent)]
+    Telemetry(#[from] TelemetryError),
+    #[error(transparent)]
+    Raster(#[from] RasterError),
+}
+
+/// Writes Fig. 9(b) of a telemetry file into `dir` (created if missing) as `fig9b.svg` and as
+/// `fig9b.png` at `png_scale` pixels per SVG unit ([`raster::DEFAULT_SCALE`] for slides).
+/// A scale out of [`raster::SCALE_RANGE`] is refused before anything is written.
+pub fn write_figures(
+    telemetry_path: &Path,
+    dir: &Path,
+    png_scale: f64,
+) -> Result<Figures, FiguresError> {
+    raster::check_scale(png_scale)?;
+    let t = Telemetry::read(telemetry_path)?;
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| TelemetryError::Io { path, source }
+    };
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let svg = summary_svg(&t);
+    let figures = Figures {
+        svg: dir.join("fig9b.svg"),
+        png: dir.join("fig9b.png"),
+    };
+    std::fs::write(&figures.svg, &svg).map_err(io(&figures.svg))?;
+    raster::write_png(&svg, png_scale, &figures.png)?;
+    Ok(figures)
 }
 
 impl TickRecord {

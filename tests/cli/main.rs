@@ -1,5 +1,5 @@
 //! Integration tests, area `cli`: The `serpens` command line as scripts use it: `model`, `run`/`test`, `check`, run-time
-//! diagnostics, the field validation of every file format, and `export --mcap`.
+//! diagnostics, the field validation of every file format, `export --mcap` and the report's figures.
 //!
 //! The integration tests are a few binaries, one per area (`tests/<area>/main.rs` with one module
 //! file per topic), so that `cargo test` links the crate a few times instead of once per file:
@@ -19,6 +19,7 @@ mod common;
 
 mod check;
 mod export_mcap;
+mod figures;
 mod first_hour;
 mod live;
 mod model;
