@@ -115,6 +115,87 @@ mod tests {
         }
     }
 
+    /// The `viewBox` of every snapshot `<svg>` of a report section, as `(x0, y0, w, h)`.
+    fn view_boxes(section: &str) -> Vec<[f64; 4]> {
+        section
+            .split("<svg class=\"snap\"")
+            .skip(1)
+            .map(|svg| {
+                let v = svg.split("viewBox=\"").nth(1).unwrap();
+                let nums: Vec<f64> = v[..v.find('"').unwrap()]
+                    .split_whitespace()
+                    .map(|n| n.parse().unwrap())
+                    .collect();
+                [nums[0], nums[1], nums[2], nums[3]]
+            })
+            .collect()
+    }
+
+    /// The report's snapshots each frame the body of their tick (not the whole world: a wall
+    /// 20 m long stays out of view), one at each phase entered and one of the final state.
+    #[test]
+    fn each_snapshot_is_zoomed_to_its_tick_and_the_final_state_is_drawn() {
+        let world = WorldInfo {
+            segments: vec![SegmentInfo {
+                kind: "wall".into(),
+                a: [-10.0, 5.0],
+                b: [10.0, 5.0],
+                height_m: 1.0,
+            }],
+            door: None,
+            placement_error: None,
+        };
+        let at = |t: f64, phase: &str, x: f64| TickRecord {
+            t,
+            phase: phase.into(),
+            estimate_body: vec![[x, 0.1, 0.0], [x - 1.0, -0.2, 0.0]],
+            ..TickRecord::default()
+        };
+        let tel = Telemetry {
+            header: crate::telemetry::record::Header {
+                schema_version: 1,
+                mission: "m".into(),
+                backend: "sim".into(),
+                robot: crate::telemetry::record::RobotInfo {
+                    name: "r".into(),
+                    n: 2,
+                    n_h: 0,
+                    link_length_m: 0.1,
+                    wheel_radius_m: 0.04,
+                    body_radius_m: 0.04,
+                    joint_limits_rad: vec![],
+                    joint_thresholds_rad: vec![],
+                },
+                world,
+                t_s: 0.01,
+                w_v: [1.0; 3],
+                phases: vec!["a".into(), "b".into()],
+            },
+            ticks: vec![at(0.0, "a", 0.0), at(1.0, "b", 2.0), at(2.0, "b", 3.0)],
+            summary: None,
+        };
+        let phases = [(0.0, "a".to_string()), (1.0, "b".to_string())];
+        let section = snapshots_section(&tel, &phases);
+        let boxes = view_boxes(&section);
+        assert_eq!(boxes.len(), 3, "two phases and the final state");
+        assert!(
+            section.contains("final state at 2.0 s (cut short)"),
+            "{section}"
+        );
+        // Body from x - 1 to x, y from -0.2 to 0.1, and the margin; y is drawn downwards.
+        for (b, x) in boxes.iter().zip([0.0, 2.0, 3.0]) {
+            let want = [
+                x - 1.0 - MARGIN_M,
+                -(0.1 + MARGIN_M),
+                1.0 + 2.0 * MARGIN_M,
+                0.3 + 2.0 * MARGIN_M,
+            ];
+            for (g, w) in b.iter().zip(want) {
+                assert!((g - w).abs() < 1e-3, "{b:?} vs {want:?}");
+            }
+        }
+    }
+
     #[test]
     fn the_zoom_box_holds_the_body_and_the_door_and_not_the_far_walls() {
         let world = WorldInfo {
