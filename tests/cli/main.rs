@@ -24,6 +24,7 @@ mod first_hour;
 mod live;
 mod model;
 mod preview;
+mod progress;
 mod run;
 mod run_diagnostics;
 mod schemas;
