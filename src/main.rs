@@ -549,7 +549,10 @@ fn new_mission(args: &NewArgs) -> Result<(), Failure> {
 
 fn check(args: &CheckArgs) -> Result<(), Failure> {
     if args.format == CheckFormat::Json {
-        let diags = serpens::mission::check_mission(&args.mission);
+        let mut diags = serpens::mission::check_mission(&args.mission);
+        if !serpens::mission::check::has_errors(&diags) && args.mission.is_file() {
+            diags.extend(start_diagnostics(&args.mission, args.world.as_deref()));
+        }
         let json = serpens::mission::check::diagnostics_json(&args.mission, &diags);
         println!("{json}");
         if serpens::mission::check::has_errors(&diags) {
@@ -588,15 +591,37 @@ fn checked(path: &std::path::Path) -> Result<(), Failure> {
 /// `serpens run` share it.
 fn start_checked(path: &std::path::Path, world: Option<&std::path::Path>) -> Result<(), Failure> {
     if path.is_file() {
-        let warnings = serpens::preview::start_check(path, world).map_err(|e| Failure {
+        let found = serpens::preview::start_check(path, world).map_err(|e| Failure {
             code: 2,
             message: format!("{}: the start: {e}", path.display()),
         })?;
-        for w in warnings {
+        for w in found.start {
             eprintln!("{}: warning: {w}", path.display());
+        }
+        for d in found.targets {
+            eprintln!("{d}");
         }
     }
     Ok(())
+}
+
+/// [`start_checked`]'s findings as diagnostics for `check --format json`: the start's own at the
+/// mission file without a position (line 0), the targets' at their positions; a start the robot
+/// cannot take is an error.
+fn start_diagnostics(
+    path: &std::path::Path,
+    world: Option<&std::path::Path>,
+) -> Vec<serpens::mission::Diagnostic> {
+    use serpens::mission::Diagnostic;
+    match serpens::preview::start_check(path, world) {
+        Ok(found) => found
+            .start
+            .into_iter()
+            .map(|w| Diagnostic::warning(path, 0, 0, w))
+            .chain(found.targets)
+            .collect(),
+        Err(e) => vec![Diagnostic::error(path, 0, 0, format!("the start: {e}"))],
+    }
 }
 
 fn print_summary(s: &serpens::telemetry::Summary, quiet: bool) {

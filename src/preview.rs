@@ -19,11 +19,13 @@ use crate::backend::{Backend, Command};
 use crate::control::evaluation::threshold;
 use crate::kinematics::rank::{gram_det_columns, gram_det_rows};
 use crate::kinematics::{head_pose_for_base, Chain, Geometry, Mode, ModelPhase, ModelRows};
-use crate::mission::run::launch::{mission_start, world_frames, world_info, LaunchError};
-use crate::mission::spec::{
-    arc, head_to_world, waypoints, ControllerSpec, Curve, FramePose, Mission, Trajectory,
-    TrajectoryKind,
+use crate::mission::compile::reach::{
+    phase_targets, phase_unreachable, unreachable_diagnostics, PhaseTarget, Reach, StartPoses,
+    Unreachable,
 };
+use crate::mission::compile::Diagnostic;
+use crate::mission::run::launch::{mission_start, world_frames, world_info, LaunchError};
+use crate::mission::spec::{ControllerSpec, Curve, FramePose, Mission};
 use crate::robot::Robot;
 use crate::telemetry::record::WorldInfo;
 use crate::telemetry::svg::escape;
@@ -32,8 +34,6 @@ use crate::telemetry::svg::escape;
 pub const NEAR_LIMIT_RATIO: f64 = 0.9;
 /// Candidate modes listed one by one up to this many; larger sets are summarised.
 const LISTED_MODES: usize = 12;
-/// Points per sampled target path (for distances and the drawing).
-const PATH_POINTS: usize = 41;
 
 /// Everything `serpens preview` prints. The JSON keys (`--json`) are a contract for scripts.
 #[derive(Debug, Clone, Serialize)]
@@ -52,6 +52,9 @@ pub struct Preview {
     /// How many of `warnings` (the first ones) are about the start posture itself.
     #[serde(skip)]
     start_warnings: usize,
+    /// The targets out of reach (also in `warnings`), at their file:line:col.
+    #[serde(skip)]
+    unreachable: Vec<Diagnostic>,
     #[serde(skip)]
     drawing: Drawing,
 }
@@ -166,37 +169,26 @@ struct Drawing {
     paths: Vec<(String, Vec<[f64; 3]>)>,
 }
 
-/// The reach of the robot, from its straight posture.
-struct Reach {
-    /// Largest height of the head pose's position: the head part stood up from the first base
-    /// wheel's axle (m).
-    head_z_max_m: f64,
-    /// Largest distance between the head and the tail positions (m).
-    head_tail_max_m: f64,
+/// What the checks of a mission's start found (see [`start_check`]).
+#[derive(Debug, Clone, Default)]
+pub struct StartFindings {
+    /// About the start posture itself (no position in the mission file).
+    pub start: Vec<String>,
+    /// Phase targets the robot cannot reach, each a warning at its target.
+    pub targets: Vec<Diagnostic>,
 }
 
-impl Reach {
-    fn of(g: &Geometry, wheel_radius_m: f64) -> Reach {
-        let straight = Chain::new(g, &[0.0; 6], &vec![0.0; g.joint_count()]);
-        let head = straight.head_pose();
-        let head_p = glam::DVec3::new(head[0], head[1], head[2]);
-        let base = straight.wheel_center(g.n_h + 1);
-        let tail = straight.tail_tip();
-        Reach {
-            head_z_max_m: wheel_radius_m + (head_p - base).length(),
-            head_tail_max_m: (head_p - tail).length(),
-        }
-    }
-}
-
-/// The checks of a mission's start that need its robot and world, as `serpens check` and `serpens
-/// run` make them before the start: an error if the robot has no start posture (a door start:
-/// too short for it, or its joints cannot take it), else the warnings about the start posture
-/// (a joint near its limit, a collision, a contact that differs from the first phase's modes:
-/// the start tips).
-pub fn start_check(path: &Path, world: Option<&Path>) -> Result<Vec<String>, LaunchError> {
+/// The checks of a mission that need its robot and world, as `serpens check` and `serpens run`
+/// make them before the start: an error if the robot has no start posture (a door start: too
+/// short for it, or its joints cannot take it), else the warnings about the start posture (a
+/// joint near its limit, a collision, a contact that differs from the first phase's modes: the
+/// start tips) and about targets out of reach (`mission::compile::reach`).
+pub fn start_check(path: &Path, world: Option<&Path>) -> Result<StartFindings, LaunchError> {
     let p = preview(path, world)?;
-    Ok(p.warnings[..p.start_warnings].to_vec())
+    Ok(StartFindings {
+        start: p.warnings[..p.start_warnings].to_vec(),
+        targets: p.unreachable,
+    })
 }
 
 /// Builds the preview of the mission at `path`; `world` replaces the mission's world file.
@@ -239,16 +231,18 @@ pub fn preview(path: &Path, world: Option<&Path>) -> Result<Preview, LaunchError
     contact_warnings(&contact, &mut warnings);
     let start_warnings = warnings.len();
 
-    let reach = Reach::of(&g, robot.wheel_radius_m);
+    let reach = Reach::of(&robot);
     let mut paths = Vec::new();
+    let mut unreachable = Vec::new();
     let phases = mission
         .phases
         .iter()
         .enumerate()
         .map(|(i, p)| {
             let view = phase_view(i, p, &mission, &robot, &frames, &start, &reach, &mut paths);
-            view.map(|(v, w)| {
+            view.map(|(v, w, u)| {
                 warnings.extend(w);
+                unreachable.extend(u);
                 v
             })
         })
@@ -269,6 +263,7 @@ pub fn preview(path: &Path, world: Option<&Path>) -> Result<Preview, LaunchError
         phases,
         warnings,
         start_warnings,
+        unreachable: unreachable_diagnostics(&mission, &unreachable),
         drawing: Drawing {
             world: world_info(&world),
             body: chain.body_points(),
@@ -488,119 +483,6 @@ fn controller_name(c: &ControllerSpec) -> &'static str {
     }
 }
 
-/// A sampled trajectory in the world: key points and the path (phase times with poses).
-struct Sampled {
-    description: String,
-    points: Vec<(f64, Vec<f64>)>,
-    path: Vec<(f64, Vec<f64>)>,
-}
-
-fn to_world(frame: &FramePose, pose: &[f64]) -> Vec<f64> {
-    if pose.len() == 3 {
-        let w = head_to_world(frame, &[pose[0], pose[1], 0.0, 0.0, 0.0, pose[2]]);
-        vec![w[0], w[1], w[5]]
-    } else {
-        let mut p6 = [0.0; 6];
-        p6.copy_from_slice(&pose[..6]);
-        head_to_world(frame, &p6).to_vec()
-    }
-}
-
-/// Samples a trajectory; `entry` is the pose at phase entry in the world, if known.
-fn sample(t: &Trajectory, frame: &FramePose, dim: usize, entry: Option<&[f64]>) -> Sampled {
-    match &t.kind {
-        TrajectoryKind::Waypoints { points, law } => {
-            let pts: Vec<(f64, Vec<f64>)> = points
-                .iter()
-                .map(|p| (p.t_s, to_world(frame, &p.pose)))
-                .collect();
-            let end = points.last().map_or(0.0, |p| p.t_s);
-            // The interpolation runs in the trajectory's frame; the entry pose is taken there.
-            let entry_in_frame = entry.map(|e| from_world(frame, e));
-            let first = points.first().map(|p| p.pose.clone());
-            let path = match entry_in_frame.or(if points.first().is_some_and(|p| p.t_s <= 0.0) {
-                first
-            } else {
-                None
-            }) {
-                Some(e) => (0..PATH_POINTS)
-                    .map(|k| {
-                        let tk = end * k as f64 / (PATH_POINTS - 1) as f64;
-                        (tk, to_world(frame, &waypoints(&e, points, *law, tk).0))
-                    })
-                    .collect(),
-                // Before the first waypoint the target starts from the pose at entry, unknown
-                // here: draw from the first waypoint on.
-                None => pts.clone(),
-            };
-            Sampled {
-                description: format!("{} waypoint(s) over {:.1} s", points.len(), end),
-                points: pts,
-                path,
-            }
-        }
-        TrajectoryKind::Arc(a) => {
-            let path: Vec<(f64, Vec<f64>)> = (0..PATH_POINTS)
-                .map(|k| {
-                    let tk = a.duration_s * k as f64 / (PATH_POINTS - 1) as f64;
-                    (tk, to_world(frame, &arc(a, tk, dim).0))
-                })
-                .collect();
-            let ends = vec![path[0].clone(), path[PATH_POINTS - 1].clone()];
-            Sampled {
-                description: format!(
-                    "arc of radius {:.3} m about ({:.3}, {:.3}) in frame {}, {:.1}° over {:.1} s",
-                    a.radius_m,
-                    a.center_m[0],
-                    a.center_m[1],
-                    t.frame,
-                    (a.to_rad - a.from_rad).to_degrees(),
-                    a.duration_s
-                ),
-                points: ends,
-                path,
-            }
-        }
-        TrajectoryKind::Hold => Sampled {
-            description: "held at the pose of phase entry".into(),
-            points: entry.map(|e| vec![(0.0, e.to_vec())]).unwrap_or_default(),
-            path: Vec::new(),
-        },
-        TrajectoryKind::Rhai(s) => Sampled {
-            description: format!(
-                "scripted (`{}`), evaluated while the mission runs",
-                s.source
-            ),
-            points: Vec::new(),
-            path: Vec::new(),
-        },
-        TrajectoryKind::Teleop(axes) => Sampled {
-            description: format!(
-                "teleoperated ({} axes), from the pose of phase entry",
-                axes.len()
-            ),
-            points: Vec::new(),
-            path: Vec::new(),
-        },
-    }
-}
-
-fn from_world(frame: &FramePose, pose: &[f64]) -> Vec<f64> {
-    let (x, y) = frame.point_from_world(pose[0], pose[1]);
-    if pose.len() == 3 {
-        vec![x, y, pose[2] - frame.yaw_rad]
-    } else {
-        vec![
-            x,
-            y,
-            pose[2] - frame.z_m,
-            pose[3],
-            pose[4],
-            pose[5] - frame.yaw_rad,
-        ]
-    }
-}
-
 fn distance(a: &[f64], b: &[f64], dim: usize) -> f64 {
     let n = if dim == 3 { 2 } else { 3 };
     (0..n).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt()
@@ -616,35 +498,21 @@ fn phase_view(
     start: &StartView,
     reach: &Reach,
     paths: &mut Vec<(String, Vec<[f64; 3]>)>,
-) -> Result<(PhaseView, Vec<String>), String> {
-    let mut warnings = Vec::new();
+) -> Result<(PhaseView, Vec<String>, Vec<Unreachable>), String> {
+    let poses = StartPoses {
+        head: start.head,
+        tail: start.tail,
+    };
+    let sampled = phase_targets(index, p, frames, &poses)?;
+    let unreachable = phase_unreachable(index, p, &sampled, &poses, reach);
+    let mut warnings: Vec<String> = unreachable.iter().map(|u| u.message.clone()).collect();
     let mut targets = Vec::new();
-    let frame_of = |t: &Trajectory| {
-        frames
-            .get(&t.frame)
-            .copied()
-            .ok_or_else(|| format!("phase `{}`: frame `{}` has no pose", p.name, t.frame))
-    };
-    let mut sampled_parts: Vec<(&'static str, Sampled)> = Vec::new();
-    let parts: Vec<(&'static str, &Trajectory, usize, Vec<f64>)> = match &p.controller {
-        ControllerSpec::HeadPose { head, .. } => vec![("head", head, 6, start.head.to_vec())],
-        ControllerSpec::TwoPoint { head, tail, .. } => vec![
-            ("head", head, 6, start.head.to_vec()),
-            ("tail", tail, 3, start.tail.to_vec()),
-        ],
-        _ => Vec::new(),
-    };
-    for (part, traj, dim, at_start) in parts {
-        let frame = match crate::mission::spec::entry_frame(
-            &traj.frame,
-            part == "tail",
-            &start.head,
-            &start.tail,
-        ) {
+    for (part, traj, target) in &sampled {
+        let s = match target {
             // Where a later phase begins is known only when the run gets there.
-            Some(_) if index > 0 => {
+            PhaseTarget::AtEntry => {
                 targets.push(TargetView {
-                    part: part.into(),
+                    part: (*part).into(),
                     frame: traj.frame.clone(),
                     description: format!(
                         "relative to phase entry (frame `{}`): the entry pose is known only when the run reaches this phase",
@@ -654,33 +522,22 @@ fn phase_view(
                 });
                 continue;
             }
-            // The first phase begins at the start.
-            Some(f) => f,
-            None => frame_of(traj)?,
+            PhaseTarget::Sampled(s) => s,
         };
-        let entry = (index == 0).then_some(at_start.as_slice());
-        let s = sample(traj, &frame, dim, entry);
+        let (at_start, dim): (&[f64], usize) = if *part == "tail" {
+            (&start.tail, 3)
+        } else {
+            (&start.head, 6)
+        };
         let points = s
             .points
             .iter()
             .map(|(t_s, pose)| TargetPoint {
                 t_s: *t_s,
                 pose: pose.clone(),
-                from_start_m: distance(pose, &at_start, dim),
+                from_start_m: distance(pose, at_start, dim),
             })
             .collect();
-        if part == "head" {
-            for (t_s, pose) in s.points.iter().chain(&s.path) {
-                if pose[2] > reach.head_z_max_m {
-                    warnings.push(format!(
-                        "phase `{}`: the head target at {t_s:.1} s is {:.3} m high, above the \
-                         {:.3} m the head part reaches stood up from the first base wheel",
-                        p.name, pose[2], reach.head_z_max_m
-                    ));
-                    break;
-                }
-            }
-        }
         if !s.path.is_empty() {
             paths.push((
                 format!("{} · {part}", p.name),
@@ -697,15 +554,11 @@ fn phase_view(
             ));
         }
         targets.push(TargetView {
-            part: part.into(),
+            part: (*part).into(),
             frame: traj.frame.clone(),
             description: s.description.clone(),
             points,
         });
-        sampled_parts.push((part, s));
-    }
-    if let [("head", h), ("tail", t)] = sampled_parts.as_slice() {
-        head_tail_warning(&p.name, h, t, start, index == 0, reach, &mut warnings);
     }
     match &p.controller {
         ControllerSpec::ShapeFit { curve, speed_m_s } => targets.push(TargetView {
@@ -747,49 +600,8 @@ fn phase_view(
             targets,
         },
         warnings,
+        unreachable,
     ))
-}
-
-/// Head and tail targets of a two-point phase that lie further apart than the body's length.
-fn head_tail_warning(
-    phase: &str,
-    head: &Sampled,
-    tail: &Sampled,
-    start: &StartView,
-    first: bool,
-    reach: &Reach,
-    out: &mut Vec<String>,
-) {
-    let head_at = |t: f64| -> Option<Vec<f64>> {
-        if head.path.is_empty() {
-            // A held head is the start's in the first phase; otherwise unknown.
-            if head.description.starts_with("held") && first {
-                return Some(start.head.to_vec());
-            }
-            return head
-                .points
-                .iter()
-                .rfind(|(tp, _)| *tp <= t)
-                .or(head.points.first())
-                .map(|(_, p)| p.clone());
-        }
-        head.path
-            .iter()
-            .min_by(|a, b| (a.0 - t).abs().total_cmp(&(b.0 - t).abs()))
-            .map(|(_, p)| p.clone())
-    };
-    for (t_s, tp) in tail.points.iter().chain(&tail.path) {
-        let Some(hp) = head_at(*t_s) else { continue };
-        let d = ((hp[0] - tp[0]).powi(2) + (hp[1] - tp[1]).powi(2)).sqrt();
-        if d > reach.head_tail_max_m {
-            out.push(format!(
-                "phase `{phase}`: at {t_s:.1} s the head and tail targets are {d:.3} m apart, \
-                 more than the {:.3} m between head and tail of the straight body",
-                reach.head_tail_max_m
-            ));
-            return;
-        }
-    }
 }
 
 fn curve_name(c: &Curve) -> String {

@@ -150,3 +150,135 @@ fn check_format_json_gives_each_diagnostic_with_its_span() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["diagnostics"], serde_json::json!([]));
 }
+
+/// `tests/missions/unreachable.yaml` asks the head for 2 m, above what the head part stands up
+/// to: `check` (and `check --format json`) warn at the waypoint's `pose`, the mission still
+/// passes (warnings only); with the target at a reachable height there is no warning.
+#[test]
+fn check_warns_at_a_target_the_robot_cannot_reach() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/missions/unreachable.yaml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let (line0, line_text) = text
+        .lines()
+        .enumerate()
+        .find(|(_, l)| l.contains("pose: [0.5, 0.0, 2.0"))
+        .expect("the waypoint's line");
+    let (line, column) = (line0 + 1, line_text.find("pose").unwrap() + 1);
+
+    let (code, err) = check("unreachable.yaml");
+    assert_eq!(code, Some(0), "{err}");
+    let want = format!(
+        "{}:{line}:{column}: warning: phase `reach`: at 1.0 s the head target is 2.000 m high, \
+         above the ",
+        path.display()
+    );
+    assert!(err.contains(&want), "{want}\n{err}");
+
+    let out = Command::new(env!("CARGO_BIN_EXE_serpens"))
+        .args(["check", "--format", "json"])
+        .arg(&path)
+        .output()
+        .expect("serpens runs");
+    assert_eq!(out.status.code(), Some(0));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    let d = v["diagnostics"].as_array().unwrap();
+    assert_eq!(d.len(), 1, "{v}");
+    let w = &d[0];
+    assert_eq!(w["severity"], "warning", "{w}");
+    assert!(w["file"].as_str().unwrap().ends_with("unreachable.yaml"));
+    assert_eq!(
+        (w["line"].as_u64(), w["column"].as_u64()),
+        (Some(line as u64), Some(column as u64))
+    );
+    // The span is the key `pose`, up to its colon.
+    assert_eq!(w["end"]["line"].as_u64(), Some(line as u64), "{w}");
+    assert_eq!(w["end"]["column"].as_u64(), Some(column as u64 + 4), "{w}");
+    assert!(
+        w["message"].as_str().unwrap().contains("2.000 m high"),
+        "{w}"
+    );
+    assert_eq!(
+        (v["errors"].as_u64(), v["warnings"].as_u64()),
+        (Some(0), Some(1))
+    );
+
+    // The same mission with the head asked for 0.2 m: no warning.
+    let dir = common_dir("reachable");
+    let low = dir.join("reachable.yaml");
+    std::fs::write(
+        &low,
+        text.replace("pose: [0.5, 0.0, 2.0", "pose: [0.5, 0.0, 0.2")
+            .replace(
+                "../../missions/",
+                &format!("{}/missions/", env!("CARGO_MANIFEST_DIR")),
+            ),
+    )
+    .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_serpens"))
+        .arg("check")
+        .arg(&low)
+        .output()
+        .expect("serpens runs");
+    assert_eq!(out.status.code(), Some(0));
+    assert!(
+        out.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A fresh folder for a test's files.
+fn common_dir(name: &str) -> std::path::PathBuf {
+    let d = crate::common::out_dir("cli-check", name);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A warning of the start itself (the door start tips on `snake10_h3`) is in the JSON too, as
+/// a warning of the mission file without a position.
+#[test]
+fn check_format_json_gives_the_start_warnings_as_warnings() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let id = format!(".h3json-{}", std::process::id());
+    let robot = root.join("missions/robots").join(format!("{id}.yaml"));
+    let mission = root.join("missions").join(format!("{id}.yaml"));
+    std::fs::write(&robot, shipped_robot("snake10_h3.yaml")).unwrap();
+    let text = std::fs::read_to_string(root.join("missions/door_pass.yaml")).unwrap();
+    std::fs::write(
+        &mission,
+        text.replacen(
+            "robot: robots/paper_snake15.yaml",
+            &format!("robot: robots/{id}.yaml"),
+            1,
+        ),
+    )
+    .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_serpens"))
+        .args(["check", "--format", "json"])
+        .arg(&mission)
+        .output();
+    let _ = std::fs::remove_file(&robot);
+    let _ = std::fs::remove_file(&mission);
+    let out = out.expect("serpens runs");
+    assert_eq!(out.status.code(), Some(0));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    let tips = v["diagnostics"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|d| {
+            d["message"]
+                .as_str()
+                .unwrap()
+                .contains("leaves the ground (the start tips)")
+        })
+        .unwrap_or_else(|| panic!("{v}"));
+    assert_eq!(tips["severity"], "warning", "{tips}");
+    assert_eq!(
+        (tips["line"].as_u64(), tips["column"].as_u64()),
+        (Some(0), Some(0))
+    );
+    assert!(tips["end"].is_null(), "{tips}");
+    assert_eq!(v["errors"].as_u64(), Some(0), "{v}");
+}

@@ -9,6 +9,7 @@ pub mod check;
 mod context;
 mod diagnostic;
 pub mod raw;
+pub mod reach;
 pub mod rhai_front;
 mod source_map;
 mod validate;
