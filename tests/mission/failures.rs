@@ -65,6 +65,30 @@ fn an_unreachable_target_times_out_and_aborts() {
     let last = t.ticks.last().unwrap();
     assert!(last.estimate.head[2] < 1.0, "{:?}", last.estimate.head);
     assert!(t.ticks.iter().all(|k| k.phase == "reach"));
+    // The diagnosis names the cause: the head target above the robot's reach, from the
+    // first cycle of the phase (the path starts below and rises to 2 m by t = 1 s).
+    let line = s
+        .diagnosis
+        .iter()
+        .find(|l| l.starts_with("a target outside the reachable range from "))
+        .unwrap_or_else(|| panic!("{:?}", s.diagnosis));
+    assert!(line.contains("in phase `reach`"), "{line}");
+    assert!(line.contains("the head target is "), "{line}");
+    let from_s: f64 = line["a target outside the reachable range from ".len()..]
+        .split(' ')
+        .next()
+        .and_then(|v| v.parse().ok())
+        .expect("a time");
+    let high: f64 = line
+        .split("the head target is ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .expect("a height");
+    // The head part of the paper robot stands up to 3 links, the head and a wheel radius
+    // (0.36 m and less): the first target sample above that lies before 1 s, below 2 m.
+    assert!(from_s > 0.0 && from_s < 1.0, "{line}");
+    assert!(high > 0.3 && high < 2.0, "{line}");
 }
 
 #[test]

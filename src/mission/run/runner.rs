@@ -8,6 +8,7 @@ use crate::control::estimator::Estimator;
 use crate::control::joint_input::StepOutput;
 use crate::control::{ControlParams, Controller, EstimateSource};
 use crate::kinematics::{head_pose_for_base, Geometry, Mode, ModelPhase};
+use crate::mission::compile::reach::Reach;
 use crate::mission::script::state::StateView;
 use crate::mission::script::{ScriptHost, ScriptLimits};
 use crate::mission::spec::{FramePose, Mission};
@@ -160,7 +161,7 @@ impl<'a> Runner<'a> {
             last_mode: all_grounded.clone(),
             all_grounded,
             limits,
-            stats: Stats::new(),
+            stats: Stats::new(Reach::of(robot)),
             phases_done: Vec::new(),
             last: None,
             last_tilt_rad: 0.0,
@@ -214,6 +215,10 @@ impl<'a> Runner<'a> {
             return Ok(());
         };
         self.stats.at(state.t_s, &state.phase);
+        self.stats.note_targets(
+            sample.head.as_ref().map(|h| &h.0),
+            sample.tail.as_ref().map(|t| &t.0),
+        );
         let Some(control) = self.control(&sensed, &state, &sample) else {
             return Ok(());
         };

@@ -4,6 +4,7 @@ use super::clock::CycleTiming;
 use super::outcome::outcome_str;
 use crate::backend::SimTruth;
 use crate::control::estimator::Estimator;
+use crate::mission::compile::reach::Reach;
 use crate::mission::spec::Outcome;
 use crate::telemetry::record::{PhaseSummary, Summary};
 
@@ -46,10 +47,15 @@ pub(super) struct Stats {
     first_limit_at: Option<At>,
     /// The joint (number) nearest its limit and when.
     joint_at: Option<(usize, At)>,
+    /// The robot's reach, against which the targets are measured.
+    reach: Reach,
+    /// The first target outside the reachable range: when, and what was wrong.
+    out_of_reach_at: Option<(At, String)>,
 }
 
 impl Stats {
-    pub(super) fn new() -> Self {
+    /// Statistics of a run of a robot with this reach.
+    pub(super) fn new(reach: Reach) -> Self {
         Stats {
             max_joint_ratio: 0.0,
             min_v2: f64::INFINITY,
@@ -68,6 +74,8 @@ impl Stats {
             min_v3_at: None,
             first_limit_at: None,
             joint_at: None,
+            reach,
+            out_of_reach_at: None,
         }
     }
 
@@ -103,10 +111,35 @@ impl Stats {
         }
     }
 
-    /// What the run measured that explains an end other than `passed`: when the input limit
-    /// first acted, where `V₂` and `V₃` were smallest, a joint at its limit.
+    /// Takes in the head (world `[x, y, z, R, P, Y]`) and tail (`[x, y, Y]`) targets of this
+    /// cycle: the first one outside the robot's reach (`mission::compile::reach`, the rule
+    /// `serpens check` warns with) is kept for the diagnosis.
+    pub(super) fn note_targets(&mut self, head: Option<&[f64; 6]>, tail: Option<&[f64; 3]>) {
+        if self.out_of_reach_at.is_some() {
+            return;
+        }
+        let what = head
+            .and_then(|h| self.reach.head_too_high(h[2]))
+            .or_else(|| match (head, tail) {
+                (Some(h), Some(t)) => self.reach.too_far_apart(h, t),
+                _ => None,
+            });
+        if let Some(what) = what {
+            self.out_of_reach_at = Some((self.here(0.0), what));
+        }
+    }
+
+    /// What the run measured that explains an end other than `passed`: a target outside the
+    /// reachable range, when the input limit first acted, where `V₂` and `V₃` were smallest, a
+    /// joint at its limit.
     pub(super) fn diagnosis(&self) -> Vec<String> {
         let mut out = Vec::new();
+        if let Some((a, what)) = &self.out_of_reach_at {
+            out.push(format!(
+                "a target outside the reachable range from {:.1} s in phase `{}`: {what}",
+                a.t_s, a.phase
+            ));
+        }
         if let Some(a) = &self.first_limit_at {
             out.push(format!(
                 "the input limit first acted at {:.1} s in phase `{}` ({} cycles in all)",
@@ -226,5 +259,58 @@ impl Stats {
             missed_deadlines: self.missed_deadlines,
             max_compute_ms: self.max_compute_ms,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const REACH: Reach = Reach {
+        head_z_max_m: 0.4,
+        head_tail_max_m: 2.0,
+    };
+
+    fn cause(s: &Stats) -> Option<String> {
+        s.diagnosis()
+            .into_iter()
+            .find(|l| l.starts_with("a target outside the reachable range"))
+    }
+
+    #[test]
+    fn the_first_target_out_of_reach_is_named_with_its_time_and_phase() {
+        let mut s = Stats::new(REACH);
+        s.at(0.5, "lift");
+        s.note_targets(Some(&[0.5, 0.0, 0.39, 0.0, 0.0, 0.0]), None);
+        s.note_targets(Some(&[0.0; 6]), Some(&[-1.9, 0.0, 0.0]));
+        assert_eq!(cause(&s), None, "within reach: {:?}", s.diagnosis());
+        s.at(1.2, "lift");
+        s.note_targets(Some(&[0.5, 0.0, 0.41, 0.0, 0.0, 0.0]), None);
+        s.at(2.0, "other");
+        s.note_targets(Some(&[0.0; 6]), Some(&[-2.5, 0.0, 0.0]));
+        let line = cause(&s).expect("named");
+        assert!(
+            line.starts_with("a target outside the reachable range from 1.2 s in phase `lift`: the head target is 0.410 m high, above the 0.400 m"),
+            "{line}"
+        );
+    }
+
+    #[test]
+    fn head_and_tail_targets_farther_apart_than_the_body_are_out_of_reach() {
+        let mut s = Stats::new(REACH);
+        s.at(3.0, "tail");
+        s.note_targets(
+            Some(&[1.0, 0.0, 0.1, 0.0, 0.0, 0.0]),
+            Some(&[-1.1, 0.0, 0.0]),
+        );
+        let line = cause(&s).expect("named");
+        assert!(
+            line.contains("from 3.0 s in phase `tail`: the head and tail targets are 2.100 m apart, more than the 2.000 m"),
+            "{line}"
+        );
+        // A head target alone (no tail) is never measured against the body's length.
+        let mut s = Stats::new(REACH);
+        s.note_targets(Some(&[9.0, 0.0, 0.1, 0.0, 0.0, 0.0]), None);
+        assert_eq!(cause(&s), None);
     }
 }
