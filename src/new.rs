@@ -6,8 +6,8 @@
 //! (found from the new file's folder upwards, else in the source tree the binary was built
 //! from), written as paths relative to the new file; where neither is there, copies of them are
 //! written next to the new mission (`robots/`, `worlds/`). The first line points editors at
-//! the shipped `schemas/mission.schema.json` the same way (the bare `mission.schema.json` when
-//! there is none).
+//! the shipped `schemas/mission.schema.json` the same way (a copy, `mission.schema.json`, next
+//! to the mission when the tree is not there).
 
 use std::path::{Component, Path, PathBuf};
 
@@ -32,6 +32,7 @@ const SHIPPED_FILES: &[(&str, &str)] = &[
         DOOR_WORLD,
         include_str!("../missions/worlds/paper_door.yaml"),
     ),
+    (SCHEMA, include_str!("../schemas/mission.schema.json")),
 ];
 
 /// Why `serpens new` wrote nothing.
@@ -50,8 +51,23 @@ pub enum NewError {
     },
 }
 
-/// Writes mission `NAME.yaml` from template `template` into `dir`; returns its path.
+/// Writes mission `NAME.yaml` from template `template` into `dir`; returns its path. The
+/// robot, worlds and schema are the shipped tree's (found from `dir` upwards, else the tree this
+/// binary was built from), else copies written next to the mission.
 pub fn write_mission(template: &str, name: &str, dir: &Path) -> Result<PathBuf, NewError> {
+    write_mission_with(template, name, dir, shipped_tree(dir).as_deref())
+}
+
+/// As [`write_mission`], with the shipped tree given: `Some(root)` refers to its files by paths
+/// relative to `dir`; `None` writes copies of the robot and world files under `dir` (`robots/`,
+/// `worlds/`) and of the mission schema (`mission.schema.json`), as for an installed binary
+/// whose tree is gone.
+pub fn write_mission_with(
+    template: &str,
+    name: &str,
+    dir: &Path,
+    tree: Option<&Path>,
+) -> Result<PathBuf, NewError> {
     let text = match template {
         "blank" => include_str!("../templates/blank.yaml").to_string(),
         "head" => include_str!("../templates/head.yaml").to_string(),
@@ -83,12 +99,13 @@ pub fn write_mission(template: &str, name: &str, dir: &Path) -> Result<PathBuf, 
             source,
         })
     };
-    let tree = shipped_tree(dir);
     let place = |shipped: &str| -> Result<String, NewError> {
-        match &tree {
+        match tree {
             Some(root) => Ok(relative(dir, &root.join(shipped))),
             None => {
-                let local = shipped.trim_start_matches("missions/");
+                let local = shipped
+                    .trim_start_matches("missions/")
+                    .trim_start_matches("schemas/");
                 let copy = dir.join(local);
                 if !copy.exists() {
                     let (_, body) = SHIPPED_FILES
@@ -104,11 +121,11 @@ pub fn write_mission(template: &str, name: &str, dir: &Path) -> Result<PathBuf, 
     let robot = place(ROBOT)?;
     let open = place(OPEN_WORLD)?;
     let door = place(DOOR_WORLD)?;
-    let schema = tree
-        .as_ref()
-        .map(|r| r.join(SCHEMA))
-        .filter(|p| p.is_file())
-        .map_or_else(|| "mission.schema.json".to_string(), |p| relative(dir, &p));
+    let schema = match tree {
+        Some(root) if root.join(SCHEMA).is_file() => relative(dir, &root.join(SCHEMA)),
+        Some(_) => "mission.schema.json".to_string(),
+        None => place(SCHEMA)?,
+    };
     let text = text
         .replace("{{SCHEMA}}", &schema)
         .replace("{{NAME}}", stem)

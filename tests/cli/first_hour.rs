@@ -247,3 +247,74 @@ fn every_template_checks_and_runs() {
     );
     let _ = std::fs::remove_dir_all(&inside);
 }
+
+/// Where no shipped tree is found (an installed binary whose source tree is gone), `new` writes
+/// copies of the robot, the worlds and the mission schema next to the mission, refers to them
+/// by those relative paths, and the mission passes `check` and runs.
+#[test]
+fn without_the_shipped_tree_new_writes_copies_that_check_and_run() {
+    let dir = common::out_dir("cli-first-hour", "new-copies");
+    std::fs::create_dir_all(&dir).unwrap();
+    for t in serpens::new::TEMPLATES {
+        let name = format!("my_{t}");
+        let file = serpens::new::write_mission_with(t, &name, &dir, None).expect("written");
+        assert_eq!(file, dir.join(format!("{name}.yaml")));
+        let body = std::fs::read_to_string(&file).unwrap();
+        assert_eq!(
+            body.lines().next(),
+            Some("# yaml-language-server: $schema=mission.schema.json"),
+            "{t}"
+        );
+        let robot = body
+            .lines()
+            .find_map(|l| l.strip_prefix("robot: "))
+            .and_then(|r| r.split_whitespace().next());
+        assert_eq!(robot, Some("robots/paper_snake15.yaml"), "{t}: {body}");
+        let world = body
+            .lines()
+            .find_map(|l| l.strip_prefix("world: "))
+            .and_then(|r| r.split_whitespace().next());
+        if let Some(w) = world {
+            assert!(w.starts_with("worlds/"), "{t}: {w}");
+            assert!(dir.join(w).is_file(), "{t}: {w}");
+        }
+        let o = serpens_in(&dir, &["check", &format!("{name}.yaml")]);
+        assert_eq!(o.status.code(), Some(0), "{t}: {}", text(&o));
+        let out = dir.join(format!("out-{t}"));
+        let o = serpens_in(
+            &dir,
+            &[
+                "run",
+                &format!("{name}.yaml"),
+                "--time-limit-s",
+                "1.5",
+                "--out",
+                out.to_str().unwrap(),
+            ],
+        );
+        let stdout = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            stdout.contains("outcome: failed (time limit of 2 s reached)")
+                || stdout.contains("outcome: passed"),
+            "{t}: {}",
+            text(&o)
+        );
+    }
+    // The copies are the shipped files, byte for byte; the schema is the committed one.
+    for (copy, shipped) in [
+        (
+            "robots/paper_snake15.yaml",
+            "missions/robots/paper_snake15.yaml",
+        ),
+        ("worlds/open_floor.yaml", "missions/worlds/open_floor.yaml"),
+        ("worlds/paper_door.yaml", "missions/worlds/paper_door.yaml"),
+        ("mission.schema.json", "schemas/mission.schema.json"),
+    ] {
+        assert_eq!(
+            std::fs::read(dir.join(copy)).unwrap_or_default(),
+            std::fs::read(root().join(shipped)).unwrap(),
+            "{copy}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
