@@ -308,9 +308,19 @@ struct ReportArgs {
     #[arg(long)]
     out: Option<PathBuf>,
     /// Also write Fig. 9(b) (the weighted evaluation functions and the mode raster) as one
-    /// standalone SVG, DIR/fig9b.svg, for a paper (docs/report.md).
+    /// standalone SVG, DIR/fig9b.svg, for a paper, and as DIR/fig9b.png for slides
+    /// (docs/report.md).
     #[arg(long, value_name = "DIR")]
     figures: Option<PathBuf>,
+    /// Pixels of fig9b.png per SVG unit (the SVG is 900 units wide), 0.25 to 8.
+    #[arg(
+        long,
+        value_name = "FACTOR",
+        default_value_t = serpens::telemetry::raster::DEFAULT_SCALE,
+        value_parser = png_scale,
+        requires = "figures"
+    )]
+    png_scale: f64,
 }
 
 #[derive(clap::Args)]
@@ -539,7 +549,10 @@ fn new_mission(args: &NewArgs) -> Result<(), Failure> {
 
 fn check(args: &CheckArgs) -> Result<(), Failure> {
     if args.format == CheckFormat::Json {
-        let diags = serpens::mission::check_mission(&args.mission);
+        let mut diags = serpens::mission::check_mission(&args.mission);
+        if !serpens::mission::check::has_errors(&diags) && args.mission.is_file() {
+            diags.extend(start_diagnostics(&args.mission, args.world.as_deref()));
+        }
         let json = serpens::mission::check::diagnostics_json(&args.mission, &diags);
         println!("{json}");
         if serpens::mission::check::has_errors(&diags) {
@@ -578,15 +591,37 @@ fn checked(path: &std::path::Path) -> Result<(), Failure> {
 /// `serpens run` share it.
 fn start_checked(path: &std::path::Path, world: Option<&std::path::Path>) -> Result<(), Failure> {
     if path.is_file() {
-        let warnings = serpens::preview::start_check(path, world).map_err(|e| Failure {
+        let found = serpens::preview::start_check(path, world).map_err(|e| Failure {
             code: 2,
             message: format!("{}: the start: {e}", path.display()),
         })?;
-        for w in warnings {
+        for w in found.start {
             eprintln!("{}: warning: {w}", path.display());
+        }
+        for d in found.targets {
+            eprintln!("{d}");
         }
     }
     Ok(())
+}
+
+/// [`start_checked`]'s findings as diagnostics for `check --format json`: the start's own at the
+/// mission file without a position (line 0), the targets' at their positions; a start the robot
+/// cannot take is an error.
+fn start_diagnostics(
+    path: &std::path::Path,
+    world: Option<&std::path::Path>,
+) -> Vec<serpens::mission::Diagnostic> {
+    use serpens::mission::Diagnostic;
+    match serpens::preview::start_check(path, world) {
+        Ok(found) => found
+            .start
+            .into_iter()
+            .map(|w| Diagnostic::warning(path, 0, 0, w))
+            .chain(found.targets)
+            .collect(),
+        Err(e) => vec![Diagnostic::error(path, 0, 0, format!("the start: {e}"))],
+    }
 }
 
 fn print_summary(s: &serpens::telemetry::Summary, quiet: bool) {
@@ -800,6 +835,12 @@ fn test(args: &TestArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+/// `--png-scale`: a number in the range `raster::check_scale` accepts.
+fn png_scale(text: &str) -> Result<f64, String> {
+    let v: f64 = text.parse().map_err(|e| format!("{text}: {e}"))?;
+    serpens::telemetry::raster::check_scale(v).map_err(|e| e.to_string())
+}
+
 fn report(args: &ReportArgs) -> Result<(), Failure> {
     let out = args
         .out
@@ -808,10 +849,11 @@ fn report(args: &ReportArgs) -> Result<(), Failure> {
     serpens::telemetry::report::write_report(&args.telemetry, &out).map_err(bad_input)?;
     println!("report: {}", out.display());
     if let Some(dir) = &args.figures {
-        std::fs::create_dir_all(dir).map_err(|e| bad_input(format!("{}: {e}", dir.display())))?;
-        let svg = dir.join("fig9b.svg");
-        serpens::telemetry::report::write_summary_svg(&args.telemetry, &svg).map_err(bad_input)?;
-        println!("svg: {}", svg.display());
+        let figures =
+            serpens::telemetry::report::write_figures(&args.telemetry, dir, args.png_scale)
+                .map_err(bad_input)?;
+        println!("svg: {}", figures.svg.display());
+        println!("png: {}", figures.png.display());
     }
     Ok(())
 }
