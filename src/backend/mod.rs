@@ -185,6 +185,12 @@ pub trait Backend: Send {
         None
     }
 
+    /// Does the truth carry forces ([`SimTruth::forces`] on every step)? Written into the
+    /// telemetry header (`forces: true`) so that readers know before the first tick.
+    fn reports_forces(&self) -> bool {
+        false
+    }
+
     /// The first-link tilt (rad) the lift mapping ([`lift::apply`]) added to joint `2n_h+2` in
     /// the last command that succeeded, which the runtime takes out of the next reading. `None`
     /// before the first command or where the backend does not apply the mapping: the runtime

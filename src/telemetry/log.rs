@@ -195,6 +195,7 @@ mod tests {
             t_s: 0.1,
             w_v: [1.0, 1.0, 1.0],
             phases: vec!["p".into()],
+            forces: false,
         }
     }
 

@@ -21,7 +21,7 @@ use crate::telemetry::record::{DoorInfo, Header, TickRecord};
 
 /// Every topic an export may contain, with its schema name. `/world/door` and `/door` are
 /// written only when the world has a door, `/robot/estimate` only when the run has ground truth,
-/// `/forces` only on the physics backend (whose truth has forces).
+/// `/forces` only when the header says the backend reports forces (`Header::forces`).
 pub const TOPICS: [(&str, &str); 12] = [
     ("/tf", "foxglove.FrameTransforms"),
     ("/robot/body", "foxglove.SceneUpdate"),
@@ -243,7 +243,7 @@ pub fn channels(h: &Header, has_truth: bool) -> Vec<(&'static str, Value)> {
         ),
     );
     push("/events", &fx::log_schema());
-    if h.backend == "physics" {
+    if h.forces {
         push(
             "/forces",
             &fx::series_schema(
@@ -508,6 +508,7 @@ mod tests {
             t_s: 0.1,
             w_v: [1.0; 3],
             phases: vec!["p".into()],
+            forces: false,
         };
         let ticks: Vec<TickRecord> = (0..3)
             .map(|i| TickRecord {
@@ -557,5 +558,67 @@ mod tests {
             1.0 + 0.4 * 0.2_f64.sin(),
             epsilon = 1e-6
         );
+    }
+
+    #[test]
+    fn the_forces_topic_follows_the_headers_forces_field_not_the_backend_name() {
+        use crate::telemetry::record::*;
+        let tick = |i: usize| TickRecord {
+            t: 0.1 * i as f64,
+            mode: "G".into(),
+            estimate_body: vec![[0.0; 3], [-1.0, 0.0, 0.0]],
+            truth: Some(TruthRecord {
+                forces: Some(ForceRecord {
+                    hook_pull_n: 1.5,
+                    wheel_normal_n: vec![9.8],
+                    wheel_slip_m_s: vec![0.0],
+                    joint_torque_n_m: vec![0.25],
+                    ..Default::default()
+                }),
+                ..Default::default()
+            }),
+            ..Default::default()
+        };
+        let export = |backend: &str, forces: bool| {
+            let header = Header {
+                schema_version: 1,
+                mission: "m".into(),
+                backend: backend.into(),
+                robot: RobotInfo {
+                    name: "r".into(),
+                    n: 1,
+                    n_h: 0,
+                    link_length_m: 1.0,
+                    wheel_radius_m: 0.04,
+                    body_radius_m: 0.045,
+                    joint_limits_rad: vec![1.0],
+                    joint_thresholds_rad: vec![0.5],
+                },
+                world: WorldInfo::default(),
+                t_s: 0.1,
+                w_v: [1.0; 3],
+                phases: vec!["p".into()],
+                forces,
+            };
+            let tel = Telemetry {
+                header,
+                ticks: (0..4).map(tick).collect(),
+                summary: None,
+            };
+            let mut buf = std::io::Cursor::new(Vec::new());
+            let stats = write_mcap(&tel, &mut buf).unwrap();
+            (stats.messages.get("/forces").copied(), buf.into_inner())
+        };
+        // Any backend that says it reports forces gets the topic, one message per tick.
+        let (count, bytes) = export("some_backend", true);
+        assert_eq!(count, Some(4));
+        let pull = ::mcap::MessageStream::new(&bytes)
+            .unwrap()
+            .map(|m| m.unwrap())
+            .find(|m| m.channel.topic == "/forces")
+            .map(|m| serde_json::from_slice::<Value>(&m.data).unwrap()["hook_pull_n"].clone());
+        assert_eq!(pull, Some(json!(1.5)));
+        // The name alone does not: without the field, no channel.
+        assert_eq!(export("physics", false).0, None);
     }
 }

@@ -88,6 +88,10 @@ pub struct Header {
     pub w_v: [f64; 3],
     /// Phase names in mission order.
     pub phases: Vec<String>,
+    /// The backend reports forces (`truth.forces` on every tick; the MCAP topic `/forces`).
+    /// Written only when true, so a run without forces has no such key.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub forces: bool,
 }
 
 /// Poses of the head and tail.

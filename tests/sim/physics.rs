@@ -359,6 +359,8 @@ fn the_same_mission_twice_writes_bit_identical_telemetry() {
     assert!(report.contains("<h2>Forces (physics backend)</h2>"));
     assert!(report.contains("Largest servo torque (truth)"));
     assert!(a.contains("\"forces\":{"), "the telemetry has the forces");
+    let header = a.lines().next().unwrap_or_default();
+    assert!(header.contains("\"forces\":true"), "{header}");
     assert!(a.lines().count() > 5);
     assert_eq!(a, b);
 }

@@ -564,6 +564,10 @@ impl Backend for PhysicsBackend {
         self.last_command_s.map(|_| self.limiter.last_rad())
     }
 
+    fn reports_forces(&self) -> bool {
+        true
+    }
+
     fn sim_truth(&self) -> Option<SimTruth> {
         let hook = self.chain.hook_tip();
         let n = self.robot.n;

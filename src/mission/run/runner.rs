@@ -115,6 +115,7 @@ impl<'a> Runner<'a> {
             t_s: params.t_s,
             w_v: params.w_v,
             phases: mission.phases.iter().map(|p| p.name.clone()).collect(),
+            forces: backend.reports_forces(),
         };
         let recorder = TickRecorder::create(
             setup.telemetry_path.as_deref(),
