@@ -22,5 +22,6 @@ mod door;
 mod lift;
 mod locomotion;
 mod physics;
+mod physics_agreement;
 mod tracking;
 mod world;

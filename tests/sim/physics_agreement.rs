@@ -1,0 +1,427 @@
+//! The physics backend against the kinematic simulator where both should agree: the cases of
+//! `tracking.rs` (the controller tracking a head move on a fixed mode) and `locomotion.rs` (a
+//! serpenoid wave driving the robot along its curve), run through the same loop on both
+//! backends. The differences are measured and checked against what the physics adds
+//! (`docs/physics.md`, "Agreement with the kinematic simulator"):
+//!
+//! - **Sag** (tracking): the raised head part hangs on PD servos, so each pitch joint of the
+//!   head part gives way by its gravity torque over the servo gain, `δ = τ/k`; through the
+//!   head part's levers that lowers the head tip. The statics of the head part (computed here,
+//!   independently of both simulators) give the least drop; the part's moment also tips the
+//!   base forward about the first grounded pair, which lowers the tip further. All of the
+//!   measured drop must be accounted for by what the robot's encoders read (each head-part
+//!   pitch reading below the kinematic one, through its lever) and the base's tilt (from the
+//!   next pair's axle height in the truth), within a reading tick through the levers.
+//! - **Slip** (locomotion): the serpenoid's propulsion rests on the no-side-slip constraint
+//!   of Eq. (1); on the physics backend the wheels may slide sideways, and whatever the body
+//!   loses in progress along the curve it has lost by sliding. The lost progress is bounded by
+//!   the side slip the truth measures, integrated over the run.
+//! - **Lag** (both): a PD servo follows a moving goal `g(t)` with a steady lag of about
+//!   `c ġ / k`, which delays the wave by `c/k` (8 ms at the defaults): negligible next to slip.
+
+use std::path::Path;
+
+use serpens::backend::physics::{PhysicsBackend, PhysicsParams};
+use serpens::backend::sim::{Posture, SimBackend, SimParams, World};
+use serpens::backend::{Backend, Command, SimTruth};
+use serpens::control::{
+    ControlParams, Controller, Curve, EstimateSource, Estimator, ModelState, Profile,
+    SelectionWait, Target, TickOutcome,
+};
+use serpens::kinematics::{head_pose_for_base, Geometry, Mode, ModelPhase};
+use serpens::robot::Robot;
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn robot() -> Robot {
+    Robot::load(&root().join("missions/robots/paper_snake15.yaml")).unwrap()
+}
+
+/// The servos' position gain on the physics backend: the robot file's, else the parameter's.
+fn servo_stiffness_n_m_per_rad(r: &Robot, params: &PhysicsParams) -> f64 {
+    r.physics
+        .servo_stiffness_n_m_per_rad
+        .unwrap_or(params.servo_stiffness_n_m_per_rad)
+}
+
+// ---- Tracking: the case of `tracking.rs` ----
+
+const T_MOVE_S: f64 = 4.0;
+const T_HOLD_S: f64 = 1.0;
+const MOVE_M: f64 = 0.05;
+const YAW_RAD: f64 = 0.15;
+/// `tracking.rs`'s gentle base wave.
+const BASE_WAVE_SCALE: f64 = 0.4;
+
+fn min_jerk(t: f64, total: f64) -> (f64, f64) {
+    let tau = (t / total).clamp(0.0, 1.0);
+    let s = tau.powi(3) * (10.0 - 15.0 * tau + 6.0 * tau * tau);
+    let ds = if (0.0..1.0).contains(&tau) {
+        30.0 * tau * tau * (1.0 - tau).powi(2) / total
+    } else {
+        0.0
+    };
+    (s, ds)
+}
+
+fn target(p0: &[f64; 6], t: f64) -> Target {
+    let (s, ds) = min_jerk(t, T_MOVE_S);
+    let (sy, cy) = p0[5].sin_cos();
+    let mut w = p0.to_vec();
+    w[0] += MOVE_M * s * cy;
+    w[1] += MOVE_M * s * sy;
+    w[5] += YAW_RAD * s;
+    let mut w_rate = vec![0.0; 6];
+    w_rate[0] = MOVE_M * ds * cy;
+    w_rate[1] = MOVE_M * ds * sy;
+    w_rate[5] = YAW_RAD * ds;
+    Target { w, w_rate }
+}
+
+/// The open floor's start with `tracking.rs`'s gentle base wave.
+fn tracking_start(robot: &Robot) -> (World, Posture) {
+    let world = World::load(&root().join("missions/worlds/open_floor.yaml")).unwrap();
+    let mut start = world.start.clone().unwrap();
+    let mut joints = start.joints_rad.clone().unwrap();
+    for q in joints.iter_mut().skip(2 * robot.n_h + 2) {
+        *q *= BASE_WAVE_SCALE;
+    }
+    start.joints_rad = Some(joints);
+    (world, start)
+}
+
+/// What one cycle of the tracking loop leaves in the truth and the readings.
+struct Cycle {
+    /// The true head pose.
+    head: [f64; 6],
+    /// Wheel pair 4's axle height above the floor (m).
+    pair4_m: f64,
+    /// The readings of the head part's pitch joints 2, 4, 6 (rad).
+    pitch_rad: [f64; 3],
+}
+
+/// The tracking loop of `tracking.rs` (read, step, integrate the goals and the estimate,
+/// command, advance) on `b`; what every cycle ends with.
+fn track(b: &mut dyn Backend, robot: &Robot, start: &Posture) -> Vec<Cycle> {
+    let g = Geometry::of(robot);
+    let joints0 = start.joints_rad.clone().unwrap();
+    b.enable().unwrap();
+    let (_, s1) = robot.mode_set("s1").unwrap();
+    let mode: Mode = s1[0].clone();
+    let control = ControlParams {
+        k_p: vec![0.5],
+        parallel: false,
+        ..Default::default()
+    };
+    let t_s = control.t_s;
+    let head0 = head_pose_for_base(
+        &g,
+        start.base_x_m,
+        start.base_y_m,
+        start.base_yaw_rad,
+        &joints0,
+    );
+    let mut estimator = Estimator::new(&g, head0, EstimateSource::Commanded);
+    let mut controller = Controller::new(&g, control.clone());
+    let mut goals = joints0.clone();
+    let model_joints = g.model_joints();
+    let cycles = ((T_MOVE_S + T_HOLD_S) / t_s).round() as usize;
+    let mut out = Vec::with_capacity(cycles);
+    for c in 0..cycles {
+        let t = c as f64 * t_s;
+        let reading = b.read_joints().unwrap();
+        let state = ModelState {
+            head_pose: estimator.head_pose,
+            psi: g.model_part(&reading.positions_rad),
+        };
+        let Some(TickOutcome::Step(tick)) = controller.tick(
+            std::slice::from_ref(&mode),
+            &state,
+            ModelPhase::HeadPose,
+            &[target(&head0, t)],
+            SelectionWait::Block,
+        ) else {
+            panic!("one candidate: the tick steps");
+        };
+        for (j, k) in model_joints.iter().enumerate() {
+            let lim = robot.joint_limit_rad(*k);
+            goals[k - 1] = (goals[k - 1] + tick.step.u[j] * t_s).clamp(-lim, lim);
+        }
+        estimator.advance_with_rate(&tick.step.w_rate[..6], t_s);
+        b.command(Command {
+            goals_rad: &goals,
+            mode: &mode,
+        })
+        .unwrap();
+        b.advance(t_s).unwrap();
+        let truth = b.sim_truth().unwrap();
+        let after = b.read_joints().unwrap().positions_rad;
+        out.push(Cycle {
+            head: truth.head_pose,
+            pair4_m: truth.wheel_heights_m[3],
+            pitch_rad: [after[1], after[3], after[5]],
+        });
+    }
+    out
+}
+
+/// Statics of the head part (links 1–6, wheel pairs 1 and 2 at joints 2 and 4) held by the
+/// pitch joints 2, 4, 6 above a level base, each a PD servo of gain `k` about its goal, solved
+/// by fixed point in the vertical plane (each joint's torque the weight ahead of it times its
+/// horizontal distance, `ψ = goal − τ/k`). Returns the head tip's height above joint 6 with
+/// the servos rigid and with them giving way, its horizontal reach from joint 6 (m) and the
+/// horizontal distance from each of joints 2, 4, 6 to the tip (m), sagging:
+/// `(rigid, sagging, reach, levers)`.
+fn head_tip_height_m(r: &Robot, k: f64, goals: [f64; 3]) -> (f64, f64, f64, [f64; 3]) {
+    let (m_link, m_wheel) = (r.physics.link_mass_kg, 2.0 * r.physics.wheel_mass_kg);
+    let l = r.link_length_m;
+    // Elevations of links 5–6, 3–4, 1–2 for pitch angles ψ2, ψ4, ψ6; a positive pitch
+    // raises the part ahead (the start posture lowers the head by joints 2 and 4).
+    let elevations = |psi: [f64; 3]| [psi[2] + psi[1] + psi[0], psi[2] + psi[1], psi[2]];
+    let height = |psi: [f64; 3]| {
+        let e = elevations(psi);
+        2.0 * l * (e[0].sin() + e[1].sin() + e[2].sin())
+    };
+    let reach = |psi: [f64; 3]| {
+        let e = elevations(psi);
+        2.0 * l * (e[0].cos() + e[1].cos() + e[2].cos())
+    };
+    let mut psi = goals;
+    for _ in 0..200 {
+        let e = elevations(psi);
+        let j4 = 2.0 * l * e[2].cos();
+        let j2 = j4 + 2.0 * l * e[1].cos();
+        let masses = [
+            (m_link, 0.5 * l * e[2].cos()),
+            (m_link, 1.5 * l * e[2].cos()),
+            (m_wheel, j4),
+            (m_link, j4 + 0.5 * l * e[1].cos()),
+            (m_link, j4 + 1.5 * l * e[1].cos()),
+            (m_wheel, j2),
+            (m_link, j2 + 0.5 * l * e[0].cos()),
+            (m_link, j2 + 1.5 * l * e[0].cos()),
+        ];
+        let about = |x0: f64, from: usize| -> f64 {
+            masses[from..]
+                .iter()
+                .map(|(m, x)| 9.81 * m * (x - x0))
+                .sum()
+        };
+        let tau = [about(j2, 6), about(j4, 3), about(0.0, 0)];
+        psi = [
+            goals[0] - tau[0] / k,
+            goals[1] - tau[1] / k,
+            goals[2] - tau[2] / k,
+        ];
+    }
+    let e = elevations(psi);
+    let to_tip_from_2 = 2.0 * l * e[0].cos();
+    let to_tip_from_4 = to_tip_from_2 + 2.0 * l * e[1].cos();
+    let levers = [to_tip_from_2, to_tip_from_4, reach(psi)];
+    (height(goals), height(psi), reach(psi), levers)
+}
+
+#[test]
+fn tracking_on_physics_differs_from_the_kinematic_simulator_by_the_head_parts_sag() {
+    let r = robot();
+    let (world, start) = tracking_start(&r);
+    let mut sim = SimBackend::new(
+        &r,
+        Some(world.clone()),
+        Some(start.clone()),
+        SimParams::default(),
+    )
+    .unwrap();
+    let params = PhysicsParams::default();
+    let mut phys = PhysicsBackend::new(&r, Some(world), Some(start.clone()), params).unwrap();
+    let kin = track(&mut sim, &r, &start);
+    let phy = track(&mut phys, &r, &start);
+    let joints0 = start.joints_rad.clone().unwrap();
+    let (rigid, sagging, reach, levers) = head_tip_height_m(
+        &r,
+        servo_stiffness_n_m_per_rad(&r, &params),
+        [joints0[1], joints0[3], joints0[5]],
+    );
+    let sag_m = rigid - sagging;
+    // Pair 3 (at joint 6) carries the raised head part; the part's moment tips the base
+    // forward about it, lifting pair 4 (2l behind) by `Δz₄`, which lowers the head tip by
+    // `Δz₄ · reach / 2l` more. The truth measures `Δz₄`.
+    let l = r.link_length_m;
+    let settle = (1.0 / 0.1) as usize;
+    let mut worst_short: f64 = f64::INFINITY;
+    let mut read_residual = (f64::INFINITY, f64::NEG_INFINITY);
+    let (mut drop, mut tilt) = (read_residual, read_residual);
+    let mut worst_plane: f64 = 0.0;
+    let mut worst_yaw: f64 = 0.0;
+    for (k, p) in kin.iter().zip(&phy).skip(settle) {
+        let (hk, hp) = (k.head, p.head);
+        let dz = hk[2] - hp[2];
+        let tilt_m = (p.pair4_m - k.pair4_m) * reach / (2.0 * l);
+        // The drop as the head part's encoders read it: each pitch joint's reading below the
+        // kinematic one, through its lever to the tip.
+        let read_m: f64 = (0..3)
+            .map(|j| (k.pitch_rad[j] - p.pitch_rad[j]) * levers[j])
+            .sum();
+        let residual = dz - read_m - tilt_m;
+        read_residual = (read_residual.0.min(residual), read_residual.1.max(residual));
+        drop = (drop.0.min(dz), drop.1.max(dz));
+        tilt = (tilt.0.min(tilt_m), tilt.1.max(tilt_m));
+        worst_short = worst_short.min(dz - sag_m);
+        worst_plane = worst_plane.max((hk[0] - hp[0]).hypot(hk[1] - hp[1]));
+        worst_yaw = worst_yaw.max(serpens::math::wrap_angle(hk[5] - hp[5]).abs());
+    }
+    let tick_rad = std::f64::consts::TAU / 4096.0;
+    let read_bound_m = tick_rad * levers.iter().sum::<f64>() + 0.5e-3;
+    let moved = |run: &[Cycle]| {
+        let (a, b) = (run[0].head, run[run.len() - 1].head);
+        (a[0] - b[0]).hypot(a[1] - b[1])
+    };
+    eprintln!(
+        "tracking (after 1 s): head-part statics sag {:.1} mm; drop {:.1} to {:.1} mm, exceeding \
+         the statics by at least {:.1} mm; the base's tilt about pair 3 {:.1} to {:.1} mm; drop \
+         less the read sag and the tilt {:.2} to {:.2} mm (bound {:.2}); in the plane {:.1} mm, \
+         yaw {:.1} mrad apart; moved {:.1} (kinematic) / {:.1} mm",
+        1e3 * sag_m,
+        1e3 * drop.0,
+        1e3 * drop.1,
+        1e3 * worst_short,
+        1e3 * tilt.0,
+        1e3 * tilt.1,
+        1e3 * read_residual.0,
+        1e3 * read_residual.1,
+        1e3 * read_bound_m,
+        1e3 * worst_plane,
+        1e3 * worst_yaw,
+        1e3 * moved(&kin),
+        1e3 * moved(&phy),
+    );
+    // Sag: once settled the head hangs lower on physics by at least the head part's own
+    // statics (the base's tilt only adds to it), less the contacts' allowed penetration
+    // (0.5 mm, `length_unit` 0.1) ...
+    assert!(sag_m > 0.005, "the statics predict a sag: {sag_m}");
+    assert!(
+        worst_short > -0.5e-3,
+        "drop short of the statics by {worst_short} m"
+    );
+    // ... and all of the drop is where the encoders and the wheels put it: the head part's
+    // pitch readings below the kinematic ones through their levers, plus the base's tilt,
+    // within one reading tick (2π/4096, both backends' readings rounded by half a tick)
+    // through the levers and the contacts' allowed penetration (0.5 mm, `length_unit` 0.1).
+    assert!(
+        read_residual.0 > -read_bound_m && read_residual.1 < read_bound_m,
+        "drop less the read sag and the tilt: {read_residual:?} m, bound {read_bound_m} m"
+    );
+    // In the plane the head still makes the move.
+    assert!(moved(&phy) > 0.5 * MOVE_M, "the head moved on physics");
+}
+
+// ---- Locomotion: the serpenoid case of `locomotion.rs` ----
+
+const ALPHA: f64 = 0.5;
+const OMEGA: f64 = 2.0 * std::f64::consts::TAU / 2.955;
+
+fn serpenoid_curve() -> Curve {
+    Curve::planar(Profile::Serpenoid {
+        amplitude_rad: ALPHA,
+        spatial_frequency_rad_m: OMEGA,
+        phase_rad: 0.0,
+        bias_per_m: 0.0,
+    })
+}
+
+/// The serpenoid loop of `locomotion.rs` on `b` (`s_h` from 0 at `speed_m_s`); the truth after
+/// every cycle.
+fn serpenoid(b: &mut dyn Backend, r: &Robot, speed_m_s: f64, seconds: f64) -> Vec<SimTruth> {
+    let mode = Mode::all_grounded(r.n);
+    let curve = serpenoid_curve();
+    let mut goals = vec![0.0; r.joint_count()];
+    b.enable().unwrap();
+    (1..=(seconds / 0.1).round() as usize)
+        .map(|k| {
+            curve.joint_angles(
+                speed_m_s * 0.1 * k as f64,
+                r.link_length_m,
+                goals.len(),
+                &mut goals,
+            );
+            b.read_joints().unwrap();
+            b.command(Command {
+                goals_rad: &goals,
+                mode: &mode,
+            })
+            .unwrap();
+            b.advance(0.1).unwrap();
+            b.sim_truth().unwrap()
+        })
+        .collect()
+}
+
+fn centroid(t: &SimTruth) -> [f64; 2] {
+    [
+        0.5 * (t.head_pose[0] + t.tail_pose[0]),
+        0.5 * (t.head_pose[1] + t.tail_pose[1]),
+    ]
+}
+
+#[test]
+fn serpenoid_progress_on_physics_falls_short_of_the_kinematic_by_what_the_wheels_slip() {
+    let r = robot();
+    let mut start = vec![0.0; r.joint_count()];
+    serpenoid_curve().joint_angles(0.0, r.link_length_m, start.len(), &mut start);
+    let posture = Posture {
+        base_x_m: 0.0,
+        base_y_m: 0.0,
+        base_yaw_rad: 0.0,
+        joints_rad: Some(start),
+    };
+    let mut sim = SimBackend::new(&r, None, Some(posture.clone()), SimParams::default()).unwrap();
+    let params = PhysicsParams::default();
+    let mut phys = PhysicsBackend::new(&r, None, Some(posture), params).unwrap();
+    let t0 = sim.sim_truth().unwrap();
+    let axis = {
+        let d = [
+            t0.head_pose[0] - t0.tail_pose[0],
+            t0.head_pose[1] - t0.tail_pose[1],
+        ];
+        let n = d[0].hypot(d[1]);
+        [d[0] / n, d[1] / n]
+    };
+    let c0 = centroid(&t0);
+    let along = |t: &SimTruth| {
+        let c = centroid(t);
+        (c[0] - c0[0]) * axis[0] + (c[1] - c0[1]) * axis[1]
+    };
+    let (speed, seconds) = (0.1, 3.0);
+    let kin = serpenoid(&mut sim, &r, speed, seconds);
+    let phy = serpenoid(&mut phys, &r, speed, seconds);
+    let (kin_along, phy_along) = (along(kin.last().unwrap()), along(phy.last().unwrap()));
+    // Side slip integrated over the run: every cycle's fastest sliding pair for the cycle.
+    let slid_m: f64 = phy.iter().map(|t| t.max_slip_m_s * 0.1).sum();
+    // The wave's delay by the servos' lag c/k, as progress.
+    let lag_m =
+        speed * params.servo_damping_n_m_s_per_rad / servo_stiffness_n_m_per_rad(&r, &params);
+    let grounded = phy.iter().all(|t| t.grounded.iter().all(|g| *g));
+    eprintln!(
+        "serpenoid: progress kinematic {:.1} mm, physics {:.1} mm (short by {:.1} mm); side \
+         slip integrated {:.1} mm, largest {:.1} mm/s; lag term {:.2} mm; all grounded {grounded}",
+        1e3 * kin_along,
+        1e3 * phy_along,
+        1e3 * (kin_along - phy_along),
+        1e3 * slid_m,
+        1e3 * phy.iter().fold(0.0f64, |m, t| m.max(t.max_slip_m_s)),
+        1e3 * lag_m,
+    );
+    // Both propel head first by a good part of the wave's travel.
+    assert!(kin_along > 0.5 * speed * seconds, "{kin_along}");
+    assert!(phy_along > 0.5 * speed * seconds, "{phy_along}");
+    // What the physics loses is bounded by what its wheels slid (every lost millimetre of
+    // progress is a wheel sliding along its axle) and the lag's delay.
+    let short = kin_along - phy_along;
+    assert!(
+        short.abs() <= slid_m + lag_m,
+        "short by {short} m; slid {slid_m} m, lag {lag_m} m"
+    );
+    assert!(grounded, "every wheel stays on the floor");
+}
