@@ -517,3 +517,53 @@ fn the_hook_lets_go_when_the_head_lowers_off_the_knob() {
         }
     )));
 }
+
+/// What the latched hook's second (`the_latched_hook_holds_the_head…`) ends with at a step
+/// of `step_s`: the door angle (rad), the hook tip (m) and the hook's pull (N).
+fn held_door_at_step(step_s: f64) -> (f64, [f64; 3], f64) {
+    let r = robot();
+    let (w, posture) = knob_on_the_hook(&r, 0.1);
+    let params = PhysicsParams {
+        step_s,
+        ..PhysicsParams::default()
+    };
+    let mut b = PhysicsBackend::new(&r, Some(w), Some(posture.clone()), params).unwrap();
+    let goals = posture.joints_rad.clone().unwrap();
+    let mode: Mode = "LLGGGGGGGGGGGGG".parse().unwrap();
+    hold(&mut b, &goals, &mode, 1.0);
+    let t = b.sim_truth().unwrap();
+    assert!(t.hook_engaged, "the latch holds at a step of {step_s} s");
+    (
+        t.door_angle_rad.unwrap(),
+        t.hook_tip_m,
+        t.forces.unwrap().hook_pull_n,
+    )
+}
+
+/// Halving the step changes the result by less than the truth and the mission tell apart:
+/// the door angle by less than `closed_angle_rad` (5 mrad, the resolution at which the truth
+/// calls the door closed), the hook tip by less than a tenth of the capture distance (3 mm),
+/// the pull by less than 5 %.
+#[test]
+fn halving_the_step_changes_the_held_door_the_hook_tip_and_the_pull_by_little() {
+    let step = PhysicsParams::default().step_s;
+    let (a_angle, a_tip, a_pull) = held_door_at_step(step);
+    let (b_angle, b_tip, b_pull) = held_door_at_step(0.5 * step);
+    let tip_m = (0..3)
+        .map(|i| (a_tip[i] - b_tip[i]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    eprintln!(
+        "step {step} s → {}: door {a_angle:.5} → {b_angle:.5} rad, hook tip moved {:.2} mm, \
+         pull {a_pull:.3} → {b_pull:.3} N",
+        0.5 * step,
+        1e3 * tip_m
+    );
+    let closed = PhysicsParams::default().closed_angle_rad;
+    assert!((a_angle - b_angle).abs() < closed, "{a_angle} vs {b_angle}");
+    assert!(tip_m < 3e-3, "{tip_m}");
+    assert!(
+        (a_pull - b_pull).abs() < 0.05 * b_pull,
+        "{a_pull} vs {b_pull}"
+    );
+}
