@@ -128,7 +128,7 @@ fn run_shape(
     sim.sim_truth().unwrap()
 }
 
-fn wheel_centroid(t: &SimTruth) -> [f64; 2] {
+pub(super) fn wheel_centroid(t: &SimTruth) -> [f64; 2] {
     // The head tip and tail tip average is a poor centroid for an undulating body; use the
     // head pose and tail pose average over a whole number of wavelengths instead.
     [

@@ -26,10 +26,13 @@ use serpens::backend::sim::{Posture, SimBackend, SimParams, World};
 use serpens::backend::{Backend, Command, SimTruth};
 use serpens::control::{
     ControlParams, Controller, Curve, EstimateSource, Estimator, ModelState, Profile,
-    SelectionWait, Target, TickOutcome,
+    SelectionWait, TickOutcome,
 };
 use serpens::kinematics::{head_pose_for_base, Geometry, Mode, ModelPhase};
 use serpens::robot::Robot;
+
+use super::locomotion::wheel_centroid;
+use super::tracking::{target, BASE_WAVE_SCALE, MOVE_M, T_HOLD_S, T_MOVE_S};
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -47,38 +50,6 @@ fn servo_stiffness_n_m_per_rad(r: &Robot, params: &PhysicsParams) -> f64 {
 }
 
 // ---- Tracking: the case of `tracking.rs` ----
-
-const T_MOVE_S: f64 = 4.0;
-const T_HOLD_S: f64 = 1.0;
-const MOVE_M: f64 = 0.05;
-const YAW_RAD: f64 = 0.15;
-/// `tracking.rs`'s gentle base wave.
-const BASE_WAVE_SCALE: f64 = 0.4;
-
-fn min_jerk(t: f64, total: f64) -> (f64, f64) {
-    let tau = (t / total).clamp(0.0, 1.0);
-    let s = tau.powi(3) * (10.0 - 15.0 * tau + 6.0 * tau * tau);
-    let ds = if (0.0..1.0).contains(&tau) {
-        30.0 * tau * tau * (1.0 - tau).powi(2) / total
-    } else {
-        0.0
-    };
-    (s, ds)
-}
-
-fn target(p0: &[f64; 6], t: f64) -> Target {
-    let (s, ds) = min_jerk(t, T_MOVE_S);
-    let (sy, cy) = p0[5].sin_cos();
-    let mut w = p0.to_vec();
-    w[0] += MOVE_M * s * cy;
-    w[1] += MOVE_M * s * sy;
-    w[5] += YAW_RAD * s;
-    let mut w_rate = vec![0.0; 6];
-    w_rate[0] = MOVE_M * ds * cy;
-    w_rate[1] = MOVE_M * ds * sy;
-    w_rate[5] = YAW_RAD * ds;
-    Target { w, w_rate }
-}
 
 /// The open floor's start with `tracking.rs`'s gentle base wave.
 fn tracking_start(robot: &Robot) -> (World, Posture) {
@@ -358,13 +329,6 @@ fn serpenoid(b: &mut dyn Backend, r: &Robot, speed_m_s: f64, seconds: f64) -> Ve
         .collect()
 }
 
-fn centroid(t: &SimTruth) -> [f64; 2] {
-    [
-        0.5 * (t.head_pose[0] + t.tail_pose[0]),
-        0.5 * (t.head_pose[1] + t.tail_pose[1]),
-    ]
-}
-
 #[test]
 fn serpenoid_progress_on_physics_falls_short_of_the_kinematic_by_what_the_wheels_slip() {
     let r = robot();
@@ -388,9 +352,9 @@ fn serpenoid_progress_on_physics_falls_short_of_the_kinematic_by_what_the_wheels
         let n = d[0].hypot(d[1]);
         [d[0] / n, d[1] / n]
     };
-    let c0 = centroid(&t0);
+    let c0 = wheel_centroid(&t0);
     let along = |t: &SimTruth| {
-        let c = centroid(t);
+        let c = wheel_centroid(t);
         (c[0] - c0[0]) * axis[0] + (c[1] - c0[1]) * axis[1]
     };
     let (speed, seconds) = (0.1, 3.0);

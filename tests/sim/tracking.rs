@@ -45,15 +45,15 @@ use serpens::control::{
 use serpens::kinematics::{head_pose_for_base, Geometry, Mode, ModelPhase};
 use serpens::robot::Robot;
 
-const T_MOVE_S: f64 = 4.0;
-const T_HOLD_S: f64 = 1.0;
-const MOVE_M: f64 = 0.05;
-const YAW_RAD: f64 = 0.15;
+pub(super) const T_MOVE_S: f64 = 4.0;
+pub(super) const T_HOLD_S: f64 = 1.0;
+pub(super) const MOVE_M: f64 = 0.05;
+pub(super) const YAW_RAD: f64 = 0.15;
 /// The open floor's base wave (yaw bends up to 0.6 rad) scaled to bends of at most 0.24 rad:
 /// the shared lift mapping is exact for a straight base only, and on the full wave lifting the
 /// mode's base wheels leaves the base hanging on wheels 3 and 15 (a known limit of the lift mapping). With
 /// bends of 0.25 rad the other wheels stay within the 2 mm ground tolerance (`docs/simulator.md`).
-const BASE_WAVE_SCALE: f64 = 0.4;
+pub(super) const BASE_WAVE_SCALE: f64 = 0.4;
 const QUANTUM_RAD: f64 = std::f64::consts::TAU / 4096.0;
 
 fn root() -> &'static Path {
@@ -73,7 +73,7 @@ fn min_jerk(t: f64, total: f64) -> (f64, f64) {
 }
 
 /// The head target at time `t` from the start head pose `p0`.
-fn target(p0: &[f64; 6], t: f64) -> Target {
+pub(super) fn target(p0: &[f64; 6], t: f64) -> Target {
     let (s, ds) = min_jerk(t, T_MOVE_S);
     let (sy, cy) = p0[5].sin_cos();
     let mut w = p0.to_vec();
