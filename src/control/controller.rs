@@ -23,7 +23,7 @@ use std::thread::JoinHandle;
 
 use crate::control::joint_input::{integrate, JointInput, ModelState, StepOutput, Target};
 use crate::control::params::ControlParams;
-use crate::control::selection::{ModeSelector, Selection};
+use crate::control::selection::{ModeSelector, Selection, SelectionRequest};
 use crate::kinematics::{Geometry, Mode, ModelPhase};
 
 /// With [`SelectionWait::Poll`], the share of a cycle a phase's first selection may take and
@@ -275,6 +275,12 @@ impl Controller {
             .take()
             .unwrap_or_else(|| ModeSelector::new(&self.geometry));
         let candidates = candidates.to_vec();
+        crate::control::selection::note_request(|| SelectionRequest {
+            candidates: candidates.clone(),
+            start: start.clone(),
+            phase,
+            targets: targets.clone(),
+        });
         let params = self.params.clone();
         let handle = std::thread::spawn(move || {
             let selection = selector.select(&candidates, &start, phase, &targets, &params);

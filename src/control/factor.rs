@@ -19,6 +19,14 @@
 //! `v_i` (right singular vectors, for a matrix with at least as many rows as columns) — or the
 //! mirror image for a wide matrix. The rank tolerance is the one of
 //! [`crate::kinematics::rank::rank_tolerance`], as for the allocating `pinv`.
+//!
+//! ## Two sets of kernels
+//! [`Kernels::Reference`] (the default, used by the control step) sums every dot product in
+//! element order. [`Kernels::Fast`] (used by the mode selection's predictions) sums them in four
+//! interleaved partial sums, which the compiler keeps in vector registers and which cut the
+//! latency of the dependent chain of additions by about four: the same algorithm, the same
+//! convergence test, results that differ only by rounding. Both start a warm factorisation from
+//! a row-major copy of the matrix, which gives the same bits as reading it in place.
 
 use crate::kinematics::rank::rank_tolerance;
 use crate::math::{MatX, VecX};
@@ -29,6 +37,16 @@ pub const ORTHOGONALITY_TOL: f64 = 1e-15;
 /// not converge ([`Factored::converged`]). It converges in 7–11 sweeps from a cold start and in
 /// 3–6 from a warm one.
 pub const MAX_SWEEPS: usize = 40;
+
+/// How [`Factored`] sums its dot products (see the module docs).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Kernels {
+    /// In element order: the control step's kernels.
+    #[default]
+    Reference,
+    /// In four interleaved partial sums: the selection's kernels.
+    Fast,
+}
 
 /// The SVD of one matrix `M` (`rows × cols`) and what the controller derives from it.
 #[derive(Debug, Clone, Default)]
@@ -54,11 +72,37 @@ pub struct Factored {
     converged: bool,
     /// Sweep budget; 0 means [`MAX_SWEEPS`].
     max_sweeps: usize,
+    kernels: Kernels,
+    /// The short-side vectors are those of the last factorisation (false after
+    /// [`Factored::factor_values`], which does not accumulate them).
+    vectors: bool,
+    /// `M` oriented and row-major (`k × len`): the rows (wide) or columns (tall) of `M`.
+    oriented: Vec<f64>,
+    /// The fast kernels' pair order and the rotations of one round.
+    order: Vec<usize>,
+    round: Vec<PairRotation>,
+}
+
+/// One rotation of a round of [`Factored::round_robin_sweep`].
+#[derive(Debug, Clone, Copy, Default)]
+struct PairRotation {
+    i: usize,
+    j: usize,
+    gamma: f64,
+    active: bool,
+    c: f64,
+    s: f64,
+    t: f64,
 }
 
 impl Factored {
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// Sets the kernels (see the module docs).
+    pub fn set_kernels(&mut self, kernels: Kernels) {
+        self.kernels = kernels;
     }
 
     /// Sets the sweep budget (at least 1; [`MAX_SWEEPS`] by default).
@@ -93,7 +137,7 @@ impl Factored {
 
     /// Factors `m` from scratch. Reuses the buffers (no allocation once they are large enough).
     pub fn factor(&mut self, m: &MatX) {
-        self.factor_from(m, false);
+        self.factor_from(m, false, true);
     }
 
     /// Factors `m`, starting from the rotation of the previous factorisation when it had the
@@ -102,11 +146,25 @@ impl Factored {
     /// confirming) finish the job instead of seven to eleven. The result satisfies the same convergence test as [`Factored::factor`]; it
     /// differs from it only by rounding.
     pub fn refactor(&mut self, m: &MatX) {
-        let same = m.shape() == (self.rows, self.cols) && self.sweeps > 0;
-        self.factor_from(m, same);
+        let warm = self.warm_possible(m);
+        self.factor_from(m, warm, true);
     }
 
-    fn factor_from(&mut self, m: &MatX, warm: bool) {
+    /// The singular values of `m` only, started like [`Factored::refactor`] (`warm`) or
+    /// [`Factored::factor`]: the same rotations, hence bit for bit the same singular values and
+    /// [`Factored::gram_det`], without accumulating the short-side vectors. What needs them
+    /// ([`Factored::pinv_mul`], [`Factored::adjugate_factor`], the projection of a tall matrix)
+    /// must not be used until the next full factorisation, and the next warm start is a cold one.
+    pub fn factor_values(&mut self, m: &MatX, warm: bool) {
+        let warm = warm && self.warm_possible(m);
+        self.factor_from(m, warm, false);
+    }
+
+    fn warm_possible(&self, m: &MatX) -> bool {
+        m.shape() == (self.rows, self.cols) && self.sweeps > 0 && self.vectors
+    }
+
+    fn factor_from(&mut self, m: &MatX, warm: bool, vectors: bool) {
         let (rows, cols) = m.shape();
         self.rows = rows;
         self.cols = cols;
@@ -116,44 +174,25 @@ impl Factored {
         self.sigma.resize(k, 0.0);
         self.short.resize(k * k, 0.0);
         self.norm_sq.resize(k, 0.0);
-        let entry = |i: usize, e: usize| if rows <= cols { m[(i, e)] } else { m[(e, i)] };
-        for i in 0..k {
-            if warm {
-                // x_i = Σ_l short[i][l] · (row or column l of m).
-                for e in 0..len {
-                    let mut v = 0.0;
-                    for l in 0..k {
-                        v += self.short[i * k + l] * entry(l, e);
+        match (warm, self.kernels) {
+            (true, Kernels::Fast) => self.warm_start_oriented(m),
+            (true, Kernels::Reference) => self.warm_start_in_place(m),
+            (false, _) => {
+                let entry = |i: usize, e: usize| if self.wide { m[(i, e)] } else { m[(e, i)] };
+                for i in 0..k {
+                    for e in 0..len {
+                        self.x[i * len + e] = entry(i, e);
                     }
-                    self.x[i * len + e] = v;
-                }
-            } else {
-                for e in 0..len {
-                    self.x[i * len + e] = entry(i, e);
-                }
-                for e in 0..k {
-                    self.short[i * k + e] = if i == e { 1.0 } else { 0.0 };
+                    for e in 0..k {
+                        self.short[i * k + e] = if i == e { 1.0 } else { 0.0 };
+                    }
                 }
             }
         }
-        self.sweeps = 0;
-        self.converged = false;
-        for sweep in 1..=self.max_sweeps() {
-            self.sweeps = sweep;
-            for i in 0..k {
-                let row = &self.x[i * len..(i + 1) * len];
-                self.norm_sq[i] = dot(row, row);
-            }
-            let mut rotated = false;
-            for i in 0..k {
-                for j in i + 1..k {
-                    rotated |= self.rotate_pair(i, j);
-                }
-            }
-            if !rotated {
-                self.converged = true;
-                break;
-            }
+        self.vectors = vectors;
+        match self.kernels {
+            Kernels::Reference => self.sweep_until_orthogonal::<false>(vectors),
+            Kernels::Fast => self.sweep_until_orthogonal::<true>(vectors),
         }
         let mut max = 0.0_f64;
         for i in 0..k {
@@ -165,8 +204,146 @@ impl Factored {
         self.tol = rank_tolerance(rows, cols, max);
     }
 
-    /// Orthogonalises rows `i` and `j` of `x` by one rotation; false if they already are.
-    fn rotate_pair(&mut self, i: usize, j: usize) -> bool {
+    /// `x_i = Σ_l short[i][l] · (row or column l of m)`, reading `m` where it is.
+    fn warm_start_in_place(&mut self, m: &MatX) {
+        let (k, len) = (self.k(), self.len());
+        let entry = |i: usize, e: usize| if self.wide { m[(i, e)] } else { m[(e, i)] };
+        for i in 0..k {
+            for e in 0..len {
+                let mut v = 0.0;
+                for l in 0..k {
+                    v += self.short[i * k + l] * entry(l, e);
+                }
+                self.x[i * len + e] = v;
+            }
+        }
+    }
+
+    /// [`Factored::warm_start_in_place`] from a row-major copy of `m`, as contiguous `x_i +=
+    /// short[i][l] · m_l`: every entry is the same sum in the same order, so the same bits.
+    fn warm_start_oriented(&mut self, m: &MatX) {
+        let (k, len) = (self.k(), self.len());
+        self.oriented.resize(k * len, 0.0);
+        if self.wide {
+            for (c, column) in m.as_slice().chunks_exact(self.rows).enumerate() {
+                for (i, v) in column.iter().enumerate() {
+                    self.oriented[i * len + c] = *v;
+                }
+            }
+        } else {
+            self.oriented.copy_from_slice(m.as_slice());
+        }
+        for i in 0..k {
+            let x = &mut self.x[i * len..(i + 1) * len];
+            x.fill(0.0);
+            for l in 0..k {
+                let f = self.short[i * k + l];
+                for (o, v) in x.iter_mut().zip(&self.oriented[l * len..(l + 1) * len]) {
+                    *o += f * v;
+                }
+            }
+        }
+    }
+
+    /// Sweeps over every pair of rows until one rotates none or the budget is spent. The
+    /// reference orders the pairs cyclically by rows; the fast kernels in rounds of disjoint
+    /// pairs (the round-robin order of parallel Jacobi methods, which converges as the cyclic
+    /// one does), so that the square roots and divisions of a round's rotations do not wait for
+    /// each other.
+    fn sweep_until_orthogonal<const FAST: bool>(&mut self, vectors: bool) {
+        let (k, len) = (self.k(), self.len());
+        let dot = if FAST { dot4 } else { dot };
+        self.sweeps = 0;
+        self.converged = false;
+        for sweep in 1..=self.max_sweeps() {
+            self.sweeps = sweep;
+            for i in 0..k {
+                let row = &self.x[i * len..(i + 1) * len];
+                self.norm_sq[i] = dot(row, row);
+            }
+            let rotated = if FAST {
+                self.round_robin_sweep(vectors)
+            } else {
+                let mut rotated = false;
+                for i in 0..k {
+                    for j in i + 1..k {
+                        rotated |= self.rotate_pair(i, j, vectors);
+                    }
+                }
+                rotated
+            };
+            if !rotated {
+                self.converged = true;
+                break;
+            }
+        }
+    }
+
+    /// One sweep of the fast kernels: `m − 1` rounds (`m` = k rounded up to even) of `m/2`
+    /// disjoint pairs (circle method: position 0 fixed, the others turned by one each round; a
+    /// pair with the padding index is skipped). Each round computes every pair's dot product,
+    /// then every rotation, then applies them. True if any pair rotated.
+    fn round_robin_sweep(&mut self, vectors: bool) -> bool {
+        let (k, len) = (self.k(), self.len());
+        let m = k + (k & 1);
+        self.order.clear();
+        self.order.extend(0..m);
+        let mut rotated = false;
+        for _ in 1..m {
+            self.round.clear();
+            for p in 0..m / 2 {
+                let (a, b) = (self.order[p], self.order[m - 1 - p]);
+                if a < k && b < k {
+                    let (i, j) = (a.min(b), a.max(b));
+                    let gamma = dot4(
+                        &self.x[i * len..(i + 1) * len],
+                        &self.x[j * len..(j + 1) * len],
+                    );
+                    self.round.push(PairRotation {
+                        i,
+                        j,
+                        gamma,
+                        ..PairRotation::default()
+                    });
+                }
+            }
+            for r in &mut self.round {
+                let (alpha, beta) = (self.norm_sq[r.i], self.norm_sq[r.j]);
+                r.active =
+                    !(r.gamma == 0.0 || r.gamma.abs() <= ORTHOGONALITY_TOL * (alpha * beta).sqrt());
+                // The reference's t, c = cos θ and s = sin θ (`rotate_pair`) without forming
+                // ζ = (β − α)/(2γ): with δ = β − α, τ = 2γ·sign(δ) and D = |δ| + √(δ² + 4γ²)
+                // (both sides of t = sign(ζ)/(|ζ| + √(1 + ζ²)) multiplied by |2γ|), t = τ/D,
+                // c = 1/√(1 + t²) = D/√(D² + τ²) and s = c·t = τ/√(D² + τ²): two roots and one
+                // division on the dependent chain instead of two roots and three divisions.
+                // δ² and γ² are squares of squared row norms of model matrices (entries of
+                // order 1), far from overflow and underflow.
+                let delta = beta - alpha;
+                let tau = 2.0 * r.gamma * if delta < 0.0 { -1.0 } else { 1.0 };
+                let d = delta.abs() + (delta * delta + 4.0 * r.gamma * r.gamma).sqrt();
+                let inv = 1.0 / (d * d + tau * tau).sqrt();
+                (r.c, r.s, r.t) = (d * inv, tau * inv, tau / d);
+            }
+            for r in &self.round {
+                if !r.active {
+                    continue;
+                }
+                rotated = true;
+                rotate(&mut self.x, len, r.i, r.j, r.c, r.s);
+                if vectors {
+                    rotate(&mut self.short, k, r.i, r.j, r.c, r.s);
+                }
+                self.norm_sq[r.i] -= r.t * r.gamma;
+                self.norm_sq[r.j] += r.t * r.gamma;
+            }
+            self.order[1..].rotate_right(1);
+        }
+        rotated
+    }
+
+    /// Orthogonalises rows `i` and `j` of `x` by one rotation; false if they already are (the
+    /// reference kernels).
+    fn rotate_pair(&mut self, i: usize, j: usize, vectors: bool) -> bool {
         let (k, len) = (self.k(), self.len());
         let (alpha, beta) = (self.norm_sq[i], self.norm_sq[j]);
         let gamma = dot(
@@ -176,13 +353,16 @@ impl Factored {
         if gamma == 0.0 || gamma.abs() <= ORTHOGONALITY_TOL * (alpha * beta).sqrt() {
             return false;
         }
-        // The rotation that zeroes the off-diagonal of [[α, γ], [γ, β]] (Rutishauser's form).
+        // The rotation that zeroes the off-diagonal of [[α, γ], [γ, β]] (Rutishauser's form):
+        // tan θ = t, the root of t² + 2ζt − 1 = 0 of smaller magnitude.
         let zeta = (beta - alpha) / (2.0 * gamma);
         let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
         let c = 1.0 / (1.0 + t * t).sqrt();
         let s = c * t;
         rotate(&mut self.x, len, i, j, c, s);
-        rotate(&mut self.short, k, i, j, c, s);
+        if vectors {
+            rotate(&mut self.short, k, i, j, c, s);
+        }
         // The rotated norms (Rutishauser): ‖x_i‖² − tγ and ‖x_j‖² + tγ.
         self.norm_sq[i] = alpha - t * gamma;
         self.norm_sq[j] = beta + t * gamma;
@@ -339,6 +519,27 @@ fn rotate(m: &mut [f64], len: usize, i: usize, j: usize, c: f64, s: f64) {
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// `a·b` in four interleaved partial sums `s_r = Σ_{e ≡ r mod 4} a_e b_e`, added as
+/// `(s_0 + s_2) + (s_1 + s_3)` and then the remainder in order ([`Kernels::Fast`]).
+fn dot4(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    let mut s = [0.0; 4];
+    for (x, y) in ca.zip(cb) {
+        s[0] += x[0] * y[0];
+        s[1] += x[1] * y[1];
+        s[2] += x[2] * y[2];
+        s[3] += x[3] * y[3];
+    }
+    let mut total = (s[0] + s[2]) + (s[1] + s[3]);
+    for (x, y) in ra.iter().zip(rb) {
+        total += x * y;
+    }
+    total
 }
 
 #[cfg(test)]
@@ -542,6 +743,74 @@ mod tests {
         f.set_max_sweeps(MAX_SWEEPS);
         f.refactor(&m);
         assert!(f.converged());
+    }
+
+    #[test]
+    fn the_fast_kernels_give_the_reference_factorisation_up_to_rounding() {
+        // Cold and warm, wide, tall, square and rank-deficient: singular values, M⁺x, the kernel
+        // projection and both adjugate factors agree with the reference kernels to 1e-12
+        // relative, in about as many sweeps.
+        let mut rank_deficient = sample(5, 8, 0.4);
+        let combo = rank_deficient.row(0) + 2.0 * rank_deficient.row(1);
+        rank_deficient.row_mut(4).copy_from(&combo);
+        let mut shapes = vec![rank_deficient.clone(), rank_deficient.transpose()];
+        for (r, c) in [(11, 18), (12, 6), (14, 18), (15, 9), (6, 6), (19, 18)] {
+            shapes.push(sample(r, c, 0.3 + r as f64));
+        }
+        for m0 in &shapes {
+            let m1 = m0 + sample(m0.nrows(), m0.ncols(), 3.0) * 1e-3;
+            let mut fast = Factored::new();
+            fast.set_kernels(Kernels::Fast);
+            let mut reference = Factored::new();
+            for f in [&mut fast, &mut reference] {
+                f.factor(m0);
+                f.refactor(&m1);
+                assert!(f.converged());
+            }
+            assert!(fast.sweeps <= reference.sweeps + 1, "{:?}", m0.shape());
+            let sorted = |f: &Factored| {
+                let mut v = f.singular_values().to_vec();
+                v.sort_by(f64::total_cmp);
+                v
+            };
+            let (a, b) = (sorted(&fast), sorted(&reference));
+            let scale = b.last().copied().unwrap_or(1.0);
+            for (x, y) in a.iter().zip(&b) {
+                assert!((x - y).abs() <= 1e-13 * scale, "{x} vs {y}");
+            }
+            let x = VecX::from_fn(m1.nrows(), |i, _| (1.0 + i as f64).cos());
+            let y = VecX::from_fn(m1.ncols(), |i, _| (0.5 + i as f64).sin());
+            let (mut p, mut q) = (VecX::zeros(m1.ncols()), VecX::zeros(m1.ncols()));
+            fast.pinv_mul(&x, &mut p);
+            reference.pinv_mul(&x, &mut q);
+            assert!((&p - &q).norm() <= 1e-12 * (1.0 + q.norm()));
+            fast.kernel_projection(&y, &mut p);
+            reference.kernel_projection(&y, &mut q);
+            assert!((&p - &q).norm() <= 1e-12 * (1.0 + q.norm()));
+            let (mut wf, mut wr) = (MatX::zeros(0, 0), MatX::zeros(0, 0));
+            for by_rows in [true, false] {
+                fast.adjugate_factor(by_rows, &mut wf);
+                reference.adjugate_factor(by_rows, &mut wr);
+                let big = wr.abs().max();
+                assert!((&wf - &wr).abs().max() <= 1e-12 * (1.0 + big), "{by_rows}");
+            }
+            // The values-only factorisation makes the same rotations: the same bits.
+            let mut values = Factored::new();
+            values.set_kernels(Kernels::Fast);
+            values.factor(m0);
+            values.factor_values(&m1, true);
+            let bits = |f: &Factored| {
+                f.singular_values()
+                    .iter()
+                    .map(|v| v.to_bits())
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(bits(&values), bits(&fast));
+            assert_eq!(
+                values.gram_det(true).to_bits(),
+                fast.gram_det(true).to_bits()
+            );
+        }
     }
 
     #[test]

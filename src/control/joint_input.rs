@@ -14,7 +14,7 @@
 //! factorisation and are reported as they are.
 
 use crate::control::evaluation::{Evaluation, Evaluator, Terms};
-use crate::control::factor::Factored;
+use crate::control::factor::{Factored, Kernels};
 use crate::control::params::ControlParams;
 use crate::kinematics::{Chain, Geometry, Mode, ModelPhase, ModelRows};
 use crate::math::{wrap_angle, MatX, VecX};
@@ -232,6 +232,19 @@ impl JointInput {
     /// Builds the model of `mode` at `state`: after this, [`JointInput::matrices`] are `A_p, B_p`,
     /// and their SVDs are computed.
     pub fn build(&mut self, state: &ModelState, mode: &Mode, phase: ModelPhase) {
+        self.build_matrices(state, mode, phase);
+        let m = &self.shaped[self.current];
+        if self.warm_start {
+            self.fa.refactor(&m.a);
+            self.fb.refactor(&m.b);
+        } else {
+            self.fa.factor(&m.a);
+            self.fb.factor(&m.b);
+        }
+    }
+
+    /// The chain, the rows and `A_p`, `B_p` of `mode` at `state`, without their SVDs.
+    fn build_matrices(&mut self, state: &ModelState, mode: &Mode, phase: ModelPhase) {
         self.geometry.expand_model(&state.psi, &mut self.psi_full);
         self.chain.update(&state.head_pose, &self.psi_full);
         self.rows.compute(&self.chain);
@@ -242,13 +255,22 @@ impl JointInput {
         }
         let m = &mut self.shaped[self.current];
         self.rows.phase_matrices(mode, phase, &mut m.a, &mut m.b);
-        if self.warm_start {
-            self.fa.refactor(&m.a);
-            self.fb.refactor(&m.b);
-        } else {
-            self.fa.factor(&m.a);
-            self.fb.factor(&m.b);
-        }
+    }
+
+    /// [`JointInput::build`] for [`JointInput::terms`] only: the singular values of `A_p` and
+    /// `B_p` without their short-side vectors ([`Factored::factor_values`], the same bits of
+    /// `V`). A control step after it builds again; the next warm start is a cold one.
+    pub fn build_values(&mut self, state: &ModelState, mode: &Mode, phase: ModelPhase) {
+        self.build_matrices(state, mode, phase);
+        let m = &self.shaped[self.current];
+        self.fa.factor_values(&m.a, self.warm_start);
+        self.fb.factor_values(&m.b, self.warm_start);
+    }
+
+    /// The kernels of both SVDs ([`Kernels`]; [`Kernels::Reference`] by default).
+    pub fn set_kernels(&mut self, kernels: Kernels) {
+        self.fa.set_kernels(kernels);
+        self.fb.set_kernels(kernels);
     }
 
     /// Sets the sweep budget of both SVDs ([`Factored::set_max_sweeps`]).

@@ -24,10 +24,12 @@
 //! which predictor evaluated it. The targets of the period are sampled once per selection by the
 //! caller, not per candidate.
 
+use std::cell::RefCell;
 use std::sync::{Mutex, PoisonError};
 
 use rayon::prelude::*;
 
+use crate::control::factor::Kernels;
 use crate::control::joint_input::{integrate, JointInput, ModelState, StepOutput, Target};
 use crate::control::params::ControlParams;
 use crate::kinematics::{Geometry, Mode, ModelPhase};
@@ -72,18 +74,29 @@ pub struct Predictor {
     joint_input: JointInput,
     state: ModelState,
     out: StepOutput,
+    kernels: Kernels,
 }
 
 impl Predictor {
+    /// A predictor with the selection's kernels ([`Kernels::Fast`]).
     pub fn new(geometry: &Geometry) -> Self {
+        Self::with_kernels(geometry, Kernels::Fast)
+    }
+
+    /// A predictor with the given kernels: [`Kernels::Reference`] predicts as the control step
+    /// computes, sum for sum (the reference the fast path is checked against).
+    pub fn with_kernels(geometry: &Geometry, kernels: Kernels) -> Self {
         let dof = geometry.model_dof();
+        let mut joint_input = JointInput::new(geometry);
+        joint_input.set_kernels(kernels);
         Predictor {
-            joint_input: JointInput::new(geometry),
+            joint_input,
             state: ModelState {
                 head_pose: [0.0; 6],
                 psi: vec![0.0; dof],
             },
             out: StepOutput::zeros(dof, 9),
+            kernels,
         }
     }
 
@@ -119,7 +132,10 @@ impl Predictor {
             integrate(&mut self.state, &self.out, params.t_s);
         }
         self.joint_input.set_warm_start(admissible_steps > 0);
-        self.joint_input.build(&self.state, mode, phase);
+        match self.kernels {
+            Kernels::Reference => self.joint_input.build(&self.state, mode, phase),
+            Kernels::Fast => self.joint_input.build_values(&self.state, mode, phase),
+        }
         self.joint_input.set_warm_start(false);
         // A final posture whose SVD did not converge has no reliable V: it ranks lowest.
         let j = match self.joint_input.fault() {
@@ -143,6 +159,53 @@ impl CandidateScore {
             excluded: p.excluded,
         }
     }
+}
+
+/// The inputs of one selection, as [`ModeSelector::select`] takes them: what a benchmark or a
+/// test replays ([`record_requests`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SelectionRequest {
+    pub candidates: Vec<Mode>,
+    pub start: ModelState,
+    pub phase: ModelPhase,
+    /// `targets[s]` for prediction step `s`.
+    pub targets: Vec<Target>,
+}
+
+impl SelectionRequest {
+    /// Runs this selection on `selector`.
+    pub fn select(&self, selector: &mut ModeSelector, params: &ControlParams) -> Option<Selection> {
+        selector.select(
+            &self.candidates,
+            &self.start,
+            self.phase,
+            &self.targets,
+            params,
+        )
+    }
+}
+
+thread_local! {
+    /// The requests noted on this thread while [`record_requests`] runs.
+    static RECORDED: RefCell<Option<Vec<SelectionRequest>>> = const { RefCell::new(None) };
+}
+
+/// Runs `f` and returns, with its result, every selection a [`crate::control::Controller`]
+/// started on this thread meanwhile, in order (e.g. every selection of a simulated mission run).
+pub fn record_requests<T>(f: impl FnOnce() -> T) -> (T, Vec<SelectionRequest>) {
+    let outer = RECORDED.with(|r| r.borrow_mut().replace(Vec::new()));
+    let out = f();
+    let recorded = RECORDED.with(|r| std::mem::replace(&mut *r.borrow_mut(), outer));
+    (out, recorded.unwrap_or_default())
+}
+
+/// Notes a request if [`record_requests`] runs on this thread (`make` is called only then).
+pub(crate) fn note_request(make: impl FnOnce() -> SelectionRequest) {
+    RECORDED.with(|r| {
+        if let Some(list) = r.borrow_mut().as_mut() {
+            list.push(make());
+        }
+    });
 }
 
 /// Picks the best candidate by the exclusion rule of the module docs.
@@ -177,6 +240,7 @@ pub fn choose(scores: &[CandidateScore]) -> Option<usize> {
 #[derive(Debug)]
 pub struct ModeSelector {
     geometry: Geometry,
+    kernels: Kernels,
     predictor: Predictor,
     /// The parallel path's predictors, `workers[i]` used by rayon worker `i` (a lock that is
     /// never contended: each worker takes its own).
@@ -184,17 +248,29 @@ pub struct ModeSelector {
 }
 
 impl Clone for ModeSelector {
-    /// A selector with the same geometry and fresh buffers.
+    /// A selector with the same geometry and kernels and fresh buffers.
     fn clone(&self) -> Self {
-        ModeSelector::new(&self.geometry)
+        ModeSelector::with_kernels(&self.geometry, self.kernels)
     }
 }
 
 impl ModeSelector {
+    /// The selector the controller uses ([`Kernels::Fast`]).
     pub fn new(geometry: &Geometry) -> Self {
+        Self::with_kernels(geometry, Kernels::Fast)
+    }
+
+    /// The reference selection: every prediction with the control step's own kernels
+    /// ([`Kernels::Reference`]), the selection as it was computed before the fast kernels.
+    pub fn reference(geometry: &Geometry) -> Self {
+        Self::with_kernels(geometry, Kernels::Reference)
+    }
+
+    fn with_kernels(geometry: &Geometry, kernels: Kernels) -> Self {
         ModeSelector {
             geometry: geometry.clone(),
-            predictor: Predictor::new(geometry),
+            kernels,
+            predictor: Predictor::with_kernels(geometry, kernels),
             workers: Vec::new(),
         }
     }
@@ -203,8 +279,10 @@ impl ModeSelector {
     fn ensure_workers(&mut self) {
         let threads = rayon::current_num_threads().max(1);
         while self.workers.len() < threads {
-            self.workers
-                .push(Mutex::new(Predictor::new(&self.geometry)));
+            self.workers.push(Mutex::new(Predictor::with_kernels(
+                &self.geometry,
+                self.kernels,
+            )));
         }
     }
 
@@ -482,6 +560,101 @@ mod tests {
                 .all(|c| c.excluded && c.admissible_steps == 0));
             assert_eq!(s.index, argmax(&v_start));
         }
+    }
+
+    /// Tolerance of the fast selection's `J` against the reference's, relative to the largest
+    /// `|J|` of the selection: the kernels differ by rounding only, which the ten prediction
+    /// steps carry forward through the posture.
+    const J_TOLERANCE: f64 = 1e-10;
+
+    /// The fast and the reference selection on `request`: the same chosen mode, the same
+    /// exclusions and steps, every `J` within [`J_TOLERANCE`]. Returns the largest relative
+    /// difference.
+    fn assert_same_choice(request: &SelectionRequest, params: &ControlParams) -> f64 {
+        let (g, _, _) = check_value_posture();
+        let fast = request.select(&mut ModeSelector::new(&g), params).unwrap();
+        let reference = request
+            .select(&mut ModeSelector::reference(&g), params)
+            .unwrap();
+        assert_eq!(fast.mode, reference.mode, "{:?}", request.start);
+        assert_eq!(fast.index, reference.index);
+        let scale = reference
+            .scores
+            .iter()
+            .map(|c| c.j.abs())
+            .filter(|j| j.is_finite())
+            .fold(0.0, f64::max);
+        let mut worst = 0.0_f64;
+        for (a, b) in fast.scores.iter().zip(&reference.scores) {
+            assert_eq!(
+                (a.excluded, a.admissible_steps),
+                (b.excluded, b.admissible_steps),
+                "{}",
+                a.mode
+            );
+            let d = (a.j - b.j).abs() / scale;
+            assert!(d <= J_TOLERANCE, "{}: J {} vs {} ({d:e})", a.mode, a.j, b.j);
+            worst = worst.max(d);
+        }
+        worst
+    }
+
+    #[test]
+    fn the_fast_selection_chooses_as_the_reference_one() {
+        // Every 25th admissible mode of each phase (81 and 36), at the check posture and at six
+        // postures drawn around it (joints moved by up to ±0.4 rad, a fixed linear
+        // congruential sequence), tracking a moving target: the chosen mode, the exclusions
+        // and every J agree with the reference selection.
+        let (g, p, psi) = check_value_posture();
+        let params = ControlParams::default();
+        let mut draw = 0x2545_f491_4f6c_dd1d_u64;
+        let mut uniform = move || {
+            draw = draw
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (draw >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut postures = vec![psi.clone()];
+        for _ in 0..6 {
+            postures.push(psi.iter().map(|q| q + 0.8 * (uniform() - 0.5)).collect());
+        }
+        let mut worst = 0.0_f64;
+        for (phase, rate) in [
+            (ModelPhase::HeadPose, vec![0.02, 0.0, 0.01, 0.0, 0.0, 0.05]),
+            (
+                ModelPhase::TwoPoint,
+                vec![0.02, 0.0, 0.0, 0.0, 0.0, 0.05, 0.01, 0.0, 0.0],
+            ),
+        ] {
+            let all = crate::kinematics::mode::enumerate(g.n, g.n_h, 2, phase);
+            let candidates: Vec<Mode> = all.iter().step_by(25).cloned().collect();
+            for psi in &postures {
+                let start = ModelState {
+                    head_pose: p,
+                    psi: psi.clone(),
+                };
+                let mut ji = JointInput::new(&g);
+                ji.build(&start, &candidates[0], phase);
+                let w = crate::control::joint_input::controlled_variable(ji.chain(), phase);
+                let targets = (0..params.cycles_per_selection())
+                    .map(|s| Target {
+                        w: w.iter()
+                            .zip(&rate)
+                            .map(|(w, r)| w + r * s as f64 * params.t_s)
+                            .collect(),
+                        w_rate: rate.clone(),
+                    })
+                    .collect();
+                let request = SelectionRequest {
+                    candidates: candidates.clone(),
+                    start,
+                    phase,
+                    targets,
+                };
+                worst = worst.max(assert_same_choice(&request, &params));
+            }
+        }
+        eprintln!("largest relative J difference {worst:e}");
     }
 
     fn selection_bits(s: &Selection) -> (usize, Vec<(u64, usize, bool)>) {
