@@ -457,6 +457,10 @@ fn bench(args: &BenchArgs) -> Result<(), Failure> {
             serpens::perf::door_run_realtime_factor(&args.door_mission).map_err(bad_input)?;
         r.door_run_realtime_factor = Some(factor);
         door_outcome = Some(outcome);
+        r.door_run_selections = Some(
+            serpens::perf::door_run_selections(&robot, &args.door_mission, &params)
+                .map_err(bad_input)?,
+        );
     }
     if args.json {
         println!(
@@ -487,12 +491,23 @@ fn bench(args: &BenchArgs) -> Result<(), Failure> {
             "  mode selection, all {:>4} of phase 2   {:>10.1} ms",
             r.modes_phase2, r.select_all_phase2_ms
         );
+        println!(
+            "  the same with the reference kernels    {:>10.1} ms, {:.1} ms",
+            r.select_all_phase1_reference_ms, r.select_all_phase2_reference_ms
+        );
         if let (Some(sim), Some(run), Some(outcome)) = (
             r.sim_realtime_factor,
             r.door_run_realtime_factor,
             door_outcome,
         ) {
             println!("  simulator, one simulated second       {sim:>10.0}× real time");
+            if let Some(d) = &r.door_run_selections {
+                println!(
+                    "  the door run's {:>3} selections         {:>10.1} ms each (longest {:.1} ms); \
+                     {} chosen differently from the reference",
+                    d.count, d.mean_ms, d.max_ms, d.agreement.chosen_differently
+                );
+            }
             println!(
                 "  whole run of {}  {run:>10.1}× real time ({outcome})",
                 args.door_mission.display()

@@ -12,7 +12,7 @@ use serde::Serialize;
 use crate::backend::sim::{SimBackend, SimParams, World};
 use crate::backend::{Backend, BackendError, Command};
 use crate::control::joint_input::{controlled_variable, JointInput, ModelState, Target};
-use crate::control::selection::ModeSelector;
+use crate::control::selection::{record_requests, ModeSelector, Selection, SelectionRequest};
 use crate::control::ControlParams;
 use crate::kinematics::mode::enumerate;
 use crate::kinematics::Mode;
@@ -38,6 +38,25 @@ pub struct BenchReport {
     /// Mission time over wall time of one whole simulated run of the door mission (see
     /// [`door_run_realtime_factor`]); `None` when no mission was given.
     pub door_run_realtime_factor: Option<f64>,
+    /// The same selections with the reference kernels ([`ModeSelector::reference`]).
+    pub select_all_phase1_reference_ms: f64,
+    pub select_all_phase2_reference_ms: f64,
+    /// Every selection of the door run replayed ([`door_run_selections`]); `None` when no
+    /// mission was given.
+    pub door_run_selections: Option<DoorRunSelections>,
+}
+
+/// The selections of one door run, replayed: their time and how the fast selection compares
+/// with the reference one on them.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DoorRunSelections {
+    /// Selections the run made (with at least two candidates).
+    pub count: usize,
+    /// Wall time of replaying all of them over their count (ms per selection).
+    pub mean_ms: f64,
+    /// The slowest one (ms).
+    pub max_ms: f64,
+    pub agreement: Agreement,
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -70,85 +89,143 @@ pub fn bench_posture(g: &Geometry) -> ModelState {
     }
 }
 
+/// The selection over every admissible mode of `phase` at the conventions' check posture
+/// ([`bench_posture`]): phase 1 tracks a head moving at `[0.02, 0, 0.01, 0, 0, 0.05]`, phase 2
+/// holds `[p_h; p~_t]`. The workload of `serpens bench` and `benches/selection.rs`.
+pub fn all_modes_at_check_posture(robot: &Robot, phase: ModelPhase) -> SelectionRequest {
+    let g = Geometry::of(robot);
+    let start = bench_posture(&g);
+    let candidates = enumerate(g.n, g.n_h, robot.n_c, phase);
+    let mut ji = JointInput::new(&g);
+    ji.build(&start, &Mode::all_grounded(g.n), phase);
+    let w = controlled_variable(ji.chain(), phase);
+    let target = match phase {
+        ModelPhase::HeadPose => Target {
+            w,
+            w_rate: vec![0.02, 0.0, 0.01, 0.0, 0.0, 0.05],
+        },
+        ModelPhase::TwoPoint => Target::hold(&w),
+    };
+    SelectionRequest {
+        candidates,
+        start,
+        phase,
+        targets: vec![target],
+    }
+}
+
+/// Table 3's phase-1 set `s1` of `robot` (else its first five admissible modes) at the check
+/// posture, with the target of [`all_modes_at_check_posture`].
+pub fn five_modes_at_check_posture(robot: &Robot) -> SelectionRequest {
+    let mut request = all_modes_at_check_posture(robot, ModelPhase::HeadPose);
+    request.candidates = robot
+        .mode_set("s1")
+        .map(|(_, m)| m.to_vec())
+        .unwrap_or_else(|| request.candidates.iter().take(5).cloned().collect());
+    request
+}
+
+/// Every selection a simulated run of `mission` makes (no telemetry files), in order, with the
+/// run's outcome: the workload of the door-run selection figures. `time_limit_s` ends the run
+/// early (the runner's default limit if `None`).
+pub fn mission_selections(
+    mission: &Path,
+    time_limit_s: Option<f64>,
+) -> Result<(Vec<SelectionRequest>, String), LaunchError> {
+    let opts = SimRun {
+        time_limit_s,
+        ..SimRun::default()
+    };
+    let (run, requests) = record_requests(|| run_in_sim(mission, &opts, &mut |_| {}));
+    let (_, summary) = run?;
+    Ok((requests, summary.outcome))
+}
+
+/// How the fast selection compares with the reference one ([`ModeSelector::reference`]) over a
+/// list of selections.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct Agreement {
+    /// Selections compared.
+    pub selections: usize,
+    /// Selections whose chosen mode differs.
+    pub chosen_differently: usize,
+    /// The largest `|J_fast − J_ref| / max(|J_ref|, 1e-300)` over every candidate of every
+    /// selection (both finite), and the number of candidates whose exclusion or admissible
+    /// steps differ.
+    pub max_relative_j_difference: f64,
+    pub exclusions_differing: usize,
+}
+
+/// Runs every request with the fast and the reference selector and compares them.
+pub fn agreement(
+    geometry: &Geometry,
+    requests: &[SelectionRequest],
+    params: &ControlParams,
+) -> Agreement {
+    let mut fast = ModeSelector::new(geometry);
+    let mut reference = ModeSelector::reference(geometry);
+    let mut out = Agreement::default();
+    for request in requests {
+        if let (Some(a), Some(b)) = (
+            request.select(&mut fast, params),
+            request.select(&mut reference, params),
+        ) {
+            compare_into(&a, &b, &mut out);
+        }
+    }
+    out
+}
+
+/// Adds one comparison of a fast selection `a` with its reference `b` to `out`.
+pub fn compare_into(a: &Selection, b: &Selection, out: &mut Agreement) {
+    out.selections += 1;
+    out.chosen_differently += usize::from(a.mode != b.mode);
+    for (x, y) in a.scores.iter().zip(&b.scores) {
+        if x.excluded != y.excluded || x.admissible_steps != y.admissible_steps {
+            out.exclusions_differing += 1;
+        } else if x.j.is_finite() && y.j.is_finite() {
+            let d = (x.j - y.j).abs() / y.j.abs().max(1e-300);
+            out.max_relative_j_difference = out.max_relative_j_difference.max(d);
+        }
+    }
+}
+
 /// Runs the benchmark. `repeats` timings per figure (the selections over all modes use fewer).
 pub fn run(robot: &Robot, params: &ControlParams, repeats: usize) -> BenchReport {
     let g = Geometry::of(robot);
-    let state = bench_posture(&g);
-    let (phase1_set, phase2_set) = (
-        robot
-            .mode_set("s1")
-            .map(|(_, m)| m.to_vec())
-            .unwrap_or_else(|| {
-                enumerate(g.n, g.n_h, robot.n_c, ModelPhase::HeadPose)
-                    .into_iter()
-                    .take(5)
-                    .collect()
-            }),
-        robot
-            .mode_set("s2")
-            .map(|(_, m)| m.to_vec())
-            .unwrap_or_default(),
-    );
+    let five = five_modes_at_check_posture(robot);
+    let all1 = all_modes_at_check_posture(robot, ModelPhase::HeadPose);
+    let all2 = all_modes_at_check_posture(robot, ModelPhase::TwoPoint);
     let mut ji = JointInput::new(&g);
-    ji.build(&state, &phase1_set[0], ModelPhase::HeadPose);
-    let w = controlled_variable(ji.chain(), ModelPhase::HeadPose);
-    let target = Target {
-        w,
-        w_rate: vec![0.02, 0.0, 0.01, 0.0, 0.0, 0.05],
-    };
     let control_step = time_median(repeats.max(1) * 10, || {
         std::hint::black_box(ji.step(
-            &state,
-            &phase1_set[0],
+            &five.start,
+            &five.candidates[0],
             ModelPhase::HeadPose,
-            &target,
+            &five.targets[0],
             params,
         ));
     });
-    let targets = [target.clone()];
     let mut selector = ModeSelector::new(&g);
+    let mut reference = ModeSelector::reference(&g);
     let select_5 = time_median(repeats.max(1), || {
-        std::hint::black_box(selector.select(
-            &phase1_set,
-            &state,
-            ModelPhase::HeadPose,
-            &targets,
-            params,
-        ));
+        std::hint::black_box(five.select(&mut selector, params));
     });
-    let all1 = enumerate(g.n, g.n_h, robot.n_c, ModelPhase::HeadPose);
-    let all2 = enumerate(g.n, g.n_h, robot.n_c, ModelPhase::TwoPoint);
     let few = (repeats / 4).max(1);
-    let select_all1 = time_median(few, || {
-        std::hint::black_box(selector.select(
-            &all1,
-            &state,
-            ModelPhase::HeadPose,
-            &targets,
-            params,
-        ));
-    });
-    ji.build(&state, &all2[0], ModelPhase::TwoPoint);
-    let w2 = controlled_variable(ji.chain(), ModelPhase::TwoPoint);
-    let target2 = Target::hold(&w2);
-    let targets2 = [target2];
-    let select_all2 = time_median(few, || {
-        std::hint::black_box(selector.select(
-            &all2,
-            &state,
-            ModelPhase::TwoPoint,
-            &targets2,
-            params,
-        ));
-    });
-    let _ = phase2_set;
+    let time_all = |request: &SelectionRequest, selector: &mut ModeSelector| {
+        time_median(few, || {
+            std::hint::black_box(request.select(selector, params));
+        }) * 1e3
+    };
     BenchReport {
         control_step_us: control_step * 1e6,
         select_5_ms: select_5 * 1e3,
-        select_all_phase1_ms: select_all1 * 1e3,
-        select_all_phase2_ms: select_all2 * 1e3,
-        modes_phase1: all1.len(),
-        modes_phase2: all2.len(),
+        select_all_phase1_ms: time_all(&all1, &mut selector),
+        select_all_phase2_ms: time_all(&all2, &mut selector),
+        select_all_phase1_reference_ms: time_all(&all1, &mut reference),
+        select_all_phase2_reference_ms: time_all(&all2, &mut reference),
+        modes_phase1: all1.candidates.len(),
+        modes_phase2: all2.candidates.len(),
         threads: if params.parallel {
             rayon::current_num_threads()
         } else {
@@ -158,7 +235,34 @@ pub fn run(robot: &Robot, params: &ControlParams, repeats: usize) -> BenchReport
         repeats,
         sim_realtime_factor: None,
         door_run_realtime_factor: None,
+        door_run_selections: None,
     }
+}
+
+/// Replays every selection of a simulated run of `mission` (its workload from
+/// [`mission_selections`]) with the fast selector, timing each, then compares them with the
+/// reference selector ([`agreement`]).
+pub fn door_run_selections(
+    robot: &Robot,
+    mission: &Path,
+    params: &ControlParams,
+) -> Result<DoorRunSelections, LaunchError> {
+    let (requests, _) = mission_selections(mission, None)?;
+    let g = Geometry::of(robot);
+    let mut selector = ModeSelector::new(&g);
+    let mut times = Vec::with_capacity(requests.len());
+    for request in &requests {
+        let t = Instant::now();
+        std::hint::black_box(request.select(&mut selector, params));
+        times.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    let total: f64 = times.iter().sum();
+    Ok(DoorRunSelections {
+        count: requests.len(),
+        mean_ms: total / requests.len().max(1) as f64,
+        max_ms: times.iter().copied().fold(0.0, f64::max),
+        agreement: agreement(&g, &requests, params),
+    })
 }
 
 /// The real-time factor of the simulator (`benches/simulator.rs` times the same loop): one
@@ -249,6 +353,9 @@ mod tests {
             repeats: 1,
             sim_realtime_factor: Some(1.0),
             door_run_realtime_factor: None,
+            select_all_phase1_reference_ms: 1.0,
+            select_all_phase2_reference_ms: 1.0,
+            door_run_selections: None,
         };
         let v = serde_json::to_value(&r).unwrap();
         let keys: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
@@ -266,6 +373,37 @@ mod tests {
             assert!(keys.contains(&k), "{k} missing from {keys:?}");
         }
         assert!(v["door_run_realtime_factor"].is_null());
+    }
+
+    #[test]
+    fn the_fast_selection_chooses_as_the_reference_one_on_recorded_runs() {
+        // Every selection of the door run's first 5 s (phase 1 over Table 3's s1) and of a short
+        // phase 2 over all 894 modes (tests/missions/dxl_tail_all.yaml on the simulator, 1.5 s),
+        // replayed with the fast and the reference selector: the same chosen mode every time,
+        // the same exclusions, every J within 1e-10 relative. `serpens bench` counts the same
+        // over the whole door run (`door_run_selections`).
+        let robot = Robot::load(&root().join("missions/robots/paper_snake15.yaml")).unwrap();
+        let g = Geometry::of(&robot);
+        let params = ControlParams::default();
+        for (mission, limit_s, min_selections, min_candidates) in [
+            ("missions/door_pass.yaml", 5.0, 4, 5),
+            ("tests/missions/dxl_tail_all.yaml", 1.5, 1, 894),
+        ] {
+            let (requests, _) = mission_selections(&root().join(mission), Some(limit_s)).unwrap();
+            let largest = requests.iter().map(|r| r.candidates.len()).max();
+            assert!(
+                requests.len() >= min_selections,
+                "{mission}: {}",
+                requests.len()
+            );
+            assert!(largest >= Some(min_candidates), "{mission}: {largest:?}");
+            let a = agreement(&g, &requests, &params);
+            eprintln!("{mission}: {a:?}");
+            assert_eq!(a.selections, requests.len(), "{mission}");
+            assert_eq!(a.chosen_differently, 0, "{mission}: {a:?}");
+            assert_eq!(a.exclusions_differing, 0, "{mission}: {a:?}");
+            assert!(a.max_relative_j_difference <= 1e-10, "{mission}: {a:?}");
+        }
     }
 
     #[test]
