@@ -1,14 +1,12 @@
 //! Building the model of the paper robot: `A_σ, B_σ` (phase 1) and `A~_σ, B~_σ` (phase 2), one
-//! SVD of each (ours and nalgebra's), one control step with the mode fixed, and mode selection
-//! over 5 modes and over every admissible mode of each phase.
+//! SVD of each (ours and nalgebra's) and one control step with the mode fixed. Mode selection has
+//! its own benchmark, `benches/selection.rs`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
 use serpens::control::factor::Factored;
 use serpens::control::joint_input::{controlled_variable, JointInput, Target};
-use serpens::control::selection::ModeSelector;
 use serpens::control::ControlParams;
-use serpens::kinematics::mode::enumerate;
 use serpens::kinematics::{Chain, Geometry, Mode, ModelPhase, ModelRows};
 use serpens::perf::bench_posture;
 use serpens::robot::Robot;
@@ -62,52 +60,5 @@ fn model(c: &mut Criterion) {
     });
 }
 
-/// Mode selection (Eq. 18–21) over the 5-mode set of Table 3 and over every admissible mode of
-/// each phase, on all cores (rayon), as `serpens bench` measures it.
-fn selection(c: &mut Criterion) {
-    let robot = Robot::load(std::path::Path::new("missions/robots/paper_snake15.yaml"))
-        .expect("paper robot");
-    let g = Geometry::of(&robot);
-    let state = bench_posture(&g);
-    let params = ControlParams::default();
-    let mut selector = ModeSelector::new(&g);
-    let mut ji = JointInput::new(&g);
-    let mut group = c.benchmark_group("selection");
-    group.sample_size(10);
-    for (name, phase, modes) in [
-        (
-            "select_5_phase1",
-            ModelPhase::HeadPose,
-            robot
-                .mode_set("s1")
-                .map(|(_, m)| m.to_vec())
-                .unwrap_or_default(),
-        ),
-        (
-            "select_all_phase1",
-            ModelPhase::HeadPose,
-            enumerate(g.n, g.n_h, robot.n_c, ModelPhase::HeadPose),
-        ),
-        (
-            "select_all_phase2",
-            ModelPhase::TwoPoint,
-            enumerate(g.n, g.n_h, robot.n_c, ModelPhase::TwoPoint),
-        ),
-    ] {
-        ji.build(&state, &modes[0], phase);
-        let mut rate = vec![0.0; if phase == ModelPhase::TwoPoint { 9 } else { 6 }];
-        rate[0] = 0.02;
-        rate[5] = 0.05;
-        let targets = [Target {
-            w: controlled_variable(ji.chain(), phase),
-            w_rate: rate,
-        }];
-        group.bench_function(name, |bench| {
-            bench.iter(|| selector.select(&modes, &state, phase, &targets, &params))
-        });
-    }
-    group.finish();
-}
-
-criterion_group!(benches, model, selection);
+criterion_group!(benches, model);
 criterion_main!(benches);
