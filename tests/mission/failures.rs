@@ -257,6 +257,33 @@ impl serpens::backend::Backend for Failing {
     }
 }
 
+/// On the wall clock (`--realtime`) the default `on_abort`'s lowering is paced like the run's
+/// own cycles: the run cannot end before its mission time, lowering included (1 s of holding,
+/// then 2 s of lowering).
+#[test]
+fn the_default_on_abort_lowers_the_head_on_the_wall_clock() {
+    let opts = SimRun {
+        realtime: true,
+        ..Default::default()
+    };
+    let start = std::time::Instant::now();
+    let (_, s) = run_in_sim(
+        &missions().join("abort_lowers_head.yaml"),
+        &opts,
+        &mut |_| {},
+    )
+    .expect("runs");
+    let wall_s = start.elapsed().as_secs_f64();
+    assert_eq!(s.outcome, "aborted", "{}", s.reason);
+    let lowering_s = serpens::mission::runtime::LOWER_HEAD_S;
+    assert!(s.duration_s >= 1.0 + lowering_s - 1e-9, "{}", s.duration_s);
+    assert!(
+        wall_s >= s.duration_s - 0.05,
+        "{wall_s:.2} s of wall time for {:.2} s of mission",
+        s.duration_s
+    );
+}
+
 /// A backend fault is an event of the tick in which it happened, the run aborts on it, and the
 /// telemetry stays readable and ends with the summary.
 #[test]

@@ -10,6 +10,7 @@ use crate::mission::script::Slot;
 use crate::mission::spec::{min_jerk, Outcome};
 use crate::telemetry::record::{Summary, TargetRecord};
 
+use super::clock::Clock;
 use super::outcome::{outcome_str, EndReason};
 use super::record::{TickInputs, TickRecorder};
 use super::runner::Runner;
@@ -87,6 +88,8 @@ impl Runner<'_> {
             params: &self.params,
             recorder: &mut self.recorder,
             estimator: &self.estimator,
+            clock: &self.clock,
+            tick_index: self.tick_index,
         };
         match lower_head(&mut lowering, self.backend, &mut self.t, &mut self.events) {
             Ok(0) => {}
@@ -110,11 +113,18 @@ struct Lowering<'a> {
     pub params: &'a ControlParams,
     pub recorder: &'a mut TickRecorder,
     pub estimator: &'a Estimator,
+    /// The run's clock: on the wall clock the lowering's cycles are paced at `t_s` like the
+    /// run's own.
+    pub clock: &'a Clock,
+    /// The cycle the run ended in (it commanded nothing): the lowering's first cycle takes its
+    /// place, so lowering cycle `i` (from 1) is the run's cycle `tick_index + i − 1`.
+    pub tick_index: u64,
 }
 
 /// Moves the head-part pitch joints to 0 over [`LOWER_HEAD_S`] (minimum jerk) with every wheel
-/// down, holding every other joint, and writes a telemetry line per cycle (phase `abort`).
-/// Returns the number of cycles (0 when the head was not raised).
+/// down, holding every other joint, and writes a telemetry line per cycle (phase `abort`); on
+/// the wall clock each cycle ends at its due time, as the run's cycles do. Returns the number
+/// of cycles (0 when the head was not raised).
 fn lower_head(
     cx: &mut Lowering<'_>,
     backend: &mut dyn Backend,
@@ -145,6 +155,8 @@ fn lower_head(
             mode: &mode,
         })?;
         backend.advance(cx.t_s)?;
+        cx.clock
+            .wait_for_cycle_end(cx.tick_index + (i - 1) as u64, cx.t_s);
         *t += cx.t_s;
         let psi = backend.read_joints()?.positions_rad;
         let state = StateView {
