@@ -126,17 +126,13 @@ pub fn five_modes_at_check_posture(robot: &Robot) -> SelectionRequest {
 }
 
 /// Every selection a simulated run of `mission` makes (no telemetry files), in order, with the
-/// run's outcome: the workload of the door-run selection figures. `time_limit_s` ends the run
-/// early (the runner's default limit if `None`).
+/// run's outcome: the workload of the door-run selection figures. `opts` as for
+/// [`run_in_sim`] (another world, a time limit that ends the run early, …).
 pub fn mission_selections(
     mission: &Path,
-    time_limit_s: Option<f64>,
+    opts: &SimRun,
 ) -> Result<(Vec<SelectionRequest>, String), LaunchError> {
-    let opts = SimRun {
-        time_limit_s,
-        ..SimRun::default()
-    };
-    let (run, requests) = record_requests(|| run_in_sim(mission, &opts, &mut |_| {}));
+    let (run, requests) = record_requests(|| run_in_sim(mission, opts, &mut |_| {}));
     let (_, summary) = run?;
     Ok((requests, summary.outcome))
 }
@@ -247,7 +243,7 @@ pub fn door_run_selections(
     mission: &Path,
     params: &ControlParams,
 ) -> Result<DoorRunSelections, LaunchError> {
-    let (requests, _) = mission_selections(mission, None)?;
+    let (requests, _) = mission_selections(mission, &SimRun::default())?;
     let g = Geometry::of(robot);
     let mut selector = ModeSelector::new(&g);
     let mut times = Vec::with_capacity(requests.len());
@@ -389,7 +385,11 @@ mod tests {
             ("missions/door_pass.yaml", 5.0, 4, 5),
             ("tests/missions/dxl_tail_all.yaml", 1.5, 1, 894),
         ] {
-            let (requests, _) = mission_selections(&root().join(mission), Some(limit_s)).unwrap();
+            let opts = SimRun {
+                time_limit_s: Some(limit_s),
+                ..SimRun::default()
+            };
+            let (requests, _) = mission_selections(&root().join(mission), &opts).unwrap();
             let largest = requests.iter().map(|r| r.candidates.len()).max();
             assert!(
                 requests.len() >= min_selections,

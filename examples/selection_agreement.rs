@@ -1,0 +1,97 @@
+//! Does the selection the controller uses choose as the reference selection (the exhaustive
+//! Eq. (20)–(21) argmax with the reference SVD kernels, `ModeSelector::reference`) over every
+//! selection of a door mission, on each named door of the family and on doors drawn from it?
+//!
+//! ```sh
+//! cargo run --release --example selection_agreement -- [--mission missions/door_pass.yaml]
+//!     [--drawn 0] [--seed 1]
+//! ```
+//!
+//! Each door: one simulated run of the mission with that world, every selection recorded
+//! (`selection::record_requests`) and replayed with both selectors (`perf::agreement`). One line
+//! per door, then the totals.
+
+use std::path::PathBuf;
+
+use serpens::control::ControlParams;
+use serpens::door::family::{DoorSample, FamilyRanges};
+use serpens::kinematics::Geometry;
+use serpens::mission::launch::SimRun;
+use serpens::mission::Mission;
+use serpens::perf::{agreement, mission_selections, Agreement};
+use serpens::robot::Robot;
+
+const NAMED: [&str; 6] = ["paper", "narrow", "wide", "high_knob", "mirrored", "stiff"];
+
+fn parse() -> Result<(PathBuf, u64, u64), String> {
+    let (mut mission, mut drawn, mut seed) = (PathBuf::from("missions/door_pass.yaml"), 0, 1);
+    let mut it = std::env::args().skip(1);
+    while let Some(flag) = it.next() {
+        let value = it.next().ok_or(format!("{flag} needs a value"))?;
+        let number = |v: &str| v.parse::<u64>().map_err(|e| format!("{flag} {v}: {e}"));
+        match flag.as_str() {
+            "--mission" => mission = PathBuf::from(value),
+            "--drawn" => drawn = number(&value)?,
+            "--seed" => seed = number(&value)?,
+            _ => return Err(format!("unknown option {flag}")),
+        }
+    }
+    Ok((mission, drawn, seed))
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let (mission, drawn, seed) = parse()?;
+    let spec = Mission::load(&mission)?;
+    let robot = Robot::load(&spec.robot_path)?;
+    let g = Geometry::of(&robot);
+    let params = ControlParams::default();
+    let dir = std::env::temp_dir().join(format!("serpens-agreement-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let mut worlds: Vec<(String, PathBuf)> = NAMED
+        .iter()
+        .map(|n| {
+            (
+                n.to_string(),
+                PathBuf::from(format!("missions/worlds/{n}_door.yaml")),
+            )
+        })
+        .collect();
+    let ranges = FamilyRanges::paper_kind();
+    for i in 0..drawn {
+        let sample = DoorSample::draw(&ranges, seed, i);
+        let path = dir.join(format!("door_{seed}_{i}.yaml"));
+        std::fs::write(&path, sample.world_yaml(&format!("door_{i}")))?;
+        worlds.push((format!("drawn {i}"), path));
+    }
+    let mut total = Agreement::default();
+    for (name, world) in &worlds {
+        let opts = SimRun {
+            world: Some(world.clone()),
+            ..SimRun::default()
+        };
+        let (requests, outcome) = mission_selections(&mission, &opts)?;
+        let a = agreement(&g, &requests, &params);
+        println!(
+            "{name:>10}: {outcome:<8} {:3} selections, {} chosen differently, {} exclusions \
+             differing, largest relative J difference {:.1e}",
+            a.selections, a.chosen_differently, a.exclusions_differing, a.max_relative_j_difference
+        );
+        total.selections += a.selections;
+        total.chosen_differently += a.chosen_differently;
+        total.exclusions_differing += a.exclusions_differing;
+        total.max_relative_j_difference = total
+            .max_relative_j_difference
+            .max(a.max_relative_j_difference);
+    }
+    println!(
+        "{} doors: {} selections, {} chosen differently, {} exclusions differing, largest \
+         relative J difference {:.1e}",
+        worlds.len(),
+        total.selections,
+        total.chosen_differently,
+        total.exclusions_differing,
+        total.max_relative_j_difference
+    );
+    std::fs::remove_dir_all(&dir).ok();
+    Ok(())
+}
