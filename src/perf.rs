@@ -17,7 +17,7 @@ use crate::control::ControlParams;
 use crate::kinematics::mode::enumerate;
 use crate::kinematics::Mode;
 use crate::kinematics::{head_pose_for_base, Geometry, ModelPhase};
-use crate::mission::launch::{run_in_sim, LaunchError, RunOptions, SimRun};
+use crate::mission::launch::{run_in_sim, LaunchError, SimRun};
 use crate::robot::Robot;
 
 /// The figures `serpens bench --json` prints (keys are a contract).
@@ -330,6 +330,7 @@ pub fn door_run_realtime_factor(mission: &Path) -> Result<(f64, String), LaunchE
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::mission::launch::RunOptions;
 
     fn root() -> &'static Path {
         Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -170,6 +170,7 @@ mod tests {
                 t_s: 0.01,
                 w_v: [1.0; 3],
                 phases: vec!["a".into(), "b".into()],
+                forces: false,
             },
             ticks: vec![at(0.0, "a", 0.0), at(1.0, "b", 2.0), at(2.0, "b", 3.0)],
             summary: None,
