@@ -4,9 +4,6 @@
 #
 #   cargo run --release -- sweep run missions/sweeps/door_family.yaml --out out/door_family
 #   cargo run --release -- sweep report out/door_family
-#
-# The same family as `cargo run --release --example door_family` draws (src/door/family.rs),
-# with its own draws: the two give different doors of the same ranges.
 name: door_family
 mission: ../door_pass.yaml
 backend: kinematic
