@@ -142,6 +142,7 @@ fn a_robot_too_short_for_the_gap_is_warned_of_at_the_start() {
     let _ = std::fs::remove_file(&robot_path);
     let warnings = warnings.expect("the start posture exists");
     let gap: Vec<&String> = warnings
+        .start
         .iter()
         .filter(|w| w.contains("too short for the door's gap"))
         .collect();
@@ -156,5 +157,9 @@ fn a_robot_too_short_for_the_gap_is_warned_of_at_the_start() {
     let mission = door_mission_with("paper_snake15.yaml", "nogap");
     let warnings = serpens::preview::start_check(&mission, None);
     let _ = std::fs::remove_file(&mission);
-    assert!(warnings.expect("starts").is_empty());
+    let findings = warnings.expect("starts");
+    assert!(
+        findings.start.is_empty() && findings.targets.is_empty(),
+        "{findings:?}"
+    );
 }
