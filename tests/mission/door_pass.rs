@@ -263,14 +263,14 @@ fn the_robot_passes_from_offset_starts() {
 
 #[test]
 fn collisions_are_reported_with_link_and_wall() {
-    // With the tail's way into the gap moved 21 cm toward the latch jamb (1 cm from the free
-    // edge instead of 22), the body scrapes it on its way through: every collision the summary
-    // counts is in the telemetry with its link and the wall.
+    // With the tail's way into the gap moved 23 cm toward the latch jamb (1 cm beyond the free
+    // edge instead of 22 cm inside it), the body scrapes it on its way through: every collision
+    // the summary counts is in the telemetry with its link and the wall.
     let (summary, t) = run_variant(
         "grazing",
         "on_enter: mem.door = door_reach_enter(mem, state)",
         "on_enter: 'mem.door = door_reach_enter(mem, state, #{ tail_path: \
-         [[8.0, 0.08, -0.25], [14.0, -0.01, -0.06], [22.0, -0.27, 0.25]] })'",
+         [[8.0, 0.08, -0.25], [14.0, 0.01, -0.06], [22.0, -0.27, 0.25]] })'",
     );
     assert!(summary.collisions > 0, "expected the jamb to be grazed");
     let onsets: Vec<_> = t
