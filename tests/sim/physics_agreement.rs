@@ -24,15 +24,12 @@ use std::path::Path;
 use serpens::backend::physics::{PhysicsBackend, PhysicsParams};
 use serpens::backend::sim::{Posture, SimBackend, SimParams, World};
 use serpens::backend::{Backend, Command, SimTruth};
-use serpens::control::{
-    ControlParams, Controller, Curve, EstimateSource, Estimator, ModelState, Profile,
-    SelectionWait, TickOutcome,
-};
-use serpens::kinematics::{head_pose_for_base, Geometry, Mode, ModelPhase};
+use serpens::control::{Curve, Profile};
+use serpens::kinematics::Mode;
 use serpens::robot::Robot;
 
 use super::locomotion::wheel_centroid;
-use super::tracking::{target, BASE_WAVE_SCALE, MOVE_M, T_HOLD_S, T_MOVE_S};
+use super::tracking::{self, BASE_WAVE_SCALE, MOVE_M};
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -73,60 +70,10 @@ struct Cycle {
     pitch_rad: [f64; 3],
 }
 
-/// The tracking loop of `tracking.rs` (read, step, integrate the goals and the estimate,
-/// command, advance) on `b`; what every cycle ends with.
+/// The tracking loop of `tracking.rs` on `b`; what every cycle ends with.
 fn track(b: &mut dyn Backend, robot: &Robot, start: &Posture) -> Vec<Cycle> {
-    let g = Geometry::of(robot);
-    let joints0 = start.joints_rad.clone().unwrap();
-    b.enable().unwrap();
-    let (_, s1) = robot.mode_set("s1").unwrap();
-    let mode: Mode = s1[0].clone();
-    let control = ControlParams {
-        k_p: vec![0.5],
-        parallel: false,
-        ..Default::default()
-    };
-    let t_s = control.t_s;
-    let head0 = head_pose_for_base(
-        &g,
-        start.base_x_m,
-        start.base_y_m,
-        start.base_yaw_rad,
-        &joints0,
-    );
-    let mut estimator = Estimator::new(&g, head0, EstimateSource::Commanded);
-    let mut controller = Controller::new(&g, control.clone());
-    let mut goals = joints0.clone();
-    let model_joints = g.model_joints();
-    let cycles = ((T_MOVE_S + T_HOLD_S) / t_s).round() as usize;
-    let mut out = Vec::with_capacity(cycles);
-    for c in 0..cycles {
-        let t = c as f64 * t_s;
-        let reading = b.read_joints().unwrap();
-        let state = ModelState {
-            head_pose: estimator.head_pose,
-            psi: g.model_part(&reading.positions_rad),
-        };
-        let Some(TickOutcome::Step(tick)) = controller.tick(
-            std::slice::from_ref(&mode),
-            &state,
-            ModelPhase::HeadPose,
-            &[target(&head0, t)],
-            SelectionWait::Block,
-        ) else {
-            panic!("one candidate: the tick steps");
-        };
-        for (j, k) in model_joints.iter().enumerate() {
-            let lim = robot.joint_limit_rad(*k);
-            goals[k - 1] = (goals[k - 1] + tick.step.u[j] * t_s).clamp(-lim, lim);
-        }
-        estimator.advance_with_rate(&tick.step.w_rate[..6], t_s);
-        b.command(Command {
-            goals_rad: &goals,
-            mode: &mode,
-        })
-        .unwrap();
-        b.advance(t_s).unwrap();
+    let mut out = Vec::new();
+    tracking::track(b, robot, start, &mut |b, _, _, _| {
         let truth = b.sim_truth().unwrap();
         let after = b.read_joints().unwrap().positions_rad;
         out.push(Cycle {
@@ -134,7 +81,7 @@ fn track(b: &mut dyn Backend, robot: &Robot, start: &Posture) -> Vec<Cycle> {
             pair4_m: truth.wheel_heights_m[3],
             pitch_rad: [after[1], after[3], after[5]],
         });
-    }
+    });
     out
 }
 

@@ -36,10 +36,10 @@
 
 use std::path::Path;
 
-use serpens::backend::sim::{SimBackend, SimParams, World};
+use serpens::backend::sim::{Posture, SimBackend, SimParams, World};
 use serpens::backend::{Backend, Command};
 use serpens::control::{
-    ControlParams, Controller, EstimateSource, Estimator, ModelState, SelectionWait, Target,
+    ControlParams, Controller, EstimateSource, Estimator, ModelState, SelectionWait, Target, Tick,
     TickOutcome,
 };
 use serpens::kinematics::{head_pose_for_base, Geometry, Mode, ModelPhase};
@@ -122,11 +122,63 @@ fn run(params: SimParams) -> Tracking {
     start.joints_rad = Some(joints0.clone());
     let g = Geometry::of(&robot);
     let mut sim = SimBackend::new(&robot, Some(world), Some(start.clone()), params).unwrap();
-    sim.enable().unwrap();
+    let (_, s1) = robot.mode_set("s1").unwrap();
+    assert_eq!(s1[0].to_string(), "LLGGGLGGLLGGLLG");
+    let head0 = head_pose_for_base(
+        &g,
+        start.base_x_m,
+        start.base_y_m,
+        start.base_yaw_rad,
+        &joints0,
+    );
+    let truth0 = sim.sim_truth().unwrap();
+    assert!(dist3(&truth0.head_pose, &head0) < 1e-9, "start pose agrees");
 
+    let mut out = Tracking {
+        max_err_m: 0.0,
+        final_err_m: 0.0,
+        max_yaw_err_rad: 0.0,
+        max_drift_m: 0.0,
+        final_drift_m: 0.0,
+        final_yaw_drift_rad: 0.0,
+        moved_m: 0.0,
+        limit_trips: 0,
+    };
+    track(&mut sim, &robot, &start, &mut |b, tick, estimator, t| {
+        out.limit_trips += usize::from(tick.step.limited);
+        // After the step: compare at t + t_s.
+        let truth = b.sim_truth().unwrap();
+        let want = target(&head0, t);
+        let err = dist3(&truth.head_pose, &want.w);
+        let yaw_err = serpens::math::wrap_angle(truth.head_pose[5] - want.w[5]).abs();
+        let drift = dist3(&truth.head_pose, &estimator.head_pose);
+        out.max_err_m = out.max_err_m.max(err);
+        out.max_yaw_err_rad = out.max_yaw_err_rad.max(yaw_err);
+        out.max_drift_m = out.max_drift_m.max(drift);
+        out.final_err_m = err;
+        out.final_drift_m = drift;
+        out.final_yaw_drift_rad =
+            serpens::math::wrap_angle(truth.head_pose[5] - estimator.head_pose[5]).abs();
+        out.moved_m = dist3(&truth.head_pose, &head0);
+    });
+    out
+}
+
+/// The tracking loop on `b` from `start`: s1's first mode, `k_p` 0.5, the head along
+/// [`target`] for the move and the hold; each cycle reads the joints, steps the controller,
+/// integrates the goals (clamped to the joint limits) and the estimate, commands and advances.
+/// `after(b, tick, estimator, t)` runs after each cycle's advance, `t` the time it reached.
+pub(super) fn track(
+    b: &mut dyn Backend,
+    robot: &Robot,
+    start: &Posture,
+    after: &mut dyn FnMut(&mut dyn Backend, &Tick, &Estimator, f64),
+) {
+    let g = Geometry::of(robot);
+    let joints0 = start.joints_rad.clone().unwrap();
+    b.enable().unwrap();
     let (_, s1) = robot.mode_set("s1").unwrap();
     let mode: Mode = s1[0].clone();
-    assert_eq!(mode.to_string(), "LLGGGLGGLLGGLLG");
     let control = ControlParams {
         k_p: vec![0.5],
         parallel: false,
@@ -140,30 +192,14 @@ fn run(params: SimParams) -> Tracking {
         start.base_yaw_rad,
         &joints0,
     );
-    let truth0 = sim.sim_truth().unwrap();
-    assert!(dist3(&truth0.head_pose, &head0) < 1e-9, "start pose agrees");
     let mut estimator = Estimator::new(&g, head0, EstimateSource::Commanded);
     let mut controller = Controller::new(&g, control.clone());
-    let limits: Vec<f64> = (1..=g.joint_count())
-        .map(|k| robot.joint_limit_rad(k))
-        .collect();
     let mut goals = joints0.clone();
     let model_joints = g.model_joints();
     let cycles = ((T_MOVE_S + T_HOLD_S) / t_s).round() as usize;
-
-    let mut out = Tracking {
-        max_err_m: 0.0,
-        final_err_m: 0.0,
-        max_yaw_err_rad: 0.0,
-        max_drift_m: 0.0,
-        final_drift_m: 0.0,
-        final_yaw_drift_rad: 0.0,
-        moved_m: 0.0,
-        limit_trips: 0,
-    };
     for c in 0..cycles {
         let t = c as f64 * t_s;
-        let reading = sim.read_joints().unwrap();
+        let reading = b.read_joints().unwrap();
         let state = ModelState {
             head_pose: estimator.head_pose,
             psi: g.model_part(&reading.positions_rad),
@@ -177,37 +213,19 @@ fn run(params: SimParams) -> Tracking {
         ) else {
             panic!("one candidate: the tick steps");
         };
-        out.limit_trips += usize::from(tick.step.limited);
         for (j, k) in model_joints.iter().enumerate() {
-            goals[k - 1] += tick.step.u[j] * t_s;
-        }
-        for (goal, lim) in goals.iter_mut().zip(&limits) {
-            *goal = goal.clamp(-lim, *lim);
+            let lim = robot.joint_limit_rad(*k);
+            goals[k - 1] = (goals[k - 1] + tick.step.u[j] * t_s).clamp(-lim, lim);
         }
         estimator.advance_with_rate(&tick.step.w_rate[..6], t_s);
-        sim.command(Command {
+        b.command(Command {
             goals_rad: &goals,
             mode: &mode,
         })
         .unwrap();
-        sim.advance(t_s).unwrap();
-
-        // After the step: compare at t + t_s.
-        let truth = sim.sim_truth().unwrap();
-        let want = target(&head0, t + t_s);
-        let err = dist3(&truth.head_pose, &want.w);
-        let yaw_err = serpens::math::wrap_angle(truth.head_pose[5] - want.w[5]).abs();
-        let drift = dist3(&truth.head_pose, &estimator.head_pose);
-        out.max_err_m = out.max_err_m.max(err);
-        out.max_yaw_err_rad = out.max_yaw_err_rad.max(yaw_err);
-        out.max_drift_m = out.max_drift_m.max(drift);
-        out.final_err_m = err;
-        out.final_drift_m = drift;
-        out.final_yaw_drift_rad =
-            serpens::math::wrap_angle(truth.head_pose[5] - estimator.head_pose[5]).abs();
-        out.moved_m = dist3(&truth.head_pose, &head0);
+        b.advance(t_s).unwrap();
+        after(b, &tick, &estimator, t + t_s);
     }
-    out
 }
 
 fn report(name: &str, r: &Tracking) {
