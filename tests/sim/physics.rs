@@ -66,13 +66,13 @@ fn at_rest_the_floor_carries_the_robots_weight_on_every_wheel() {
 
 /// Statics of the paper robot's head part (links 1–6, wheel pairs 1 and 2 on joints 2 and 4)
 /// held up by the pitch joints 2, 4, 6 above a level base, each a PD servo of gain `k` about
-/// its goal (`goal6` for joint 6, 0 for joints 2 and 4), solved by fixed point in the vertical
-/// plane: each joint's torque is the weight ahead of it times its horizontal distance, and
+/// its goal (`goals` for joints 2, 4, 6), solved by fixed point in the vertical plane: each
+/// joint's torque is the weight ahead of it times its horizontal distance, and
 /// `ψ = goal − τ/k`. Returns `([ψ2, ψ4, ψ6], [τ2, τ4, τ6])`.
-fn head_statics(r: &Robot, k: f64, goal6: f64) -> ([f64; 3], [f64; 3]) {
+pub(super) fn head_statics(r: &Robot, k: f64, goals: [f64; 3]) -> ([f64; 3], [f64; 3]) {
     let (m_link, m_wheel) = (r.physics.link_mass_kg, 2.0 * r.physics.wheel_mass_kg);
     let l = r.link_length_m;
-    let mut psi = [0.0, 0.0, goal6];
+    let mut psi = goals;
     let mut tau = [0.0; 3];
     for _ in 0..200 {
         // Elevation of links 5–6, 3–4 and 1–2; a positive pitch raises the part ahead.
@@ -98,7 +98,11 @@ fn head_statics(r: &Robot, k: f64, goal6: f64) -> ([f64; 3], [f64; 3]) {
                 .sum()
         };
         tau = [about(j2, 6), about(j4, 3), about(0.0, 0)];
-        psi = [-tau[0] / k, -tau[1] / k, goal6 - tau[2] / k];
+        psi = [
+            goals[0] - tau[0] / k,
+            goals[1] - tau[1] / k,
+            goals[2] - tau[2] / k,
+        ];
     }
     (psi, tau)
 }
@@ -113,7 +117,7 @@ fn a_raised_head_sags_by_its_torque_over_the_servo_gain_and_a_weak_servo_cannot_
     let mut b = PhysicsBackend::new(&r, None, None, params).unwrap();
     assert!((b.robot_mass_kg() - 6.3).abs() < 1e-9);
     hold(&mut b, &goals, &mode, 3.0);
-    let (psi, tau) = head_statics(&r, params.servo_stiffness_n_m_per_rad, 0.5);
+    let (psi, tau) = head_statics(&r, params.servo_stiffness_n_m_per_rad, [0.0, 0.0, 0.5]);
     let measured = b.read_joints().unwrap().positions_rad;
     let t = b.sim_truth().unwrap();
     let torque = &t.forces.as_ref().unwrap().joint_torque_n_m;

@@ -29,6 +29,7 @@ use serpens::kinematics::Mode;
 use serpens::robot::Robot;
 
 use super::locomotion::wheel_centroid;
+use super::physics;
 use super::tracking::{self, BASE_WAVE_SCALE, MOVE_M};
 
 fn root() -> &'static Path {
@@ -85,15 +86,11 @@ fn track(b: &mut dyn Backend, robot: &Robot, start: &Posture) -> Vec<Cycle> {
     out
 }
 
-/// Statics of the head part (links 1–6, wheel pairs 1 and 2 at joints 2 and 4) held by the
-/// pitch joints 2, 4, 6 above a level base, each a PD servo of gain `k` about its goal, solved
-/// by fixed point in the vertical plane (each joint's torque the weight ahead of it times its
-/// horizontal distance, `ψ = goal − τ/k`). Returns the head tip's height above joint 6 with
-/// the servos rigid and with them giving way, its horizontal reach from joint 6 (m) and the
-/// horizontal distance from each of joints 2, 4, 6 to the tip (m), sagging:
-/// `(rigid, sagging, reach, levers)`.
+/// The head tip for the head part's statics ([`physics::head_statics`]: the pitch joints 2, 4, 6
+/// PD servos of gain `k` about `goals`): its height above joint 6 with the servos rigid and with
+/// them giving way, its horizontal reach from joint 6 (m) and the horizontal distance from each
+/// of joints 2, 4, 6 to the tip (m), sagging: `(rigid, sagging, reach, levers)`.
 fn head_tip_height_m(r: &Robot, k: f64, goals: [f64; 3]) -> (f64, f64, f64, [f64; 3]) {
-    let (m_link, m_wheel) = (r.physics.link_mass_kg, 2.0 * r.physics.wheel_mass_kg);
     let l = r.link_length_m;
     // Elevations of links 5–6, 3–4, 1–2 for pitch angles ψ2, ψ4, ψ6; a positive pitch
     // raises the part ahead (the start posture lowers the head by joints 2 and 4).
@@ -106,34 +103,7 @@ fn head_tip_height_m(r: &Robot, k: f64, goals: [f64; 3]) -> (f64, f64, f64, [f64
         let e = elevations(psi);
         2.0 * l * (e[0].cos() + e[1].cos() + e[2].cos())
     };
-    let mut psi = goals;
-    for _ in 0..200 {
-        let e = elevations(psi);
-        let j4 = 2.0 * l * e[2].cos();
-        let j2 = j4 + 2.0 * l * e[1].cos();
-        let masses = [
-            (m_link, 0.5 * l * e[2].cos()),
-            (m_link, 1.5 * l * e[2].cos()),
-            (m_wheel, j4),
-            (m_link, j4 + 0.5 * l * e[1].cos()),
-            (m_link, j4 + 1.5 * l * e[1].cos()),
-            (m_wheel, j2),
-            (m_link, j2 + 0.5 * l * e[0].cos()),
-            (m_link, j2 + 1.5 * l * e[0].cos()),
-        ];
-        let about = |x0: f64, from: usize| -> f64 {
-            masses[from..]
-                .iter()
-                .map(|(m, x)| 9.81 * m * (x - x0))
-                .sum()
-        };
-        let tau = [about(j2, 6), about(j4, 3), about(0.0, 0)];
-        psi = [
-            goals[0] - tau[0] / k,
-            goals[1] - tau[1] / k,
-            goals[2] - tau[2] / k,
-        ];
-    }
+    let (psi, _) = physics::head_statics(r, k, goals);
     let e = elevations(psi);
     let to_tip_from_2 = 2.0 * l * e[0].cos();
     let to_tip_from_4 = to_tip_from_2 + 2.0 * l * e[1].cos();
