@@ -128,6 +128,17 @@ fn run_shape(
     sim.sim_truth().unwrap()
 }
 
+/// The curve's axis, a unit vector from the tail tip to the head tip (the serpenoid start spans
+/// two whole wavelengths).
+pub(super) fn curve_axis(t0: &SimTruth) -> [f64; 2] {
+    let d = [
+        t0.head_pose[0] - t0.tail_pose[0],
+        t0.head_pose[1] - t0.tail_pose[1],
+    ];
+    let n = d[0].hypot(d[1]);
+    [d[0] / n, d[1] / n]
+}
+
 pub(super) fn wheel_centroid(t: &SimTruth) -> [f64; 2] {
     // The head tip and tail tip average is a poor centroid for an undulating body; use the
     // head pose and tail pose average over a whole number of wavelengths instead.
@@ -166,15 +177,7 @@ fn serpenoid_propels_along_the_curve_head_first_and_tail_first() {
     let r = robot();
     let start = sim(&r, serpenoid(&r, 0.0), SimParams::default());
     let t0 = start.sim_truth().unwrap();
-    // The curve's axis: from the tail tip to the head tip (two whole wavelengths).
-    let axis = {
-        let d = [
-            t0.head_pose[0] - t0.tail_pose[0],
-            t0.head_pose[1] - t0.tail_pose[1],
-        ];
-        let n = d[0].hypot(d[1]);
-        [d[0] / n, d[1] / n]
-    };
+    let axis = curve_axis(&t0);
     let c0 = wheel_centroid(&t0);
     let ds = 0.3;
     let mut progress = Vec::new();

@@ -28,7 +28,7 @@ use serpens::control::{Curve, Profile};
 use serpens::kinematics::Mode;
 use serpens::robot::Robot;
 
-use super::locomotion::wheel_centroid;
+use super::locomotion::{curve_axis, wheel_centroid};
 use super::physics;
 use super::tracking::{self, BASE_WAVE_SCALE, MOVE_M};
 
@@ -261,14 +261,7 @@ fn serpenoid_progress_on_physics_falls_short_of_the_kinematic_by_what_the_wheels
     let params = PhysicsParams::default();
     let mut phys = PhysicsBackend::new(&r, None, Some(posture), params).unwrap();
     let t0 = sim.sim_truth().unwrap();
-    let axis = {
-        let d = [
-            t0.head_pose[0] - t0.tail_pose[0],
-            t0.head_pose[1] - t0.tail_pose[1],
-        ];
-        let n = d[0].hypot(d[1]);
-        [d[0] / n, d[1] / n]
-    };
+    let axis = curve_axis(&t0);
     let c0 = wheel_centroid(&t0);
     let along = |t: &SimTruth| {
         let c = wheel_centroid(t);
