@@ -79,12 +79,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
              differing, largest relative J difference {:.1e}",
             a.selections, a.chosen_differently, a.exclusions_differing, a.max_relative_j_difference
         );
-        total.selections += a.selections;
-        total.chosen_differently += a.chosen_differently;
-        total.exclusions_differing += a.exclusions_differing;
-        total.max_relative_j_difference = total
-            .max_relative_j_difference
-            .max(a.max_relative_j_difference);
+        total.add(&a);
     }
     println!(
         "{} doors: {} selections, {} chosen differently, {} exclusions differing, largest \

@@ -463,14 +463,14 @@ fn bench(args: &BenchArgs) -> Result<(), Failure> {
             serpens::perf::sim_realtime_factor(&robot, &world, args.repeats.max(1))
                 .map_err(bad_input)?,
         );
-        let (factor, outcome) =
-            serpens::perf::door_run_realtime_factor(&args.door_mission).map_err(bad_input)?;
-        r.door_run_realtime_factor = Some(factor);
-        door_outcome = Some(outcome);
-        r.door_run_selections = Some(
-            serpens::perf::door_run_selections(&robot, &args.door_mission, &params)
-                .map_err(bad_input)?,
-        );
+        let run = serpens::perf::door_run_realtime_factor(&args.door_mission).map_err(bad_input)?;
+        r.door_run_realtime_factor = Some(run.realtime_factor);
+        r.door_run_selections = Some(serpens::perf::door_run_selections(
+            &robot,
+            &run.selections,
+            &params,
+        ));
+        door_outcome = Some(run.outcome);
     }
     if args.json {
         println!(

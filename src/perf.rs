@@ -152,6 +152,18 @@ pub struct Agreement {
     pub exclusions_differing: usize,
 }
 
+impl Agreement {
+    /// Adds the comparisons of `other` to these (the totals over several runs).
+    pub fn add(&mut self, other: &Agreement) {
+        self.selections += other.selections;
+        self.chosen_differently += other.chosen_differently;
+        self.exclusions_differing += other.exclusions_differing;
+        self.max_relative_j_difference = self
+            .max_relative_j_difference
+            .max(other.max_relative_j_difference);
+    }
+}
+
 /// Runs every request with the fast and the reference selector and compares them.
 pub fn agreement(
     geometry: &Geometry,
@@ -235,30 +247,29 @@ pub fn run(robot: &Robot, params: &ControlParams, repeats: usize) -> BenchReport
     }
 }
 
-/// Replays every selection of a simulated run of `mission` (its workload from
-/// [`mission_selections`]) with the fast selector, timing each, then compares them with the
+/// Replays the selections of a simulated run (`requests`, e.g. from [`door_run_realtime_factor`]
+/// or [`mission_selections`]) with the fast selector, timing each, then compares them with the
 /// reference selector ([`agreement`]).
 pub fn door_run_selections(
     robot: &Robot,
-    mission: &Path,
+    requests: &[SelectionRequest],
     params: &ControlParams,
-) -> Result<DoorRunSelections, LaunchError> {
-    let (requests, _) = mission_selections(mission, &SimRun::default())?;
+) -> DoorRunSelections {
     let g = Geometry::of(robot);
     let mut selector = ModeSelector::new(&g);
     let mut times = Vec::with_capacity(requests.len());
-    for request in &requests {
+    for request in requests {
         let t = Instant::now();
         std::hint::black_box(request.select(&mut selector, params));
         times.push(t.elapsed().as_secs_f64() * 1e3);
     }
     let total: f64 = times.iter().sum();
-    Ok(DoorRunSelections {
+    DoorRunSelections {
         count: requests.len(),
         mean_ms: total / requests.len().max(1) as f64,
         max_ms: times.iter().copied().fold(0.0, f64::max),
-        agreement: agreement(&g, &requests, params),
-    })
+        agreement: agreement(&g, requests, params),
+    }
 }
 
 /// The real-time factor of the simulator (`benches/simulator.rs` times the same loop): one
@@ -318,13 +329,30 @@ pub fn simulated_second(
     Ok(())
 }
 
-/// The real-time factor of a whole simulated mission run (no telemetry files): its mission
-/// time over the wall time of the run, and the run's outcome.
-pub fn door_run_realtime_factor(mission: &Path) -> Result<(f64, String), LaunchError> {
+/// A whole simulated mission run, timed ([`door_run_realtime_factor`]).
+#[derive(Debug, Clone)]
+pub struct TimedRun {
+    /// Mission time over the wall time of the run.
+    pub realtime_factor: f64,
+    /// The run's outcome.
+    pub outcome: String,
+    /// Every selection the run made, in order ([`record_requests`]): the workload of
+    /// [`door_run_selections`].
+    pub selections: Vec<SelectionRequest>,
+}
+
+/// Times a whole simulated mission run (no telemetry files) and keeps its selections.
+pub fn door_run_realtime_factor(mission: &Path) -> Result<TimedRun, LaunchError> {
     let t = Instant::now();
-    let (_, summary) = run_in_sim(mission, &SimRun::default(), &mut |_| {})?;
+    let (run, selections) =
+        record_requests(|| run_in_sim(mission, &SimRun::default(), &mut |_| {}));
     let wall_s = t.elapsed().as_secs_f64();
-    Ok((summary.duration_s / wall_s, summary.outcome))
+    let (_, summary) = run?;
+    Ok(TimedRun {
+        realtime_factor: summary.duration_s / wall_s,
+        outcome: summary.outcome,
+        selections,
+    })
 }
 
 #[cfg(test)]
@@ -408,14 +436,39 @@ mod tests {
     }
 
     #[test]
+    fn agreements_add_their_counts_and_keep_the_largest_difference() {
+        let mut total = Agreement {
+            selections: 3,
+            chosen_differently: 1,
+            max_relative_j_difference: 2e-10,
+            exclusions_differing: 0,
+        };
+        total.add(&Agreement {
+            selections: 5,
+            chosen_differently: 0,
+            max_relative_j_difference: 1e-10,
+            exclusions_differing: 2,
+        });
+        assert_eq!(
+            total,
+            Agreement {
+                selections: 8,
+                chosen_differently: 1,
+                max_relative_j_difference: 2e-10,
+                exclusions_differing: 2,
+            }
+        );
+    }
+
+    #[test]
     fn the_simulator_and_whole_run_factors_are_measured() {
         let robot = Robot::load(&root().join("missions/robots/paper_snake15.yaml")).unwrap();
         let world = World::load(&root().join("missions/worlds/paper_door.yaml")).unwrap();
         let f = sim_realtime_factor(&robot, &world, 1).unwrap();
         assert!(f.is_finite() && f > 0.0, "{f}");
-        let (f, outcome) =
-            door_run_realtime_factor(&root().join("missions/tail_transport.yaml")).unwrap();
+        let run = door_run_realtime_factor(&root().join("missions/tail_transport.yaml")).unwrap();
+        let f = run.realtime_factor;
         assert!(f.is_finite() && f > 0.0, "{f}");
-        assert_eq!(outcome, "passed");
+        assert_eq!(run.outcome, "passed");
     }
 }
