@@ -287,7 +287,7 @@ fn door_pull_opening(p) {
 /// centred on the hinge moved with the knob. On a recapture the correction stays; the arc
 /// starts where the hook caught the (closing) knob.
 fn door_pull_enter(p, state) {
-    let h = door_coords(p.d, door_hook_of(state.head, p.r.hook_offset_m));
+    let h = door_hook_coords(p, state);
     let k = p.d.knob.door_m;
     if !("pull" in p) {
         let depth = p.o.engaged_depth_m;
