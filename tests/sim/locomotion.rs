@@ -24,7 +24,7 @@ const ALPHA: f64 = 0.5;
 const OMEGA: f64 = 2.0 * std::f64::consts::TAU / 2.955;
 
 /// The serpenoid curve of these tests: yaw curvature `−αω sin(ωs)`, no pitch.
-fn serpenoid_curve() -> Curve {
+pub(super) fn serpenoid_curve() -> Curve {
     Curve::planar(Profile::Serpenoid {
         amplitude_rad: ALPHA,
         spatial_frequency_rad_m: OMEGA,

@@ -24,11 +24,10 @@ use std::path::Path;
 use serpens::backend::physics::{PhysicsBackend, PhysicsParams};
 use serpens::backend::sim::{Posture, SimBackend, SimParams, World};
 use serpens::backend::{Backend, Command, SimTruth};
-use serpens::control::{Curve, Profile};
 use serpens::kinematics::Mode;
 use serpens::robot::Robot;
 
-use super::locomotion::{curve_axis, wheel_centroid};
+use super::locomotion::{curve_axis, serpenoid_curve, wheel_centroid};
 use super::physics;
 use super::tracking::{self, BASE_WAVE_SCALE, MOVE_M};
 
@@ -206,18 +205,6 @@ fn tracking_on_physics_differs_from_the_kinematic_simulator_by_the_head_parts_sa
 }
 
 // ---- Locomotion: the serpenoid case of `locomotion.rs` ----
-
-const ALPHA: f64 = 0.5;
-const OMEGA: f64 = 2.0 * std::f64::consts::TAU / 2.955;
-
-fn serpenoid_curve() -> Curve {
-    Curve::planar(Profile::Serpenoid {
-        amplitude_rad: ALPHA,
-        spatial_frequency_rad_m: OMEGA,
-        phase_rad: 0.0,
-        bias_per_m: 0.0,
-    })
-}
 
 /// The serpenoid loop of `locomotion.rs` on `b` (`s_h` from 0 at `speed_m_s`); the truth after
 /// every cycle.

@@ -124,13 +124,7 @@ fn run(params: SimParams) -> Tracking {
     let mut sim = SimBackend::new(&robot, Some(world), Some(start.clone()), params).unwrap();
     let (_, s1) = robot.mode_set("s1").unwrap();
     assert_eq!(s1[0].to_string(), "LLGGGLGGLLGGLLG");
-    let head0 = head_pose_for_base(
-        &g,
-        start.base_x_m,
-        start.base_y_m,
-        start.base_yaw_rad,
-        &joints0,
-    );
+    let head0 = start_head_pose(&g, &start);
     let truth0 = sim.sim_truth().unwrap();
     assert!(dist3(&truth0.head_pose, &head0) < 1e-9, "start pose agrees");
 
@@ -164,6 +158,21 @@ fn run(params: SimParams) -> Tracking {
     out
 }
 
+/// The head pose of the start posture (its joints given), by the robot's kinematics.
+fn start_head_pose(g: &Geometry, start: &Posture) -> [f64; 6] {
+    let joints = start
+        .joints_rad
+        .as_deref()
+        .expect("the start gives its joints");
+    head_pose_for_base(
+        g,
+        start.base_x_m,
+        start.base_y_m,
+        start.base_yaw_rad,
+        joints,
+    )
+}
+
 /// The tracking loop on `b` from `start`: s1's first mode, `k_p` 0.5, the head along
 /// [`target`] for the move and the hold; each cycle reads the joints, steps the controller,
 /// integrates the goals (clamped to the joint limits) and the estimate, commands and advances.
@@ -185,13 +194,7 @@ pub(super) fn track(
         ..Default::default()
     };
     let t_s = control.t_s;
-    let head0 = head_pose_for_base(
-        &g,
-        start.base_x_m,
-        start.base_y_m,
-        start.base_yaw_rad,
-        &joints0,
-    );
+    let head0 = start_head_pose(&g, start);
     let mut estimator = Estimator::new(&g, head0, EstimateSource::Commanded);
     let mut controller = Controller::new(&g, control.clone());
     let mut goals = joints0.clone();
