@@ -120,7 +120,12 @@ impl Estimator {
 
     /// The estimated tail pose `p~_t` from the estimated head pose and model joints.
     pub fn tail_pose(&self, psi_model: &[f64]) -> [f64; 3] {
-        Chain::from_model(&self.geometry, &self.head_pose, psi_model).tail_pose()
+        self.chain(psi_model).tail_pose()
+    }
+
+    /// The estimated body: the chain placed at the estimated head pose with the model joints.
+    pub fn chain(&self, psi_model: &[f64]) -> Chain {
+        Chain::from_model(&self.geometry, &self.head_pose, psi_model)
     }
 }
 

@@ -32,6 +32,8 @@ pub(super) struct Sensed {
     pub psi_model: Vec<f64>,
     /// The estimated tail pose `[x, y, Y]` (m, rad).
     pub tail_est: [f64; 3],
+    /// The estimated body points (m): head tip, every joint, tail tip.
+    pub body_est: Vec<[f64; 3]>,
     pub truth: Option<SimTruth>,
 }
 
@@ -347,11 +349,12 @@ impl<'a> Runner<'a> {
             });
         }
         self.prev_psi_model = Some(psi_model.clone());
-        let tail_est = self.estimator.tail_pose(&psi_model);
+        let chain = self.estimator.chain(&psi_model);
         Sensed {
             psi,
             psi_model,
-            tail_est,
+            tail_est: chain.tail_pose(),
+            body_est: chain.body_points(),
             truth: self.backend.sim_truth(),
         }
     }
@@ -384,6 +387,7 @@ impl<'a> Runner<'a> {
             phase: String::new(),
             head: self.estimator.head_pose,
             tail: sensed.tail_est,
+            body: sensed.body_est.clone(),
             joints_rad: sensed.psi.clone(),
             mode: self.last_mode.to_string(),
             v: self

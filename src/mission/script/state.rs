@@ -20,6 +20,9 @@ pub struct StateView {
     pub head: [f64; 6],
     /// `tail`: estimated tail pose `[x, y, Y]` in the world (m, rad).
     pub tail: [f64; 3],
+    /// `body`: the estimated body points `[x, y, z]` in the world (m): the head tip, joint 1
+    /// to joint 2n−1, the tail tip (the telemetry's `estimate_body`).
+    pub body: Vec<[f64; 3]>,
     /// `joints`: measured joint angles (rad), joint k at index k−1.
     pub joints_rad: Vec<f64>,
     /// `mode`: the present wheel mode, e.g. `"LLGGGLGGLLGGLLG"`.
@@ -121,6 +124,10 @@ impl StateView {
         put("phase", Dynamic::from(self.phase.clone()));
         put("head", floats(&self.head));
         put("tail", floats(&self.tail));
+        put(
+            "body",
+            Dynamic::from_array(self.body.iter().map(|p| floats(p.as_slice())).collect()),
+        );
         put("joints", floats(&self.joints_rad));
         put("mode", Dynamic::from(self.mode.clone()));
         put("v1", Dynamic::from_float(self.v[0]));
