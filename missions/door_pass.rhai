@@ -63,14 +63,14 @@ m.phase(#{
     controller: "two_point",
     modes: "all",
     on_enter: "mem.door = door_enter_enter(mem.door, state)",
+    on_tick: "mem.door = door_enter_tick(mem.door, state)",
     targets: #{ head: #{ hold: true }, tail: #{ rhai: "door_tail(t, mem.door)" } },
     transitions: [
         #{
-            when: `state.hook != "engaged" && door_tail_inside(mem.door, state.tail) < -0.15`,
+            when: `door_shut_out(mem.door)`,
             next: "abort",
-            reason: "lost the knob before the tail reached the doorway",
+            reason: "lost the knob before the body was in the leaf's way",
         },
-        #{ when: `state.hook != "engaged"`, next: "release" },
         #{ when: `state.phase_t >= door_tail_s(mem.door) + 1.0`, next: "release" },
     ],
 });

@@ -85,16 +85,17 @@ phases:
     controller: two_point
     modes: all
     on_enter: mem.door = door_enter_enter(mem.door, state)
+    on_tick: mem.door = door_enter_tick(mem.door, state)
     targets:
       head: { hold: true }
       tail: { rhai: "door_tail(t, mem.door)" }
     transitions:
-      # Losing the knob before the tail is at the doorway lets the door shut in its way: abort.
-      # Once the tail is at the doorway the door comes to rest on the body: go on.
-      - when: 'state.hook != "engaged" && door_tail_inside(mem.door, state.tail) < -0.15'
+      # A knob lost on the way hands the door over to the body early: the leaf comes to rest on
+      # the tail arm and the tail keeps to its path. If the body is not in the leaf's way half
+      # a second after the loss, the door shuts in front of the tail: abort.
+      - when: 'door_shut_out(mem.door)'
         next: abort
-        reason: "lost the knob before the tail reached the doorway"
-      - { when: 'state.hook != "engaged"', next: release }
+        reason: "lost the knob before the body was in the leaf's way"
       - { when: 'state.phase_t >= door_tail_s(mem.door) + 1.0', next: release }
   # Phase 3: lower the head (the hook lets go, the door swings onto the tail arm in the
   # doorway) while the body already backs along its own shape, tail first: lowered, the head

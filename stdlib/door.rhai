@@ -389,6 +389,53 @@ fn door_tail(t, p) {
 /// Duration of the tail's path (s).
 fn door_tail_s(p) { p.o.tail_path[p.o.tail_path.len() - 1][0] }
 
+/// The opening (rad) at which a leaf let go from the pull's opening comes to rest on the
+/// estimated body `body` (`state.body`), 0 if nothing is in its way: closing, the leaf (a
+/// segment from the corrected hinge, the width long) first meets a body point on its closing
+/// side within the body radius plus half the leaf's thickness. Checked at 100 openings.
+fn door_leaf_rest(p, body) {
+    let open = door_pull_opening(p);
+    let reach = p.r.body_radius_m + 0.5 * p.d.thickness_m;
+    let w = p.d.width_m;
+    let pts = [];
+    for q in body {
+        let c = door_coords(p.d, q);
+        let a = c[0] - p.fix[0];
+        let i = c[1] - p.fix[1];
+        // Only points on the closing side of the open leaf can hold it.
+        if atan(-i, a) < open { pts.push([a, i]); }
+    }
+    for k in 0..100 {
+        let theta = open * (100 - k) / 100.0;
+        let ua = cos(theta);
+        let ui = -sin(theta);
+        for q in pts {
+            let s = q[0] * ua + q[1] * ui;
+            let s = if s < 0.0 { 0.0 } else if s > w { w } else { s };
+            let da = q[0] - s * ua;
+            let di = q[1] - s * ui;
+            if da * da + di * di < reach * reach { return theta; }
+        }
+    }
+    0.0
+}
+
+/// Every cycle of `enter`: half a second after the hook has let go (the leaf closing meanwhile
+/// onto whatever is in its way), whether it is held open by the body by at least the body's
+/// width at the free edge (`handed_over`); the mission aborts if it is not.
+fn door_enter_tick(p, state) {
+    if state.hook == "engaged" || "handed_over" in p { return p; }
+    if !("let_go_s" in p) { p.let_go_s = state.phase_t; }
+    if state.phase_t >= p.let_go_s + 0.5 {
+        let rest = door_leaf_rest(p, state.body);
+        p.handed_over = 2.0 * p.d.width_m * sin(0.5 * rest) >= 2.0 * p.r.body_radius_m;
+    }
+    p
+}
+
+/// Has the hook let go in `enter` with the body not in the leaf's way (see `door_enter_tick`)?
+fn door_shut_out(p) { "handed_over" in p && !p.handed_over }
+
 /// The inside coordinate (m) of the estimated tail `[x, y, Y]`, relative to the door estimate.
 fn door_tail_inside(p, tail) { door_coords(p.d, tail)[1] - p.fix[1] }
 

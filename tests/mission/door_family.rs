@@ -97,6 +97,46 @@ fn a_seeded_sample_of_the_family_passes() {
     );
 }
 
+/// A door of the family on which the hook lets go in `enter` once the tail is near the doorway
+/// (case 7 of the measurement, seed 1: a 0.61 m leaf, the robot turned 2.6°): the tail keeps to
+/// its path, and the door passes. (Ending `enter` at that moment started the push with the tail
+/// at the doorway, and the body scraped the latch jamb.)
+#[test]
+fn a_door_handed_over_early_still_passes() {
+    let (mut sweep, trees) =
+        Sweep::load(&common::root().join("missions/sweeps/door_family.yaml")).expect("loads");
+    sweep.seed = 1;
+    let mission = Mission::load(&common::root().join("missions/door_pass.yaml")).expect("loads");
+    let dir = common::out_dir("door-family", "early-hand-over");
+    let r = case::run_case(&sweep, &trees, 7, &dir, true);
+    let t = r
+        .telemetry
+        .as_ref()
+        .map(|rel| Telemetry::read(&dir.join(rel)).expect("telemetry"));
+    let _ = std::fs::remove_dir_all(&dir);
+    let t = t.expect("the case ran and kept its telemetry");
+    let first_free = t
+        .ticks
+        .iter()
+        .skip_while(|k| k.phase != "pull")
+        .find(|k| k.hook != "engaged")
+        .expect("the hook lets go");
+    assert_eq!(
+        first_free.phase, "enter",
+        "case 7 no longer hands the door over early; pick a case that does"
+    );
+    let enter: Vec<_> = t.ticks.iter().filter(|k| k.phase == "enter").collect();
+    let enter_s =
+        enter.last().map(|k| k.t).unwrap_or(0.0) - enter.first().map(|k| k.t).unwrap_or(0.0);
+    assert!(
+        enter_s >= 22.0,
+        "enter ended {enter_s:.1} s in, before the tail's path (22 s)"
+    );
+    let summary = r.summary.expect("summary");
+    assert_eq!(case::judge(&sweep, &mission, &summary), "", "{summary:?}");
+    assert_eq!(r.status, Status::Passed, "{}", r.reason);
+}
+
 /// The world's placement error moves the simulated robot; the estimate starts where the mission
 /// assumes the robot is.
 #[test]

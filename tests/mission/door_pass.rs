@@ -262,6 +262,51 @@ fn the_robot_passes_from_offset_starts() {
 }
 
 #[test]
+fn a_knob_lost_before_the_body_is_in_the_leafs_way_aborts() {
+    // Turned 5° (beyond the family's ±3°), the hook lets go in `enter` while the tail is still
+    // out beyond the free edge: half a second later no part of the body holds the leaf, which
+    // shuts in front of the tail (run on, the tail meets the closed door), so the mission aborts.
+    let world = perturbed_world(
+        "turned_minus_5",
+        &[(
+            "placement_error: { xy_m: [0.0, 0.0], yaw: 0.0 }",
+            "placement_error: { yaw: { deg: -5 } }",
+        )],
+    );
+    let (summary, t) = run("missions/door_pass.yaml", None, Some(world.clone()));
+    let _ = std::fs::remove_file(&world);
+    assert_eq!(summary.outcome, "aborted", "{}", summary.reason);
+    assert!(
+        summary
+            .reason
+            .contains("before the body was in the leaf's way"),
+        "{}",
+        summary.reason
+    );
+    let let_go = t
+        .ticks
+        .iter()
+        .skip_while(|k| k.phase != "enter")
+        .find(|k| k.hook != "engaged")
+        .expect("the hook lets go in enter");
+    let aborted = t
+        .ticks
+        .iter()
+        .find(|k| k.phase == "abort")
+        .expect("abort ticks");
+    assert!(
+        aborted.t >= let_go.t + 0.5 - 1e-9 && aborted.t <= let_go.t + 1.0,
+        "let go at {:.1} s, aborted at {:.1} s",
+        let_go.t,
+        aborted.t
+    );
+    assert_eq!(
+        summary.collisions, 0,
+        "the abort comes before the tail meets the door"
+    );
+}
+
+#[test]
 fn collisions_are_reported_with_link_and_wall() {
     // With the tail's way into the gap moved 23 cm toward the latch jamb (1 cm beyond the free
     // edge instead of 22 cm inside it), the body scrapes it on its way through: every collision
