@@ -4,6 +4,7 @@
 //! simulator applies to the truth only.
 
 use crate::common;
+use crate::door_pass::first_tick_without_knob;
 
 use std::path::{Path, PathBuf};
 
@@ -53,12 +54,7 @@ fn the_named_doors_pass() {
             "",
             "{name}: {summary:?}"
         );
-        let first_free = t
-            .ticks
-            .iter()
-            .skip_while(|k| k.phase != "pull")
-            .find(|k| k.hook != "engaged")
-            .expect("the hook lets go");
+        let first_free = first_tick_without_knob(&t, "pull").expect("the hook lets go");
         assert_eq!(first_free.phase, "release", "{name}");
     }
 }
@@ -115,22 +111,23 @@ fn a_door_handed_over_early_still_passes() {
         .map(|rel| Telemetry::read(&dir.join(rel)).expect("telemetry"));
     let _ = std::fs::remove_dir_all(&dir);
     let t = t.expect("the case ran and kept its telemetry");
-    let first_free = t
-        .ticks
-        .iter()
-        .skip_while(|k| k.phase != "pull")
-        .find(|k| k.hook != "engaged")
-        .expect("the hook lets go");
-    assert_eq!(
-        first_free.phase, "enter",
-        "case 7 no longer hands the door over early; pick a case that does"
-    );
     let enter: Vec<_> = t.ticks.iter().filter(|k| k.phase == "enter").collect();
-    let enter_s =
-        enter.last().map(|k| k.t).unwrap_or(0.0) - enter.first().map(|k| k.t).unwrap_or(0.0);
+    let (entered_s, left_s) = match (enter.first(), enter.last()) {
+        (Some(a), Some(b)) => (a.t, b.t),
+        _ => panic!("no enter phase"),
+    };
+    let first_free = first_tick_without_knob(&t, "pull").expect("the hook lets go");
     assert!(
-        enter_s >= 22.0,
-        "enter ended {enter_s:.1} s in, before the tail's path (22 s)"
+        first_free.t < entered_s + 20.0,
+        "the hook let go at {:.1} s, {:.1} s into enter: case 7 no longer hands the door over \
+         early; pick a case that does",
+        first_free.t,
+        first_free.t - entered_s
+    );
+    assert!(
+        left_s - entered_s >= 22.0,
+        "enter ended {:.1} s in, before the tail's path (22 s)",
+        left_s - entered_s
     );
     let summary = r.summary.expect("summary");
     assert_eq!(case::judge(&sweep, &mission, &summary), "", "{summary:?}");

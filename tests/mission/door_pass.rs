@@ -11,7 +11,7 @@ use crate::common;
 use std::path::{Path, PathBuf};
 
 use serpens::mission::launch::{run_in_sim, RunOptions, SimRun};
-use serpens::telemetry::{Summary, Telemetry};
+use serpens::telemetry::{Summary, Telemetry, TickRecord};
 
 fn run(mission: &str, operator: Option<&str>, world: Option<PathBuf>) -> (Summary, Telemetry) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -53,6 +53,14 @@ fn run_variant(name: &str, from: &str, to: &str) -> (Summary, Telemetry) {
     let t = Telemetry::read(&out.join("telemetry.jsonl")).expect("telemetry");
     let _ = std::fs::remove_dir_all(&out);
     (summary, t)
+}
+
+/// The first tick from phase `from` on in which the hook does not hold the knob.
+pub fn first_tick_without_knob<'a>(t: &'a Telemetry, from: &str) -> Option<&'a TickRecord> {
+    t.ticks
+        .iter()
+        .skip_while(|k| k.phase != from)
+        .find(|k| k.hook != "engaged")
 }
 
 /// What must hold when the hook hands the door over to the body, on the simulator's truth:
@@ -283,12 +291,7 @@ fn a_knob_lost_before_the_body_is_in_the_leafs_way_aborts() {
         "{}",
         summary.reason
     );
-    let let_go = t
-        .ticks
-        .iter()
-        .skip_while(|k| k.phase != "enter")
-        .find(|k| k.hook != "engaged")
-        .expect("the hook lets go in enter");
+    let let_go = first_tick_without_knob(&t, "enter").expect("the hook lets go in enter");
     let aborted = t
         .ticks
         .iter()
