@@ -619,13 +619,7 @@ mod tests {
             postures.push(psi.iter().map(|q| q + 0.8 * (uniform() - 0.5)).collect());
         }
         let mut worst = 0.0_f64;
-        for (phase, rate) in [
-            (ModelPhase::HeadPose, vec![0.02, 0.0, 0.01, 0.0, 0.0, 0.05]),
-            (
-                ModelPhase::TwoPoint,
-                vec![0.02, 0.0, 0.0, 0.0, 0.0, 0.05, 0.01, 0.0, 0.0],
-            ),
-        ] {
+        for (phase, rate) in moving_rates() {
             let all = crate::kinematics::mode::enumerate(g.n, g.n_h, 2, phase);
             let candidates: Vec<Mode> = all.iter().step_by(25).cloned().collect();
             for psi in &postures {
@@ -633,18 +627,7 @@ mod tests {
                     head_pose: p,
                     psi: psi.clone(),
                 };
-                let mut ji = JointInput::new(&g);
-                ji.build(&start, &candidates[0], phase);
-                let w = crate::control::joint_input::controlled_variable(ji.chain(), phase);
-                let targets = (0..params.cycles_per_selection())
-                    .map(|s| Target {
-                        w: w.iter()
-                            .zip(&rate)
-                            .map(|(w, r)| w + r * s as f64 * params.t_s)
-                            .collect(),
-                        w_rate: rate.clone(),
-                    })
-                    .collect();
+                let targets = moving_targets(&g, &start, &candidates[0], phase, &rate, &params);
                 let request = SelectionRequest {
                     candidates: candidates.clone(),
                     start,
@@ -655,6 +638,42 @@ mod tests {
             }
         }
         eprintln!("largest relative J difference {worst:e}");
+    }
+
+    /// A rate of the controlled variable for each model phase: the targets move, so the
+    /// predicted postures leave the start.
+    fn moving_rates() -> [(ModelPhase, Vec<f64>); 2] {
+        [
+            (ModelPhase::HeadPose, vec![0.02, 0.0, 0.01, 0.0, 0.0, 0.05]),
+            (
+                ModelPhase::TwoPoint,
+                vec![0.02, 0.0, 0.0, 0.0, 0.0, 0.05, 0.01, 0.0, 0.0],
+            ),
+        ]
+    }
+
+    /// One selection period of targets from the controlled variable at `start` (in `mode`),
+    /// moving at `rate`.
+    fn moving_targets(
+        g: &Geometry,
+        start: &ModelState,
+        mode: &Mode,
+        phase: ModelPhase,
+        rate: &[f64],
+        params: &ControlParams,
+    ) -> Vec<Target> {
+        let mut ji = JointInput::new(g);
+        ji.build(start, mode, phase);
+        let w = crate::control::joint_input::controlled_variable(ji.chain(), phase);
+        (0..params.cycles_per_selection())
+            .map(|s| Target {
+                w: w.iter()
+                    .zip(rate)
+                    .map(|(w, r)| w + r * s as f64 * params.t_s)
+                    .collect(),
+                w_rate: rate.to_vec(),
+            })
+            .collect()
     }
 
     fn selection_bits(s: &Selection) -> (usize, Vec<(u64, usize, bool)>) {
@@ -678,13 +697,7 @@ mod tests {
             parallel: false,
             ..Default::default()
         };
-        for (phase, rate) in [
-            (ModelPhase::HeadPose, vec![0.02, 0.0, 0.01, 0.0, 0.0, 0.05]),
-            (
-                ModelPhase::TwoPoint,
-                vec![0.02, 0.0, 0.0, 0.0, 0.0, 0.05, 0.01, 0.0, 0.0],
-            ),
-        ] {
+        for (phase, rate) in moving_rates() {
             let all = crate::kinematics::mode::enumerate(g.n, g.n_h, 2, phase);
             let set: Vec<Mode> = all.iter().step_by(40).cloned().collect();
             assert!(set.len() > 20, "{} modes", set.len());
@@ -695,18 +708,7 @@ mod tests {
                     .map(|(j, q)| q + shift * (0.5 + j as f64).cos())
                     .collect();
                 let start = ModelState { head_pose: p, psi };
-                let mut ji = JointInput::new(&g);
-                ji.build(&start, &set[0], phase);
-                let w = crate::control::joint_input::controlled_variable(ji.chain(), phase);
-                let targets: Vec<Target> = (0..params.cycles_per_selection())
-                    .map(|s| Target {
-                        w: w.iter()
-                            .zip(&rate)
-                            .map(|(w, r)| w + r * s as f64 * params.t_s)
-                            .collect(),
-                        w_rate: rate.clone(),
-                    })
-                    .collect();
+                let targets = moving_targets(&g, &start, &set[0], phase, &rate, &params);
                 let mut sel = ModeSelector::new(&g);
                 let fast = sel.select(&set, &start, phase, &targets, &params).unwrap();
                 let slow = crate::control::factor::reference::with_column_views(|| {

@@ -18,6 +18,32 @@ fn serpens_in(dir: &Path, args: &[&str]) -> Output {
 }
 
 /// A folder with `m.yaml`: hold for 0.3 s, logging in `on_enter` what `body` builds.
+/// `NAME.yaml` in `dir` checks clean and runs until the time limit `limit_s` (or passes
+/// before it): nothing aborts it. Its output goes to `dir/out-TEMPLATE`.
+fn checks_and_runs(dir: &Path, name: &str, limit_s: &str, template: &str) {
+    let file = format!("{name}.yaml");
+    let o = serpens_in(dir, &["check", &file]);
+    assert_eq!(o.status.code(), Some(0), "{template}: {}", text(&o));
+    let out = dir.join(format!("out-{template}"));
+    let args = [
+        "run",
+        &file,
+        "--time-limit-s",
+        limit_s,
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let o = serpens_in(dir, &args);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("outcome: failed (time limit of 2 s reached)")
+            || stdout.contains("outcome: passed"),
+        "{template} in {}: {}",
+        dir.display(),
+        text(&o)
+    );
+}
+
 fn hold_mission(name: &str, stdlib: &str, body: &str) -> PathBuf {
     let dir = common::out_dir("cli-first-hour", name);
     std::fs::create_dir_all(&dir).unwrap();
@@ -198,29 +224,7 @@ fn every_template_checks_and_runs() {
             );
             assert!(first.ends_with("mission.schema.json"), "{first}");
             assert!(!body.contains("{{"), "{t}: a placeholder is left: {body}");
-            let o = serpens_in(where_, &["check", &format!("{name}.yaml")]);
-            assert_eq!(o.status.code(), Some(0), "{t}: {}", text(&o));
-            let out = where_.join(format!("out-{t}"));
-            let o = serpens_in(
-                where_,
-                &[
-                    "run",
-                    &format!("{name}.yaml"),
-                    "--time-limit-s",
-                    limit_s,
-                    "--out",
-                    out.to_str().unwrap(),
-                ],
-            );
-            let stdout = String::from_utf8_lossy(&o.stdout);
-            // Cut short by the limit (or done in time): it ran, nothing aborted it.
-            assert!(
-                stdout.contains("outcome: failed (time limit of 2 s reached)")
-                    || stdout.contains("outcome: passed"),
-                "{t} in {}: {}",
-                where_.display(),
-                text(&o)
-            );
+            checks_and_runs(where_, &name, limit_s, t);
             // Writing the same name again does not overwrite it.
             let o = serpens_in(where_, &["new", t, &name]);
             assert_eq!(o.status.code(), Some(2), "{t}: {}", text(&o));
@@ -278,27 +282,7 @@ fn without_the_shipped_tree_new_writes_copies_that_check_and_run() {
             assert!(w.starts_with("worlds/"), "{t}: {w}");
             assert!(dir.join(w).is_file(), "{t}: {w}");
         }
-        let o = serpens_in(&dir, &["check", &format!("{name}.yaml")]);
-        assert_eq!(o.status.code(), Some(0), "{t}: {}", text(&o));
-        let out = dir.join(format!("out-{t}"));
-        let o = serpens_in(
-            &dir,
-            &[
-                "run",
-                &format!("{name}.yaml"),
-                "--time-limit-s",
-                "1.5",
-                "--out",
-                out.to_str().unwrap(),
-            ],
-        );
-        let stdout = String::from_utf8_lossy(&o.stdout);
-        assert!(
-            stdout.contains("outcome: failed (time limit of 2 s reached)")
-                || stdout.contains("outcome: passed"),
-            "{t}: {}",
-            text(&o)
-        );
+        checks_and_runs(&dir, &name, "1.5", t);
     }
     // The copies are the shipped files, byte for byte; the schema is the committed one.
     for (copy, shipped) in [

@@ -273,7 +273,7 @@ fn the_robot_passes_from_offset_starts() {
 fn a_knob_lost_before_the_body_is_in_the_leafs_way_aborts() {
     // Turned 5° (beyond the family's ±3°), the hook lets go in `enter` while the tail is still
     // out beyond the free edge: half a second later no part of the body holds the leaf, which
-    // shuts in front of the tail (run on, the tail meets the closed door), so the mission aborts.
+    // shuts in front of the tail, so the mission aborts.
     let world = perturbed_world(
         "turned_minus_5",
         &[(
