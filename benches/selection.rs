@@ -3,8 +3,9 @@
 //! admissible mode of phase 1 (2015) and of phase 2 (894), on all cores (rayon). Each figure of
 //! `serpens bench` has its benchmark here: `select_5_phase1` (`select_5_ms`),
 //! `select_all_phase1` / `select_all_phase2` (`select_all_phase{1,2}_ms`, the selector the
-//! controller uses) and their `_reference` twins (`select_all_phase{1,2}_reference_ms`, the
-//! reference kernels). Quick by design: 10 samples, 1 s of warm-up.
+//! controller uses), their `_reference` twins (`select_all_phase{1,2}_reference_ms`, the
+//! reference kernels) and `_jacobi` twins (`select_all_phase{1,2}_jacobi_ms`, the fast Jacobi
+//! kernels without the Gram factorisation). Quick by design: 10 samples, 1 s of warm-up.
 //!
 //! `cargo bench --bench selection`
 
@@ -13,6 +14,7 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
+use serpens::control::factor::Kernels;
 use serpens::control::selection::{ModeSelector, SelectionRequest};
 use serpens::control::ControlParams;
 use serpens::kinematics::{Geometry, ModelPhase};
@@ -27,7 +29,8 @@ fn selection(c: &mut Criterion) {
     let five = five_modes_at_check_posture(&robot);
     let all1 = all_modes_at_check_posture(&robot, ModelPhase::HeadPose);
     let all2 = all_modes_at_check_posture(&robot, ModelPhase::TwoPoint);
-    let cases: [(&str, &SelectionRequest, ModeSelector); 5] = [
+    let jacobi = || ModeSelector::with_kernels(&g, Kernels::Fast);
+    let cases: [(&str, &SelectionRequest, ModeSelector); 7] = [
         ("select_5_phase1", &five, ModeSelector::new(&g)),
         ("select_all_phase1", &all1, ModeSelector::new(&g)),
         ("select_all_phase2", &all2, ModeSelector::new(&g)),
@@ -41,6 +44,8 @@ fn selection(c: &mut Criterion) {
             &all2,
             ModeSelector::reference(&g),
         ),
+        ("select_all_phase1_jacobi", &all1, jacobi()),
+        ("select_all_phase2_jacobi", &all2, jacobi()),
     ];
     let mut group = c.benchmark_group("selection");
     group

@@ -11,7 +11,9 @@
 //! (`selection::record_requests`) and replayed with both selectors (`perf::agreement`). The
 //! drawn doors are cases `0..N` of the family sweep `missions/sweeps/door_family.yaml` with the
 //! given seed (its mission, robot and door; `--mission` applies to the named doors). One line
-//! per door, then the totals.
+//! per door, then the totals: the largest difference of a candidate's `J` relative to its own
+//! `J` and relative to the chosen `J`, and the smallest relative margin between the chosen and
+//! the next best candidate (how near a choice came to a tie).
 
 use std::path::{Path, PathBuf};
 
@@ -76,19 +78,33 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let a = agreement(&g, requests, &params);
         println!(
             "{name:>10}: {outcome:<8} {:3} selections, {} chosen differently, {} exclusions \
-             differing, largest relative J difference {:.1e}",
-            a.selections, a.chosen_differently, a.exclusions_differing, a.max_relative_j_difference
+             differing, largest relative J difference {:.1e} ({:.1e} of the chosen J), \
+             smallest margin {}",
+            a.selections,
+            a.chosen_differently,
+            a.exclusions_differing,
+            a.max_relative_j_difference,
+            a.max_j_difference_of_chosen,
+            margin(&a)
         );
         total.add(&a);
     }
     println!(
         "{} doors: {} selections, {} chosen differently, {} exclusions differing, largest \
-         relative J difference {:.1e}",
+         relative J difference {:.1e} ({:.1e} of the chosen J), smallest margin {}",
         runs.len(),
         total.selections,
         total.chosen_differently,
         total.exclusions_differing,
-        total.max_relative_j_difference
+        total.max_relative_j_difference,
+        total.max_j_difference_of_chosen,
+        margin(&total)
     );
     Ok(())
+}
+
+/// The smallest relative margin between the chosen and the next best candidate.
+fn margin(a: &Agreement) -> String {
+    a.min_relative_margin
+        .map_or("none".to_string(), |m| format!("{m:.1e}"))
 }

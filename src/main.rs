@@ -505,6 +505,10 @@ fn bench(args: &BenchArgs) -> Result<(), Failure> {
             "  the same with the reference kernels    {:>10.1} ms, {:.1} ms",
             r.select_all_phase1_reference_ms, r.select_all_phase2_reference_ms
         );
+        println!(
+            "  the same with the fast Jacobi kernels  {:>10.1} ms, {:.1} ms",
+            r.select_all_phase1_jacobi_ms, r.select_all_phase2_jacobi_ms
+        );
         if let (Some(sim), Some(run), Some(outcome)) = (
             r.sim_realtime_factor,
             r.door_run_realtime_factor,

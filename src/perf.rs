@@ -11,8 +11,9 @@ use serde::Serialize;
 
 use crate::backend::sim::{SimBackend, SimParams, World};
 use crate::backend::{Backend, BackendError, Command};
+use crate::control::factor::Kernels;
 use crate::control::joint_input::{controlled_variable, JointInput, ModelState, Target};
-use crate::control::selection::{record_requests, ModeSelector, Selection, SelectionRequest};
+use crate::control::selection::{self, record_requests, ModeSelector, Selection, SelectionRequest};
 use crate::control::ControlParams;
 use crate::kinematics::mode::enumerate;
 use crate::kinematics::Mode;
@@ -41,6 +42,9 @@ pub struct BenchReport {
     /// The same selections with the reference kernels ([`ModeSelector::reference`]).
     pub select_all_phase1_reference_ms: f64,
     pub select_all_phase2_reference_ms: f64,
+    /// The same selections with the fast Jacobi kernels alone ([`Kernels::Fast`]).
+    pub select_all_phase1_jacobi_ms: f64,
+    pub select_all_phase2_jacobi_ms: f64,
     /// Every selection of the door run replayed ([`door_run_selections`]); `None` when no
     /// mission was given.
     pub door_run_selections: Option<DoorRunSelections>,
@@ -150,6 +154,14 @@ pub struct Agreement {
     /// steps differ.
     pub max_relative_j_difference: f64,
     pub exclusions_differing: usize,
+    /// The largest `|J_fast − J_ref|` of a selection over `|J|` of the reference's chosen
+    /// candidate: the differences on the scale the choice is made at (a candidate whose own `J`
+    /// is near 0 inflates the relative difference above without coming near the choice).
+    pub max_j_difference_of_chosen: f64,
+    /// The smallest `(J_1 − J_2)/|J_1|` of the reference selections, `J_1` the chosen candidate's
+    /// and `J_2` the next best of those the exclusion rule ranks (`selection::ranked`): how
+    /// close a choice came to a tie. `None` if no selection had two ranked candidates.
+    pub min_relative_margin: Option<f64>,
 }
 
 impl Agreement {
@@ -161,16 +173,38 @@ impl Agreement {
         self.max_relative_j_difference = self
             .max_relative_j_difference
             .max(other.max_relative_j_difference);
+        self.max_j_difference_of_chosen = self
+            .max_j_difference_of_chosen
+            .max(other.max_j_difference_of_chosen);
+        self.min_relative_margin = min_option(self.min_relative_margin, other.min_relative_margin);
     }
 }
 
-/// Runs every request with the fast and the reference selector and compares them.
+fn min_option(a: Option<f64>, b: Option<f64>) -> Option<f64> {
+    match (a, b) {
+        (Some(x), Some(y)) => Some(x.min(y)),
+        (x, None) => x,
+        (None, y) => y,
+    }
+}
+
+/// Runs every request with the selector the controller uses and the reference selector and
+/// compares them.
 pub fn agreement(
     geometry: &Geometry,
     requests: &[SelectionRequest],
     params: &ControlParams,
 ) -> Agreement {
-    let mut fast = ModeSelector::new(geometry);
+    agreement_of(ModeSelector::new(geometry), geometry, requests, params)
+}
+
+/// [`agreement`] for the selector `fast` (e.g. [`ModeSelector::with_kernels`]).
+pub fn agreement_of(
+    mut fast: ModeSelector,
+    geometry: &Geometry,
+    requests: &[SelectionRequest],
+    params: &ControlParams,
+) -> Agreement {
     let mut reference = ModeSelector::reference(geometry);
     let mut out = Agreement::default();
     for request in requests {
@@ -188,13 +222,25 @@ pub fn agreement(
 pub fn compare_into(a: &Selection, b: &Selection, out: &mut Agreement) {
     out.selections += 1;
     out.chosen_differently += usize::from(a.mode != b.mode);
+    let chosen = b.scores[b.index].j.abs().max(1e-300);
     for (x, y) in a.scores.iter().zip(&b.scores) {
         if x.excluded != y.excluded || x.admissible_steps != y.admissible_steps {
             out.exclusions_differing += 1;
         } else if x.j.is_finite() && y.j.is_finite() {
-            let d = (x.j - y.j).abs() / y.j.abs().max(1e-300);
-            out.max_relative_j_difference = out.max_relative_j_difference.max(d);
+            let d = (x.j - y.j).abs();
+            out.max_relative_j_difference =
+                out.max_relative_j_difference.max(d / y.j.abs().max(1e-300));
+            out.max_j_difference_of_chosen = out.max_j_difference_of_chosen.max(d / chosen);
         }
+    }
+    let mut ranked: Vec<f64> = selection::ranked(&b.scores)
+        .into_iter()
+        .map(|i| selection::rank_key(&b.scores[i]))
+        .collect();
+    ranked.sort_by(|p, q| q.total_cmp(p));
+    if let [first, second, ..] = ranked[..] {
+        let margin = (first - second) / first.abs().max(1e-300);
+        out.min_relative_margin = min_option(out.min_relative_margin, Some(margin));
     }
 }
 
@@ -216,6 +262,7 @@ pub fn run(robot: &Robot, params: &ControlParams, repeats: usize) -> BenchReport
     });
     let mut selector = ModeSelector::new(&g);
     let mut reference = ModeSelector::reference(&g);
+    let mut jacobi = ModeSelector::with_kernels(&g, Kernels::Fast);
     let select_5 = time_median(repeats.max(1), || {
         std::hint::black_box(five.select(&mut selector, params));
     });
@@ -232,6 +279,8 @@ pub fn run(robot: &Robot, params: &ControlParams, repeats: usize) -> BenchReport
         select_all_phase2_ms: time_all(&all2, &mut selector),
         select_all_phase1_reference_ms: time_all(&all1, &mut reference),
         select_all_phase2_reference_ms: time_all(&all2, &mut reference),
+        select_all_phase1_jacobi_ms: time_all(&all1, &mut jacobi),
+        select_all_phase2_jacobi_ms: time_all(&all2, &mut jacobi),
         modes_phase1: all1.candidates.len(),
         modes_phase2: all2.candidates.len(),
         threads: if params.parallel {
@@ -380,6 +429,8 @@ mod tests {
             door_run_realtime_factor: None,
             select_all_phase1_reference_ms: 1.0,
             select_all_phase2_reference_ms: 1.0,
+            select_all_phase1_jacobi_ms: 1.0,
+            select_all_phase2_jacobi_ms: 1.0,
             door_run_selections: None,
         };
         let v = serde_json::to_value(&r).unwrap();
@@ -426,9 +477,23 @@ mod tests {
                 requests.len()
             );
             assert!(largest >= Some(min_candidates), "{mission}: {largest:?}");
+            // The selector the controller uses (the Gram factorisation where it is well
+            // conditioned): every J within 1e-9 of the chosen J (a wrong factor shows as
+            // differences of order one), and no choice within a hundred times that of a tie.
             let a = agreement(&g, &requests, &params);
             eprintln!("{mission}: {a:?}");
             assert_eq!(a.selections, requests.len(), "{mission}");
+            assert_eq!(a.chosen_differently, 0, "{mission}: {a:?}");
+            assert_eq!(a.exclusions_differing, 0, "{mission}: {a:?}");
+            assert!(a.max_j_difference_of_chosen <= 1e-9, "{mission}: {a:?}");
+            let margin = a.min_relative_margin.expect("two ranked candidates");
+            assert!(
+                margin > 100.0 * a.max_j_difference_of_chosen,
+                "{mission}: {a:?}"
+            );
+            // The fast Jacobi kernels alone differ from the reference only by rounding.
+            let jacobi = ModeSelector::with_kernels(&g, Kernels::Fast);
+            let a = agreement_of(jacobi, &g, &requests, &params);
             assert_eq!(a.chosen_differently, 0, "{mission}: {a:?}");
             assert_eq!(a.exclusions_differing, 0, "{mission}: {a:?}");
             assert!(a.max_relative_j_difference <= 1e-10, "{mission}: {a:?}");
@@ -442,12 +507,20 @@ mod tests {
             chosen_differently: 1,
             max_relative_j_difference: 2e-10,
             exclusions_differing: 0,
+            max_j_difference_of_chosen: 1e-12,
+            min_relative_margin: None,
         };
         total.add(&Agreement {
             selections: 5,
             chosen_differently: 0,
             max_relative_j_difference: 1e-10,
             exclusions_differing: 2,
+            max_j_difference_of_chosen: 3e-12,
+            min_relative_margin: Some(0.2),
+        });
+        total.add(&Agreement {
+            min_relative_margin: Some(0.1),
+            ..Agreement::default()
         });
         assert_eq!(
             total,
@@ -456,6 +529,8 @@ mod tests {
                 chosen_differently: 1,
                 max_relative_j_difference: 2e-10,
                 exclusions_differing: 2,
+                max_j_difference_of_chosen: 3e-12,
+                min_relative_margin: Some(0.1),
             }
         );
     }

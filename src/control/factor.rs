@@ -20,14 +20,17 @@
 //! mirror image for a wide matrix. The rank tolerance is the one of
 //! [`crate::kinematics::rank::rank_tolerance`], as for the allocating `pinv`.
 //!
-//! ## Two sets of kernels
+//! ## Three sets of kernels
 //! [`Kernels::Reference`] (the default, used by the control step) sums every dot product in
-//! element order. [`Kernels::Fast`] (used by the mode selection's predictions) sums them in four
-//! interleaved partial sums, which the compiler keeps in vector registers and which cut the
-//! latency of the dependent chain of additions by about four: the same algorithm, the same
-//! convergence test, results that differ only by rounding. Both start a warm factorisation from
-//! a row-major copy of the matrix, which gives the same bits as reading it in place.
+//! element order. [`Kernels::Fast`] sums them in four interleaved partial sums, which the
+//! compiler keeps in vector registers and which cut the latency of the dependent chain of
+//! additions by about four: the same algorithm, the same convergence test, results that differ
+//! only by rounding. Both start a warm factorisation from a row-major copy of the matrix, which
+//! gives the same bits as reading it in place. [`Kernels::Gram`] (used by the mode selection's
+//! predictions) takes the Cholesky factorisation of the Gram matrix where it is well
+//! conditioned ([`crate::control::gram`]) and otherwise factors as [`Kernels::Fast`], cold.
 
+use crate::control::gram::GramFactor;
 use crate::kinematics::rank::rank_tolerance;
 use crate::math::{MatX, VecX};
 
@@ -44,8 +47,11 @@ pub enum Kernels {
     /// In element order: the control step's kernels.
     #[default]
     Reference,
-    /// In four interleaved partial sums: the selection's kernels.
+    /// In four interleaved partial sums.
     Fast,
+    /// A Cholesky factorisation of the Gram matrix where it is well conditioned
+    /// ([`crate::control::gram`]), else [`Kernels::Fast`]: the selection's kernels.
+    Gram,
 }
 
 /// The SVD of one matrix `M` (`rows × cols`) and what the controller derives from it.
@@ -81,6 +87,10 @@ pub struct Factored {
     /// The fast kernels' pair order and the rotations of one round.
     order: Vec<usize>,
     round: Vec<PairRotation>,
+    /// With [`Kernels::Gram`]: the Cholesky factorisation, and whether the last factorisation
+    /// is that one (else Jacobi's).
+    gram: GramFactor,
+    by_gram: bool,
 }
 
 /// One rotation of a round of [`Factored::round_robin_sweep`].
@@ -174,8 +184,12 @@ impl Factored {
         self.sigma.resize(k, 0.0);
         self.short.resize(k * k, 0.0);
         self.norm_sq.resize(k, 0.0);
+        self.by_gram = self.kernels == Kernels::Gram && self.try_gram(m, vectors);
+        if self.by_gram {
+            return;
+        }
         match (warm, self.kernels) {
-            (true, Kernels::Fast) => self.warm_start_oriented(m),
+            (true, Kernels::Fast | Kernels::Gram) => self.warm_start_oriented(m),
             (true, Kernels::Reference) => self.warm_start_in_place(m),
             (false, _) => {
                 let entry = |i: usize, e: usize| if self.wide { m[(i, e)] } else { m[(e, i)] };
@@ -192,7 +206,7 @@ impl Factored {
         self.vectors = vectors;
         match self.kernels {
             Kernels::Reference => self.sweep_until_orthogonal::<false>(vectors),
-            Kernels::Fast => self.sweep_until_orthogonal::<true>(vectors),
+            Kernels::Fast | Kernels::Gram => self.sweep_until_orthogonal::<true>(vectors),
         }
         let mut max = 0.0_f64;
         for i in 0..k {
@@ -202,6 +216,36 @@ impl Factored {
             max = max.max(s);
         }
         self.tol = rank_tolerance(rows, cols, max);
+    }
+
+    /// The Cholesky factorisation of the Gram matrix, if accepted ([`crate::control::gram`]).
+    /// Then there are no singular values or vectors: the next warm start is a cold one.
+    fn try_gram(&mut self, m: &MatX, vectors: bool) -> bool {
+        let (k, len) = (self.k(), self.len());
+        self.orient(m);
+        if !self.gram.factor(&self.oriented, k, len, vectors) {
+            return false;
+        }
+        self.sigma.clear();
+        self.sweeps = 0;
+        self.converged = true;
+        self.vectors = false;
+        true
+    }
+
+    /// `oriented` = the rows (wide) or columns (tall) of `m`, row-major.
+    fn orient(&mut self, m: &MatX) {
+        let (k, len) = (self.k(), self.len());
+        self.oriented.resize(k * len, 0.0);
+        if self.wide {
+            for (c, column) in m.as_slice().chunks_exact(self.rows).enumerate() {
+                for (i, v) in column.iter().enumerate() {
+                    self.oriented[i * len + c] = *v;
+                }
+            }
+        } else {
+            self.oriented.copy_from_slice(m.as_slice());
+        }
     }
 
     /// `x_i = Σ_l short[i][l] · (row or column l of m)`, reading `m` where it is.
@@ -223,16 +267,7 @@ impl Factored {
     /// short[i][l] · m_l`: every entry is the same sum in the same order, so the same bits.
     fn warm_start_oriented(&mut self, m: &MatX) {
         let (k, len) = (self.k(), self.len());
-        self.oriented.resize(k * len, 0.0);
-        if self.wide {
-            for (c, column) in m.as_slice().chunks_exact(self.rows).enumerate() {
-                for (i, v) in column.iter().enumerate() {
-                    self.oriented[i * len + c] = *v;
-                }
-            }
-        } else {
-            self.oriented.copy_from_slice(m.as_slice());
-        }
+        self.orient(m);
         for i in 0..k {
             let x = &mut self.x[i * len..(i + 1) * len];
             x.fill(0.0);
@@ -369,7 +404,8 @@ impl Factored {
         true
     }
 
-    /// The singular values, unordered.
+    /// The singular values, unordered (none after a factorisation by the Gram matrix,
+    /// [`Factored::by_gram`]).
     pub fn singular_values(&self) -> &[f64] {
         &self.sigma
     }
@@ -380,13 +416,42 @@ impl Factored {
         if by_rows != self.wide && self.rows != self.cols {
             return 0.0;
         }
+        if self.by_gram {
+            return self.gram.det();
+        }
         self.sigma.iter().map(|s| s * s).product()
+    }
+
+    /// Whether the last factorisation was the Cholesky one of the Gram matrix
+    /// ([`Kernels::Gram`], accepted), not Jacobi's.
+    pub fn by_gram(&self) -> bool {
+        self.by_gram
+    }
+
+    /// The bound on `κ₂` of the Gram matrix of the last [`Kernels::Gram`] factorisation
+    /// ([`crate::control::gram`]; infinite at a pivot that is not positive).
+    pub fn gram_condition_bound(&self) -> f64 {
+        self.gram.condition_bound
     }
 
     /// `out = M⁺ x` (`x` of length `rows`, `out` of length `cols`).
     pub fn pinv_mul(&self, x: &VecX, out: &mut VecX) {
         out.fill(0.0);
         let (k, len) = (self.k(), self.len());
+        if self.by_gram {
+            // Wide: M⁺x = Yᵀx = Σ x_i y_i. Tall: (M⁺x)_i = y_i·x.
+            for i in 0..k {
+                let y = self.gram.y_row(i);
+                if self.wide {
+                    for (o, v) in out.iter_mut().zip(y) {
+                        *o += x[i] * v;
+                    }
+                } else {
+                    out[i] = dot(y, x.as_slice());
+                }
+            }
+            return;
+        }
         for i in 0..k {
             let s = self.sigma[i];
             if s <= self.tol {
@@ -413,6 +478,22 @@ impl Factored {
     pub fn kernel_projection(&self, x: &VecX, out: &mut VecX) {
         out.copy_from(x);
         let (k, len) = (self.k(), self.len());
+        if self.by_gram {
+            if !self.wide {
+                // An accepted Gram matrix has full rank: the kernel of a tall M is {0}.
+                out.fill(0.0);
+                return;
+            }
+            // x − Xᵀ(Y x): M⁺M = XᵀG⁻¹X = XᵀY.
+            for i in 0..k {
+                let coef = dot(self.gram.y_row(i), x.as_slice());
+                let v = &self.oriented[i * len..(i + 1) * len];
+                for (o, e) in out.iter_mut().zip(v) {
+                    *o -= coef * e;
+                }
+            }
+            return;
+        }
         for i in 0..k {
             let s = self.sigma[i];
             if s <= self.tol {
@@ -447,6 +528,25 @@ impl Factored {
             return;
         }
         let (k, len) = (self.k(), self.len());
+        if self.by_gram {
+            // det G · Y (wide, rows × cols) or det G · Yᵀ (tall), column-major: a tall
+            // factor's columns are Y's rows, a wide one's are Y's columns.
+            let det = self.gram.det();
+            let out = out.as_mut_slice();
+            for i in 0..k {
+                let y = self.gram.y_row(i);
+                if self.wide {
+                    for (o, v) in out[i..].iter_mut().step_by(k).zip(y) {
+                        *o = det * v;
+                    }
+                } else {
+                    for (o, v) in out[i * len..(i + 1) * len].iter_mut().zip(y) {
+                        *o = det * v;
+                    }
+                }
+            }
+            return;
+        }
         for i in 0..k {
             let cof: f64 = (0..k)
                 .filter(|&l| l != i)
@@ -523,7 +623,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 
 /// `a·b` in four interleaved partial sums `s_r = Σ_{e ≡ r mod 4} a_e b_e`, added as
 /// `(s_0 + s_2) + (s_1 + s_3)` and then the remainder in order ([`Kernels::Fast`]).
-fn dot4(a: &[f64], b: &[f64]) -> f64 {
+pub(crate) fn dot4(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
     let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));

@@ -4,6 +4,7 @@
 //! - [`params`]: every tuning knob, with the paper's values as defaults.
 //! - [`evaluation`]: `V = w_v·[V1, V2, V3]` and `η = ∂V/∂ψ~` (Eq. 15, 23–30).
 //! - [`factor`]: one SVD per model matrix (one-sided Jacobi, into reusable buffers).
+//! - [`gram`]: the same quantities from a Cholesky factorisation of a well-conditioned Gram matrix.
 //! - [`joint_input`]: `u = u_c + u_ker` and the input constraint (Eq. 12–14, 22).
 //! - [`selection`]: mode selection by closed-loop prediction (Eq. 18–21).
 //! - [`controller`]: selection every `t_σ` plus the joint input every `t_s`.
@@ -14,6 +15,7 @@ pub mod controller;
 pub mod estimator;
 pub mod evaluation;
 pub mod factor;
+pub mod gram;
 pub mod joint_input;
 pub mod params;
 pub mod selection;

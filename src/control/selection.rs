@@ -78,9 +78,9 @@ pub struct Predictor {
 }
 
 impl Predictor {
-    /// A predictor with the selection's kernels ([`Kernels::Fast`]).
+    /// A predictor with the selection's kernels ([`Kernels::Gram`]).
     pub fn new(geometry: &Geometry) -> Self {
-        Self::with_kernels(geometry, Kernels::Fast)
+        Self::with_kernels(geometry, Kernels::Gram)
     }
 
     /// A predictor with the given kernels: [`Kernels::Reference`] predicts as the control step
@@ -134,7 +134,9 @@ impl Predictor {
         self.joint_input.set_warm_start(admissible_steps > 0);
         match self.kernels {
             Kernels::Reference => self.joint_input.build(&self.state, mode, phase),
-            Kernels::Fast => self.joint_input.build_values(&self.state, mode, phase),
+            Kernels::Fast | Kernels::Gram => {
+                self.joint_input.build_values(&self.state, mode, phase)
+            }
         }
         self.joint_input.set_warm_start(false);
         // A final posture whose SVD did not converge has no reliable V: it ranks lowest.
@@ -210,29 +212,37 @@ pub(crate) fn note_request(make: impl FnOnce() -> SelectionRequest) {
 
 /// Picks the best candidate by the exclusion rule of the module docs.
 pub fn choose(scores: &[CandidateScore]) -> Option<usize> {
-    let key = |s: &CandidateScore| {
-        if s.j.is_finite() {
-            s.j
-        } else {
-            f64::NEG_INFINITY
-        }
-    };
-    let admissible: Vec<usize> = (0..scores.len()).filter(|&i| !scores[i].excluded).collect();
-    let pool: Vec<usize> = if admissible.is_empty() {
-        let longest = scores.iter().map(|s| s.admissible_steps).max()?;
-        (0..scores.len())
-            .filter(|&i| scores[i].admissible_steps == longest)
-            .collect()
-    } else {
-        admissible
-    };
     let mut best: Option<usize> = None;
-    for i in pool {
-        if best.is_none_or(|b| key(&scores[i]) > key(&scores[b])) {
+    for i in ranked(scores) {
+        if best.is_none_or(|b| rank_key(&scores[i]) > rank_key(&scores[b])) {
             best = Some(i);
         }
     }
     best
+}
+
+/// The candidates the exclusion rule ranks by `J`: the admissible ones, or, if every one was
+/// excluded, those that stayed admissible for the most steps.
+pub fn ranked(scores: &[CandidateScore]) -> Vec<usize> {
+    let admissible: Vec<usize> = (0..scores.len()).filter(|&i| !scores[i].excluded).collect();
+    if !admissible.is_empty() {
+        return admissible;
+    }
+    let Some(longest) = scores.iter().map(|s| s.admissible_steps).max() else {
+        return Vec::new();
+    };
+    (0..scores.len())
+        .filter(|&i| scores[i].admissible_steps == longest)
+        .collect()
+}
+
+/// The key [`choose`] ranks by: `J`, with non-finite scores lowest.
+pub fn rank_key(s: &CandidateScore) -> f64 {
+    if s.j.is_finite() {
+        s.j
+    } else {
+        f64::NEG_INFINITY
+    }
 }
 
 /// Evaluates candidates, with one [`Predictor`] for the sequential path and one per rayon
@@ -255,9 +265,9 @@ impl Clone for ModeSelector {
 }
 
 impl ModeSelector {
-    /// The selector the controller uses ([`Kernels::Fast`]).
+    /// The selector the controller uses ([`Kernels::Gram`]).
     pub fn new(geometry: &Geometry) -> Self {
-        Self::with_kernels(geometry, Kernels::Fast)
+        Self::with_kernels(geometry, Kernels::Gram)
     }
 
     /// The reference selection: every prediction with the control step's own kernels
@@ -266,7 +276,8 @@ impl ModeSelector {
         Self::with_kernels(geometry, Kernels::Reference)
     }
 
-    fn with_kernels(geometry: &Geometry, kernels: Kernels) -> Self {
+    /// A selector whose predictions factor with `kernels`.
+    pub fn with_kernels(geometry: &Geometry, kernels: Kernels) -> Self {
         ModeSelector {
             geometry: geometry.clone(),
             kernels,

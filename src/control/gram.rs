@@ -1,0 +1,324 @@
+//! The quantities of [`crate::control::factor::Factored`] from a Cholesky factorisation of the
+//! Gram matrix, where that matrix is well conditioned.
+//!
+//! For a model matrix `M` with `k = min(rows, cols)`, let `X` be its `k` short-side vectors as
+//! rows (`X = M` if `M` is wide, `X = Mᵀ` if it is tall) and `G = XXᵀ` the `k × k` Gram matrix
+//! (`MMᵀ` or `MᵀM`). With `G = LLᵀ` and `Y = G⁻¹X = L⁻ᵀL⁻¹X`:
+//! - `det G = Π L_ii²` (Eq. 25, 26);
+//! - a wide `M`: `M⁺x = Yᵀx`, `(I − M⁺M)x = x − Xᵀ(Yx)` (Eq. 12–14), `adj(G)M = det G · Y`;
+//! - a tall `M`: `M⁺x = Yx`, the kernel is `{0}`, `M·adj(G) = det G · Yᵀ`.
+//!
+//! The cost is that of forming `G` and two triangular products, a few thousand multiply–adds for
+//! the paper robot's `12 × 18` `B_p`, against tens of thousands for the Jacobi sweeps.
+//!
+//! ## When it is used
+//! Forming `G` squares the condition number. The factorisation is therefore accepted only when
+//! a guaranteed bound on `κ₂(G)` is at most [`GRAM_CONDITION_MAX`]: `λ_max(G) ≤ tr G` and
+//! `λ_max(G⁻¹) ≤ tr G⁻¹ = ‖L⁻¹‖_F²`, so `κ₂(G) ≤ κ̂ = tr G · ‖L⁻¹‖_F²` (at most `k²` times the
+//! true `κ₂`). The rounding of `G` and Cholesky's backward error are each below about
+//! `(len + k + 1)·ε·tr G` in norm, and `|δ log det G| ≤ ‖δG‖₂ tr G⁻¹`, so to first order the
+//! relative error of `det G` is at most `(len + k + 1)·ε·κ̂`. Otherwise (and for a non-positive
+//! pivot or a non-finite entry) the caller factors by Jacobi. An accepted `G` is far from rank
+//! deficiency: every singular value of `M` is above the rank tolerance, so the pseudo-inverse
+//! truncates nothing, as the SVD's would not.
+
+use crate::control::factor::dot4;
+
+/// The largest accepted bound `κ̂` on `κ₂(G)`: the first-order bound on the relative error of
+/// `det G` is then `(len + k + 1)·ε·κ̂ ≈ 7e-8` for the paper robot's `12 × 18` `B_p`.
+pub const GRAM_CONDITION_MAX: f64 = 1e7;
+
+/// A Cholesky factorisation of the Gram matrix of the short-side vectors and `Y = G⁻¹X`.
+#[derive(Debug, Clone, Default)]
+pub struct GramFactor {
+    k: usize,
+    len: usize,
+    /// `G`, then `L` in its lower triangle (`k × k` row-major).
+    l: Vec<f64>,
+    /// `L⁻¹` in its lower triangle (`k × k` row-major).
+    l_inv: Vec<f64>,
+    /// `L⁻¹X`, then `Y = G⁻¹X` (`k × len` row-major).
+    y: Vec<f64>,
+    z: Vec<f64>,
+    det: f64,
+    /// `tr G · ‖L⁻¹‖_F²`, the bound on `κ₂(G)` of the last factorisation.
+    pub condition_bound: f64,
+}
+
+impl GramFactor {
+    /// Factors the Gram matrix of `x` (`k` rows of length `len`, row-major). True if accepted
+    /// (see the module docs); then [`GramFactor::det`] holds, and with `solve` also `Y`.
+    pub fn factor(&mut self, x: &[f64], k: usize, len: usize, solve: bool) -> bool {
+        self.k = k;
+        self.len = len;
+        self.l.resize(k * k, 0.0);
+        self.l_inv.resize(k * k, 0.0);
+        let mut trace = 0.0;
+        for i in 0..k {
+            for j in 0..=i {
+                self.l[i * k + j] = dot4(&x[i * len..(i + 1) * len], &x[j * len..(j + 1) * len]);
+            }
+            trace += self.l[i * k + i];
+        }
+        if !self.cholesky() {
+            self.condition_bound = f64::INFINITY;
+            return false;
+        }
+        self.condition_bound = trace * self.invert_l();
+        // A NaN bound compares false: refused.
+        let accepted = self.condition_bound <= GRAM_CONDITION_MAX;
+        if !accepted {
+            return false;
+        }
+        self.det = (0..k)
+            .map(|i| self.l[i * k + i] * self.l[i * k + i])
+            .product();
+        if solve {
+            self.solve(x);
+        }
+        true
+    }
+
+    /// `L` in place of `G` (lower triangle); false at a pivot that is not positive and finite.
+    fn cholesky(&mut self) -> bool {
+        let k = self.k;
+        for j in 0..k {
+            let (above, rest) = self.l.split_at_mut((j + 1) * k);
+            let row_j = &mut above[j * k..];
+            let d = row_j[j] - row_j[..j].iter().map(|v| v * v).sum::<f64>();
+            if !(d > 0.0 && d.is_finite()) {
+                return false;
+            }
+            let pivot = d.sqrt();
+            row_j[j] = pivot;
+            for row_i in rest.chunks_exact_mut(k) {
+                let s: f64 = row_i[..j].iter().zip(&row_j[..j]).map(|(a, b)| a * b).sum();
+                row_i[j] = (row_i[j] - s) / pivot;
+            }
+        }
+        true
+    }
+
+    /// `L⁻¹` into its buffer, row by row (`row_i = (e_i − Σ_{l<i} L_il row_l) / L_ii`); returns
+    /// `‖L⁻¹‖_F²`.
+    fn invert_l(&mut self) -> f64 {
+        let k = self.k;
+        self.l_inv.fill(0.0);
+        let mut frobenius_sq = 0.0;
+        for i in 0..k {
+            let (done, rest) = self.l_inv.split_at_mut(i * k);
+            let row_i = &mut rest[..k];
+            row_i[i] = 1.0;
+            let l_row = &self.l[i * k..(i + 1) * k];
+            for (l, row_l) in done.chunks_exact(k).enumerate() {
+                let f = l_row[l];
+                for (o, v) in row_i[..=l].iter_mut().zip(&row_l[..=l]) {
+                    *o -= f * v;
+                }
+            }
+            let inv_pivot = 1.0 / l_row[i];
+            for o in &mut row_i[..=i] {
+                *o *= inv_pivot;
+                frobenius_sq += *o * *o;
+            }
+        }
+        frobenius_sq
+    }
+
+    /// `Y = L⁻ᵀ(L⁻¹X)`.
+    fn solve(&mut self, x: &[f64]) {
+        let (k, len) = (self.k, self.len);
+        self.z.resize(k * len, 0.0);
+        self.y.resize(k * len, 0.0);
+        triangular_combination(&self.l_inv, x, k, len, false, &mut self.z);
+        triangular_combination(&self.l_inv, &self.z, k, len, true, &mut self.y);
+    }
+
+    /// `det G`.
+    pub fn det(&self) -> f64 {
+        self.det
+    }
+
+    /// Row `i` of `Y = G⁻¹X`.
+    pub fn y_row(&self, i: usize) -> &[f64] {
+        &self.y[i * self.len..(i + 1) * self.len]
+    }
+}
+
+/// `out_i = Σ_l T_il · rows_l` for the lower-triangular `T` (`l ≤ i`), or for `Tᵀ` (`l ≥ i`,
+/// `T_li`) with `transposed`.
+fn triangular_combination(
+    t: &[f64],
+    rows: &[f64],
+    k: usize,
+    len: usize,
+    transposed: bool,
+    out: &mut [f64],
+) {
+    for i in 0..k {
+        let o = &mut out[i * len..(i + 1) * len];
+        o.fill(0.0);
+        let range = if transposed { i..k } else { 0..i + 1 };
+        for l in range {
+            let f = if transposed {
+                t[l * k + i]
+            } else {
+                t[i * k + l]
+            };
+            for (a, b) in o.iter_mut().zip(&rows[l * len..(l + 1) * len]) {
+                *a += f * b;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::factor::{Factored, Kernels};
+    use crate::math::{MatX, VecX};
+
+    fn sample(rows: usize, cols: usize, seed: f64) -> MatX {
+        MatX::from_fn(rows, cols, |r, c| {
+            (seed + 0.37 * r as f64 * (c as f64 + 1.3) + 0.11 * c as f64).sin()
+        })
+    }
+
+    /// `κ₂` of the Gram matrix of the short side, from nalgebra's SVD of `m`.
+    fn gram_condition(m: &MatX) -> f64 {
+        let s = m.clone().svd(false, false).singular_values;
+        let (max, min) = (s.max(), s.min());
+        (max / min).powi(2)
+    }
+
+    fn factored(m: &MatX, kernels: Kernels) -> Factored {
+        let mut f = Factored::new();
+        f.set_kernels(kernels);
+        f.factor(m);
+        f
+    }
+
+    /// `m` with its singular values replaced by a geometric ladder from 1 to `1/sqrt(kappa)`,
+    /// so that its Gram matrix has condition `kappa`.
+    fn with_gram_condition(m: &MatX, kappa: f64) -> MatX {
+        let svd = m.clone().svd(true, true);
+        let k = svd.singular_values.len();
+        let s = VecX::from_fn(k, |i, _| kappa.powf(-0.5 * i as f64 / (k - 1) as f64));
+        svd.u.unwrap() * MatX::from_diagonal(&s) * svd.v_t.unwrap()
+    }
+
+    #[test]
+    fn the_condition_bound_holds_and_is_at_most_k_squared_times_the_condition() {
+        for (r, c, kappa) in [
+            (12, 18, 1e2_f64),
+            (12, 18, 1e5),
+            (12, 6, 30.0),
+            (14, 18, 1e6),
+            (9, 9, 1e3),
+        ] {
+            let m = with_gram_condition(&sample(r, c, 0.4 + kappa.log10()), kappa);
+            let true_kappa = gram_condition(&m);
+            assert!(
+                (true_kappa / kappa - 1.0).abs() < 1e-6,
+                "{true_kappa} vs {kappa}"
+            );
+            let f = factored(&m, Kernels::Gram);
+            let k = r.min(c) as f64;
+            let bound = f.gram_condition_bound();
+            assert!(
+                bound >= true_kappa * (1.0 - 1e-9),
+                "{r}x{c}: {bound} < {true_kappa}"
+            );
+            assert!(
+                bound <= k * k * true_kappa,
+                "{r}x{c}: {bound} vs {true_kappa}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_well_conditioned_gram_matrix_gives_the_svd_quantities() {
+        // Wide, tall and square, including the paper robot's shapes (12 × 18 and 12 × 6 in
+        // phase 1, 14 × 18 in phase 2): V, M⁺x, the kernel projection and both adjugate
+        // factors agree with the reference Jacobi SVD to the first-order bound
+        // (len + k + 1)·ε·κ̂ of the module docs.
+        for (r, c) in [(12, 18), (12, 6), (14, 18), (14, 9), (6, 6), (17, 6)] {
+            for kappa in [10.0, 1e3, 1e5] {
+                let m = with_gram_condition(&sample(r, c, 0.3 + r as f64), kappa);
+                let gram = factored(&m, Kernels::Gram);
+                let reference = factored(&m, Kernels::Reference);
+                assert!(gram.by_gram() && gram.converged(), "{r}x{c} {kappa:e}");
+                let tol = (r + c + 1) as f64 * f64::EPSILON * gram.gram_condition_bound();
+                for by_rows in [true, false] {
+                    let (a, b) = (gram.gram_det(by_rows), reference.gram_det(by_rows));
+                    assert!((a - b).abs() <= tol * b.abs(), "{r}x{c} det {a:e} vs {b:e}");
+                }
+                let close = |a: &VecX, b: &VecX| (a - b).norm() <= tol * (1.0 + b.norm());
+                let x = VecX::from_fn(r, |i, _| (1.0 + i as f64).cos());
+                let y = VecX::from_fn(c, |i, _| (0.5 + i as f64).sin());
+                let (mut p, mut q) = (VecX::zeros(c), VecX::zeros(c));
+                gram.pinv_mul(&x, &mut p);
+                reference.pinv_mul(&x, &mut q);
+                assert!(close(&p, &q), "{r}x{c} pinv");
+                gram.kernel_projection(&y, &mut p);
+                reference.kernel_projection(&y, &mut q);
+                assert!(close(&p, &q), "{r}x{c} kernel {}", (&p - &q).norm());
+                let (mut wg, mut wr) = (MatX::zeros(0, 0), MatX::zeros(0, 0));
+                for by_rows in [true, false] {
+                    gram.adjugate_factor(by_rows, &mut wg);
+                    reference.adjugate_factor(by_rows, &mut wr);
+                    let big = wr.abs().max();
+                    assert_eq!(wg.shape(), (r, c));
+                    assert!(
+                        (&wg - &wr).abs().max() <= tol * big.max(1e-300),
+                        "{r}x{c} adj"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn an_ill_conditioned_singular_or_non_finite_matrix_is_left_to_jacobi() {
+        let well = with_gram_condition(&sample(12, 18, 0.9), 1e3);
+        let mut rank_deficient = sample(12, 18, 0.2);
+        let combo = rank_deficient.row(0) + 2.0 * rank_deficient.row(1);
+        rank_deficient.row_mut(11).copy_from(&combo);
+        let mut non_finite = well.clone();
+        non_finite[(3, 4)] = f64::NAN;
+        for (m, what) in [
+            (with_gram_condition(&well, 1e8), "κ = 1e8"),
+            (
+                with_gram_condition(&well, GRAM_CONDITION_MAX * 1.01),
+                "κ just over the limit",
+            ),
+            (rank_deficient, "rank-deficient"),
+            (non_finite, "NaN entry"),
+        ] {
+            let gram = factored(&m, Kernels::Gram);
+            let fast = factored(&m, Kernels::Fast);
+            assert!(!gram.by_gram(), "{what}");
+            let bits = |f: &Factored| {
+                f.singular_values()
+                    .iter()
+                    .map(|v| v.to_bits())
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(
+                bits(&gram),
+                bits(&fast),
+                "{what}: the fast Jacobi factorisation"
+            );
+            assert_eq!(gram.converged(), fast.converged(), "{what}");
+        }
+        // A warm start after a Gram factorisation is a cold one: there are no rotations to
+        // start from.
+        let mut f = factored(&well, Kernels::Gram);
+        assert!(f.by_gram());
+        let ill = with_gram_condition(&well, 1e9);
+        f.refactor(&ill);
+        let cold = factored(&ill, Kernels::Fast);
+        assert!(!f.by_gram());
+        assert_eq!(f.sweeps, cold.sweeps);
+    }
+}
