@@ -221,9 +221,7 @@ impl Factored {
     /// The Cholesky factorisation of the Gram matrix, if accepted ([`crate::control::gram`]).
     /// Then there are no singular values or vectors: the next warm start is a cold one.
     fn try_gram(&mut self, m: &MatX, vectors: bool) -> bool {
-        let (k, len) = (self.k(), self.len());
-        self.orient(m);
-        if !self.gram.factor(&self.oriented, k, len, vectors) {
+        if !self.gram.factor(m, vectors) {
             return false;
         }
         self.sigma.clear();
@@ -436,22 +434,12 @@ impl Factored {
 
     /// `out = M⁺ x` (`x` of length `rows`, `out` of length `cols`).
     pub fn pinv_mul(&self, x: &VecX, out: &mut VecX) {
-        out.fill(0.0);
-        let (k, len) = (self.k(), self.len());
         if self.by_gram {
-            // Wide: M⁺x = Yᵀx = Σ x_i y_i. Tall: (M⁺x)_i = y_i·x.
-            for i in 0..k {
-                let y = self.gram.y_row(i);
-                if self.wide {
-                    for (o, v) in out.iter_mut().zip(y) {
-                        *o += x[i] * v;
-                    }
-                } else {
-                    out[i] = dot(y, x.as_slice());
-                }
-            }
+            self.gram.pinv_mul(x, out);
             return;
         }
+        out.fill(0.0);
+        let (k, len) = (self.k(), self.len());
         for i in 0..k {
             let s = self.sigma[i];
             if s <= self.tol {
@@ -476,24 +464,12 @@ impl Factored {
 
     /// `out = (I − M⁺M) x`: `x` without its part in the row space of `M` (Eq. 14).
     pub fn kernel_projection(&self, x: &VecX, out: &mut VecX) {
-        out.copy_from(x);
-        let (k, len) = (self.k(), self.len());
         if self.by_gram {
-            if !self.wide {
-                // An accepted Gram matrix has full rank: the kernel of a tall M is {0}.
-                out.fill(0.0);
-                return;
-            }
-            // x − Xᵀ(Y x): M⁺M = XᵀG⁻¹X = XᵀY.
-            for i in 0..k {
-                let coef = dot(self.gram.y_row(i), x.as_slice());
-                let v = &self.oriented[i * len..(i + 1) * len];
-                for (o, e) in out.iter_mut().zip(v) {
-                    *o -= coef * e;
-                }
-            }
+            self.gram.kernel_projection(x, out);
             return;
         }
+        out.copy_from(x);
+        let (k, len) = (self.k(), self.len());
         for i in 0..k {
             let s = self.sigma[i];
             if s <= self.tol {
@@ -523,30 +499,16 @@ impl Factored {
         if out.shape() != (self.rows, self.cols) {
             *out = MatX::zeros(self.rows, self.cols);
         }
+        let larger_gram = by_rows != self.wide && self.rows != self.cols;
+        if self.by_gram && !larger_gram {
+            self.gram.adjugate_factor(out.as_mut_slice());
+            return;
+        }
         out.fill(0.0);
-        if by_rows != self.wide && self.rows != self.cols {
+        if larger_gram {
             return;
         }
         let (k, len) = (self.k(), self.len());
-        if self.by_gram {
-            // det G · Y (wide, rows × cols) or det G · Yᵀ (tall), column-major: a tall
-            // factor's columns are Y's rows, a wide one's are Y's columns.
-            let det = self.gram.det();
-            let out = out.as_mut_slice();
-            for i in 0..k {
-                let y = self.gram.y_row(i);
-                if self.wide {
-                    for (o, v) in out[i..].iter_mut().step_by(k).zip(y) {
-                        *o = det * v;
-                    }
-                } else {
-                    for (o, v) in out[i * len..(i + 1) * len].iter_mut().zip(y) {
-                        *o = det * v;
-                    }
-                }
-            }
-            return;
-        }
         for i in 0..k {
             let cof: f64 = (0..k)
                 .filter(|&l| l != i)
@@ -623,6 +585,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 
 /// `a·b` in four interleaved partial sums `s_r = Σ_{e ≡ r mod 4} a_e b_e`, added as
 /// `(s_0 + s_2) + (s_1 + s_3)` and then the remainder in order ([`Kernels::Fast`]).
+#[inline]
 pub(crate) fn dot4(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);

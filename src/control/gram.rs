@@ -2,14 +2,17 @@
 //! Gram matrix, where that matrix is well conditioned.
 //!
 //! For a model matrix `M` with `k = min(rows, cols)`, let `X` be its `k` short-side vectors as
-//! rows (`X = M` if `M` is wide, `X = Mᵀ` if it is tall) and `G = XXᵀ` the `k × k` Gram matrix
-//! (`MMᵀ` or `MᵀM`). With `G = LLᵀ` and `Y = G⁻¹X = L⁻ᵀL⁻¹X`:
+//! rows (`X = M` if `M` is wide, `X = Mᵀ` if it is tall), `G = XXᵀ` the `k × k` Gram matrix
+//! (`MMᵀ` or `MᵀM`), `G = LLᵀ` and `Y = G⁻¹X = L⁻ᵀ(L⁻¹X)`. Then
 //! - `det G = Π L_ii²` (Eq. 25, 26);
-//! - a wide `M`: `M⁺x = Yᵀx`, `(I − M⁺M)x = x − Xᵀ(Yx)` (Eq. 12–14), `adj(G)M = det G · Y`;
+//! - a wide `M`: `M⁺x = Yᵀx`, `(I − M⁺M)x = x − Yᵀ(Xx)` (Eq. 12–14), `adj(G)M = det G · Y`;
 //! - a tall `M`: `M⁺x = Yx`, the kernel is `{0}`, `M·adj(G) = det G · Yᵀ`.
 //!
-//! The cost is that of forming `G` and two triangular products, a few thousand multiply–adds for
-//! the paper robot's `12 × 18` `B_p`, against tens of thousands for the Jacobi sweeps.
+//! The cost is that of `G` and two triangular products, about five thousand multiply–adds for the
+//! paper robot's `12 × 18` `B_p`, against tens of thousands for the Jacobi sweeps. The arrays
+//! live in one buffer at offsets fixed by the shape: in separate allocations the time of a
+//! selection varied by up to 50 % from process to process with the addresses the allocator
+//! happened to give (`serpens bench --sequential`, five runs).
 //!
 //! ## When it is used
 //! Forming `G` squares the condition number. The factorisation is therefore accepted only when
@@ -23,115 +26,142 @@
 //! truncates nothing, as the SVD's would not.
 
 use crate::control::factor::dot4;
+use crate::math::{MatX, VecX};
 
 /// The largest accepted bound `κ̂` on `κ₂(G)`: the first-order bound on the relative error of
 /// `det G` is then `(len + k + 1)·ε·κ̂ ≈ 7e-8` for the paper robot's `12 × 18` `B_p`.
 pub const GRAM_CONDITION_MAX: f64 = 1e7;
 
-/// A Cholesky factorisation of the Gram matrix of the short-side vectors and `Y = G⁻¹X`.
+/// A Cholesky factorisation of the Gram matrix of a model matrix `M`, and `Y` (module docs).
 #[derive(Debug, Clone, Default)]
 pub struct GramFactor {
-    k: usize,
-    len: usize,
-    /// `G`, then `L` in its lower triangle (`k × k` row-major).
-    l: Vec<f64>,
-    /// `L⁻¹` in its lower triangle (`k × k` row-major).
-    l_inv: Vec<f64>,
-    /// `L⁻¹X`, then `Y = G⁻¹X` (`k × len` row-major).
-    y: Vec<f64>,
-    z: Vec<f64>,
+    rows: usize,
+    cols: usize,
+    /// Every array in one buffer, at offsets fixed by the shape ([`Layout`]).
+    buf: Vec<f64>,
+    layout: Layout,
     det: f64,
     /// `tr G · ‖L⁻¹‖_F²`, the bound on `κ₂(G)` of the last factorisation.
     pub condition_bound: f64,
 }
 
-impl GramFactor {
-    /// Factors the Gram matrix of `x` (`k` rows of length `len`, row-major). True if accepted
-    /// (see the module docs); then [`GramFactor::det`] holds, and with `solve` also `Y`.
-    pub fn factor(&mut self, x: &[f64], k: usize, len: usize, solve: bool) -> bool {
-        self.k = k;
-        self.len = len;
-        self.l.resize(k * k, 0.0);
-        self.l_inv.resize(k * k, 0.0);
-        let mut trace = 0.0;
-        for i in 0..k {
-            for j in 0..=i {
-                self.l[i * k + j] = dot4(&x[i * len..(i + 1) * len], &x[j * len..(j + 1) * len]);
-            }
-            trace += self.l[i * k + i];
+/// Offsets into [`GramFactor::buf`], each array starting on a multiple of eight `f64`s: `X`,
+/// `L⁻¹X` and `Y` (`k × len` row-major), `G` then `L` in its lower triangle, and `L⁻¹` in its
+/// lower triangle (`k × k` row-major).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct Layout {
+    z: usize,
+    y: usize,
+    l: usize,
+    l_inv: usize,
+    end: usize,
+}
+
+impl Layout {
+    fn of(rows: usize, cols: usize) -> Self {
+        let k = rows.min(cols);
+        let padded = |n: usize| n.div_ceil(8) * 8;
+        let z = padded(rows * cols);
+        let y = z + padded(rows * cols);
+        let l = y + padded(rows * cols);
+        let l_inv = l + padded(k * k);
+        let end = l_inv + padded(k * k);
+        Layout {
+            z,
+            y,
+            l,
+            l_inv,
+            end,
         }
-        if !self.cholesky() {
+    }
+}
+
+/// The arrays of one factorisation, borrowed apart.
+struct Parts<'a> {
+    x: &'a mut [f64],
+    z: &'a mut [f64],
+    y: &'a mut [f64],
+    l: &'a mut [f64],
+    l_inv: &'a mut [f64],
+}
+
+impl GramFactor {
+    fn wide(&self) -> bool {
+        self.rows <= self.cols
+    }
+
+    fn k(&self) -> usize {
+        self.rows.min(self.cols)
+    }
+
+    fn len(&self) -> usize {
+        self.rows.max(self.cols)
+    }
+
+    fn parts(&mut self) -> Parts<'_> {
+        let (k, n, at) = (self.k(), self.rows * self.cols, self.layout);
+        let (x, rest) = self.buf.split_at_mut(at.z);
+        let (z, rest) = rest.split_at_mut(at.y - at.z);
+        let (y, rest) = rest.split_at_mut(at.l - at.y);
+        let (l, l_inv) = rest.split_at_mut(at.l_inv - at.l);
+        Parts {
+            x: &mut x[..n],
+            z: &mut z[..n],
+            y: &mut y[..n],
+            l: &mut l[..k * k],
+            l_inv: &mut l_inv[..k * k],
+        }
+    }
+
+    /// Row `i` of `X`.
+    fn x_row(&self, i: usize) -> &[f64] {
+        let len = self.len();
+        &self.buf[i * len..(i + 1) * len]
+    }
+
+    /// Row `i` of `Y = G⁻¹X`.
+    fn y_row(&self, i: usize) -> &[f64] {
+        let (len, at) = (self.len(), self.layout.y);
+        &self.buf[at + i * len..at + (i + 1) * len]
+    }
+
+    /// Factors the Gram matrix of `m`. True if accepted (see the module docs); then
+    /// [`GramFactor::det`] holds, and with `solve` also `Y` for the products below.
+    pub fn factor(&mut self, m: &MatX, solve: bool) -> bool {
+        (self.rows, self.cols) = m.shape();
+        self.layout = Layout::of(self.rows, self.cols);
+        if self.buf.len() < self.layout.end {
+            self.buf.resize(self.layout.end, 0.0);
+        }
+        let (k, len, wide) = (self.k(), self.len(), self.wide());
+        let p = self.parts();
+        if wide {
+            // The rows of the column-major M.
+            for (e, column) in m.as_slice().chunks_exact(k).enumerate() {
+                for (i, v) in column.iter().enumerate() {
+                    p.x[i * len + e] = *v;
+                }
+            }
+        } else {
+            p.x.copy_from_slice(m.as_slice());
+        }
+        gram(p.x, p.l, k, len);
+        let trace: f64 = (0..k).map(|i| p.l[i * k + i]).sum();
+        if !cholesky(p.l, k) {
             self.condition_bound = f64::INFINITY;
             return false;
         }
-        self.condition_bound = trace * self.invert_l();
+        let bound = trace * invert_l(p.l, p.l_inv, k);
+        let det = (0..k).map(|i| p.l[i * k + i] * p.l[i * k + i]).product();
         // A NaN bound compares false: refused.
-        let accepted = self.condition_bound <= GRAM_CONDITION_MAX;
-        if !accepted {
-            return false;
+        let accepted = bound <= GRAM_CONDITION_MAX;
+        if accepted && solve {
+            triangular_combination(p.l_inv, p.x, p.z, k, len, false);
+            triangular_combination(p.l_inv, p.z, p.y, k, len, true);
         }
-        self.det = (0..k)
-            .map(|i| self.l[i * k + i] * self.l[i * k + i])
-            .product();
-        if solve {
-            self.solve(x);
-        }
-        true
-    }
-
-    /// `L` in place of `G` (lower triangle); false at a pivot that is not positive and finite.
-    fn cholesky(&mut self) -> bool {
-        let k = self.k;
-        for j in 0..k {
-            let (above, rest) = self.l.split_at_mut((j + 1) * k);
-            let row_j = &mut above[j * k..];
-            let d = row_j[j] - row_j[..j].iter().map(|v| v * v).sum::<f64>();
-            if !(d > 0.0 && d.is_finite()) {
-                return false;
-            }
-            let pivot = d.sqrt();
-            row_j[j] = pivot;
-            for row_i in rest.chunks_exact_mut(k) {
-                let s: f64 = row_i[..j].iter().zip(&row_j[..j]).map(|(a, b)| a * b).sum();
-                row_i[j] = (row_i[j] - s) / pivot;
-            }
-        }
-        true
-    }
-
-    /// `L⁻¹` into its buffer, row by row (`row_i = (e_i − Σ_{l<i} L_il row_l) / L_ii`); returns
-    /// `‖L⁻¹‖_F²`.
-    fn invert_l(&mut self) -> f64 {
-        let k = self.k;
-        self.l_inv.fill(0.0);
-        let mut frobenius_sq = 0.0;
-        for i in 0..k {
-            let (done, rest) = self.l_inv.split_at_mut(i * k);
-            let row_i = &mut rest[..k];
-            row_i[i] = 1.0;
-            let l_row = &self.l[i * k..(i + 1) * k];
-            for (l, row_l) in done.chunks_exact(k).enumerate() {
-                let f = l_row[l];
-                for (o, v) in row_i[..=l].iter_mut().zip(&row_l[..=l]) {
-                    *o -= f * v;
-                }
-            }
-            let inv_pivot = 1.0 / l_row[i];
-            for o in &mut row_i[..=i] {
-                *o *= inv_pivot;
-                frobenius_sq += *o * *o;
-            }
-        }
-        frobenius_sq
-    }
-
-    /// `Y = L⁻ᵀ(L⁻¹X)`.
-    fn solve(&mut self, x: &[f64]) {
-        let (k, len) = (self.k, self.len);
-        self.z.resize(k * len, 0.0);
-        self.y.resize(k * len, 0.0);
-        triangular_combination(&self.l_inv, x, k, len, false, &mut self.z);
-        triangular_combination(&self.l_inv, &self.z, k, len, true, &mut self.y);
+        self.condition_bound = bound;
+        self.det = det;
+        accepted
     }
 
     /// `det G`.
@@ -139,33 +169,132 @@ impl GramFactor {
         self.det
     }
 
-    /// Row `i` of `Y = G⁻¹X`.
-    pub fn y_row(&self, i: usize) -> &[f64] {
-        &self.y[i * self.len..(i + 1) * self.len]
+    /// `out = M⁺x`: `Yᵀx = Σ_i x_i y_i` for a wide `M` (`M⁺ = MᵀG⁻¹`), `(y_i·x)_i` for a tall
+    /// one (`M⁺ = G⁻¹Mᵀ`).
+    pub fn pinv_mul(&self, x: &VecX, out: &mut VecX) {
+        if self.wide() {
+            out.fill(0.0);
+            for (i, xi) in x.iter().enumerate() {
+                for (o, y) in out.iter_mut().zip(self.y_row(i)) {
+                    *o += xi * y;
+                }
+            }
+        } else {
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = dot4(self.y_row(i), x.as_slice());
+            }
+        }
+    }
+
+    /// `out = (I − M⁺M)x`: `x − Σ_i (x_i·x) y_i` for a wide `M` (`M⁺M = YᵀX`), 0 for a tall
+    /// one (full column rank).
+    pub fn kernel_projection(&self, x: &VecX, out: &mut VecX) {
+        if !self.wide() {
+            out.fill(0.0);
+            return;
+        }
+        out.copy_from(x);
+        for i in 0..self.k() {
+            let coef = dot4(self.x_row(i), x.as_slice());
+            for (o, y) in out.iter_mut().zip(self.y_row(i)) {
+                *o -= coef * y;
+            }
+        }
+    }
+
+    /// Jacobi's factor, into `out` (column-major, the shape of `M`): `adj(G)M = det G · Y` for
+    /// a wide `M`, `M·adj(G) = det G · Yᵀ` for a tall one (whose column-major storage is the
+    /// rows of `Y`).
+    pub fn adjugate_factor(&self, out: &mut [f64]) {
+        let (k, len, det) = (self.k(), self.len(), self.det);
+        let y = &self.buf[self.layout.y..self.layout.y + k * len];
+        if self.wide() {
+            for (e, column) in out.chunks_exact_mut(k).enumerate() {
+                for (i, o) in column.iter_mut().enumerate() {
+                    *o = det * y[i * len + e];
+                }
+            }
+        } else {
+            for (o, v) in out.iter_mut().zip(y) {
+                *o = det * v;
+            }
+        }
     }
 }
 
-/// `out_i = Σ_l T_il · rows_l` for the lower-triangular `T` (`l ≤ i`), or for `Tᵀ` (`l ≥ i`,
-/// `T_li`) with `transposed`.
+/// `G = XXᵀ` into the lower triangle of `l` (`x`: `k` rows of length `len`).
+fn gram(x: &[f64], l: &mut [f64], k: usize, len: usize) {
+    for i in 0..k {
+        for j in 0..=i {
+            l[i * k + j] = dot4(&x[i * len..(i + 1) * len], &x[j * len..(j + 1) * len]);
+        }
+    }
+}
+
+/// `L` in place of `G` (lower triangle); false at a pivot that is not positive and finite.
+fn cholesky(l: &mut [f64], k: usize) -> bool {
+    for j in 0..k {
+        let (above, rest) = l.split_at_mut((j + 1) * k);
+        let row_j = &mut above[j * k..];
+        let d = row_j[j] - row_j[..j].iter().map(|v| v * v).sum::<f64>();
+        if !(d > 0.0 && d.is_finite()) {
+            return false;
+        }
+        let pivot = d.sqrt();
+        row_j[j] = pivot;
+        for row_i in rest.chunks_exact_mut(k) {
+            let s: f64 = row_i[..j].iter().zip(&row_j[..j]).map(|(a, b)| a * b).sum();
+            row_i[j] = (row_i[j] - s) / pivot;
+        }
+    }
+    true
+}
+
+/// `L⁻¹` into `l_inv`, row by row (`row_i = (e_i − Σ_{p<i} L_ip row_p) / L_ii`); returns
+/// `‖L⁻¹‖_F²`.
+fn invert_l(l: &[f64], l_inv: &mut [f64], k: usize) -> f64 {
+    l_inv.fill(0.0);
+    let mut frobenius_sq = 0.0;
+    for i in 0..k {
+        let (done, rest) = l_inv.split_at_mut(i * k);
+        let row_i = &mut rest[..k];
+        row_i[i] = 1.0;
+        let l_row = &l[i * k..(i + 1) * k];
+        for (p, row_p) in done.chunks_exact(k).enumerate() {
+            let f = l_row[p];
+            for (o, v) in row_i[..=p].iter_mut().zip(&row_p[..=p]) {
+                *o -= f * v;
+            }
+        }
+        let inv_pivot = 1.0 / l_row[i];
+        for o in &mut row_i[..=i] {
+            *o *= inv_pivot;
+            frobenius_sq += *o * *o;
+        }
+    }
+    frobenius_sq
+}
+
+/// `out_i = Σ_p T_ip · rows_p` for the lower-triangular `T` (`p ≤ i`), or for `Tᵀ` (`p ≥ i`,
+/// `T_pi`) with `transposed` (`rows`, `out`: `k` rows of length `len`).
 fn triangular_combination(
     t: &[f64],
     rows: &[f64],
+    out: &mut [f64],
     k: usize,
     len: usize,
     transposed: bool,
-    out: &mut [f64],
 ) {
-    for i in 0..k {
-        let o = &mut out[i * len..(i + 1) * len];
+    for (i, o) in out.chunks_exact_mut(len).enumerate() {
         o.fill(0.0);
         let range = if transposed { i..k } else { 0..i + 1 };
-        for l in range {
+        for p in range {
             let f = if transposed {
-                t[l * k + i]
+                t[p * k + i]
             } else {
-                t[i * k + l]
+                t[i * k + p]
             };
-            for (a, b) in o.iter_mut().zip(&rows[l * len..(l + 1) * len]) {
+            for (a, b) in o.iter_mut().zip(&rows[p * len..(p + 1) * len]) {
                 *a += f * b;
             }
         }

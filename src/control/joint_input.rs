@@ -247,7 +247,7 @@ impl JointInput {
     fn build_matrices(&mut self, state: &ModelState, mode: &Mode, phase: ModelPhase) {
         self.geometry.expand_model(&state.psi, &mut self.psi_full);
         self.chain.update(&state.head_pose, &self.psi_full);
-        self.rows.compute(&self.chain);
+        self.rows.compute_for(&self.chain, mode, phase);
         let rows = self.rows.phase_shape(mode, phase).0 .0;
         self.current = 2 * rows + usize::from(phase == ModelPhase::TwoPoint);
         if self.shaped.len() <= self.current {

@@ -74,10 +74,26 @@ impl ModelRows {
 
     /// Fills every row from the chain, without allocating.
     pub fn compute(&mut self, chain: &Chain) {
+        self.compute_rows(chain, |_| true, true);
+    }
+
+    /// Fills the rows [`ModelRows::phase_matrices`] reads for `mode` in `phase`: the lateral
+    /// rows of its grounded wheels, the planar rows, and the tail rows in the two-point phase.
+    /// The others keep the values of the last computation that filled them. Each row filled is
+    /// the same, bit for bit, as [`ModelRows::compute`] gives.
+    pub fn compute_for(&mut self, chain: &Chain, mode: &Mode, phase: ModelPhase) {
+        self.compute_rows(
+            chain,
+            |wheel| mode.grounded().get(wheel - 1).copied().unwrap_or(false),
+            phase == ModelPhase::TwoPoint,
+        );
+    }
+
+    fn compute_rows(&mut self, chain: &Chain, lateral: impl Fn(usize) -> bool, tail: bool) {
         let g = chain.geometry();
         let mut head = [DVec3::ZERO; 6];
         let mut joints = std::mem::take(&mut self.scratch_joints);
-        for wheel in 1..=g.n {
+        for wheel in (1..=g.n).filter(|&w| lateral(w)) {
             let frame = g.wheel_frame(wheel);
             let axle = chain.wheel_axle(wheel);
             chain.point_jacobian(frame, chain.wheel_center(wheel), &mut head, &mut joints);
@@ -94,22 +110,27 @@ impl ModelRows {
         chain.angular_jacobian(g.base_frame(), &mut head, &mut joints);
         self.put_row(Target::Planar(1), &head, &joints, |v| v.x);
         self.put_row(Target::Planar(2), &head, &joints, |v| v.y);
+        if tail {
+            self.compute_tail_rows(chain, &mut head, &mut joints);
+        }
+        self.scratch_joints = joints;
+    }
 
-        // Tail rows: ṗ~_t = J~_t1 ṗ_h + J~_t2 ψ̇~ (Eq. 4). These are forward maps, not constraints,
-        // so they are stored with their own sign (no A = −J_p flip).
-        let tail_frame = 2 * g.n;
-        chain.point_jacobian(tail_frame, chain.tail_tip(), &mut head, &mut joints);
-        self.put_row(Target::Tail(0), &head, &joints, |v| v.x);
-        self.put_row(Target::Tail(1), &head, &joints, |v| v.y);
+    /// Tail rows: ṗ~_t = J~_t1 ṗ_h + J~_t2 ψ̇~ (Eq. 4). These are forward maps, not constraints,
+    /// so they are stored with their own sign (no A = −J_p flip).
+    fn compute_tail_rows(&mut self, chain: &Chain, head: &mut [DVec3; 6], joints: &mut [DVec3]) {
+        let tail_frame = 2 * chain.geometry().n;
+        chain.point_jacobian(tail_frame, chain.tail_tip(), head, joints);
+        self.put_row(Target::Tail(0), head, joints, |v| v.x);
+        self.put_row(Target::Tail(1), head, joints, |v| v.y);
         // Ẏ_t = (x_x ẋ_y − x_y ẋ_x) / (x_x² + x_y²) with ẋ = ω × x, x = x axis of frame 2n.
         let x = chain.rotation(tail_frame).x_axis;
         let planar_sq = tail_yaw_planar_sq(x);
-        chain.angular_jacobian(tail_frame, &mut head, &mut joints);
-        self.put_row(Target::Tail(2), &head, &joints, |w| {
+        chain.angular_jacobian(tail_frame, head, joints);
+        self.put_row(Target::Tail(2), head, joints, |w| {
             let xd = w.cross(x);
             (x.x * xd.y - x.y * xd.x) / planar_sq
         });
-        self.scratch_joints = joints;
     }
 
     /// Writes one row. Constraint rows: `A` entries are `−f(head column)` and `B` entries
