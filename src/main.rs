@@ -521,6 +521,13 @@ fn bench(args: &BenchArgs) -> Result<(), Failure> {
                      {} chosen differently from the reference",
                     d.count, d.mean_ms, d.max_ms, d.agreement.chosen_differently
                 );
+                for (phase, t) in [(1, &d.all_modes_phase1), (2, &d.all_modes_phase2)] {
+                    println!(
+                        "  the same {:>3} of phase {phase} over all {:>4} modes {:>8.1} ms each \
+                         (longest {:.1} ms)",
+                        t.count, t.modes, t.mean_ms, t.max_ms
+                    );
+                }
             }
             println!(
                 "  whole run of {}  {run:>10.1}× real time ({outcome})",

@@ -61,6 +61,49 @@ pub struct DoorRunSelections {
     /// The slowest one (ms).
     pub max_ms: f64,
     pub agreement: Agreement,
+    /// The same states and targets with every admissible mode of their phase as candidates
+    /// instead of the mission's set: the selection over all modes along the door run.
+    pub all_modes_phase1: Timing,
+    pub all_modes_phase2: Timing,
+}
+
+/// Wall times of a list of selections.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct Timing {
+    /// Selections timed.
+    pub count: usize,
+    /// Candidates of each.
+    pub modes: usize,
+    /// Mean and longest wall time (ms).
+    pub mean_ms: f64,
+    pub max_ms: f64,
+}
+
+impl Timing {
+    fn of(times: &[f64], modes: usize) -> Self {
+        Timing {
+            count: times.len(),
+            modes,
+            mean_ms: times.iter().sum::<f64>() / times.len().max(1) as f64,
+            max_ms: times.iter().copied().fold(0.0, f64::max),
+        }
+    }
+}
+
+/// Times each request on `selector` (ms).
+fn time_each<'a>(
+    requests: impl IntoIterator<Item = &'a SelectionRequest>,
+    selector: &mut ModeSelector,
+    params: &ControlParams,
+) -> Vec<f64> {
+    requests
+        .into_iter()
+        .map(|request| {
+            let t = Instant::now();
+            std::hint::black_box(request.select(selector, params));
+            t.elapsed().as_secs_f64() * 1e3
+        })
+        .collect()
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -298,7 +341,8 @@ pub fn run(robot: &Robot, params: &ControlParams, repeats: usize) -> BenchReport
 
 /// Replays the selections of a simulated run (`requests`, e.g. from [`door_run_realtime_factor`]
 /// or [`mission_selections`]) with the fast selector, timing each, then compares them with the
-/// reference selector ([`agreement`]).
+/// reference selector ([`agreement`]); then times the same states over every admissible mode of
+/// their phase.
 pub fn door_run_selections(
     robot: &Robot,
     requests: &[SelectionRequest],
@@ -306,18 +350,38 @@ pub fn door_run_selections(
 ) -> DoorRunSelections {
     let g = Geometry::of(robot);
     let mut selector = ModeSelector::new(&g);
-    let mut times = Vec::with_capacity(requests.len());
-    for request in requests {
-        let t = Instant::now();
-        std::hint::black_box(request.select(&mut selector, params));
-        times.push(t.elapsed().as_secs_f64() * 1e3);
-    }
-    let total: f64 = times.iter().sum();
+    let times = time_each(requests, &mut selector, params);
+    let all_modes = |phase: ModelPhase| {
+        let candidates = enumerate(g.n, g.n_h, robot.n_c, phase);
+        let widened: Vec<SelectionRequest> = requests
+            .iter()
+            .filter(|r| r.phase == phase)
+            .map(|r| SelectionRequest {
+                candidates: candidates.clone(),
+                ..r.clone()
+            })
+            .collect();
+        (widened, candidates.len())
+    };
+    let mut timing = |phase: ModelPhase| {
+        let (widened, modes) = all_modes(phase);
+        Timing::of(&time_each(&widened, &mut selector, params), modes)
+    };
+    let (all_modes_phase1, all_modes_phase2) =
+        (timing(ModelPhase::HeadPose), timing(ModelPhase::TwoPoint));
+    let Timing {
+        count,
+        mean_ms,
+        max_ms,
+        ..
+    } = Timing::of(&times, 0);
     DoorRunSelections {
-        count: requests.len(),
-        mean_ms: total / requests.len().max(1) as f64,
-        max_ms: times.iter().copied().fold(0.0, f64::max),
+        count,
+        mean_ms,
+        max_ms,
         agreement: agreement(&g, requests, params),
+        all_modes_phase1,
+        all_modes_phase2,
     }
 }
 
@@ -498,6 +562,30 @@ mod tests {
             assert_eq!(a.exclusions_differing, 0, "{mission}: {a:?}");
             assert!(a.max_relative_j_difference <= 1e-10, "{mission}: {a:?}");
         }
+    }
+
+    #[test]
+    fn the_door_run_states_are_timed_over_every_mode_of_their_phase() {
+        let robot = Robot::load(&root().join("missions/robots/paper_snake15.yaml")).unwrap();
+        let opts = SimRun::from(RunOptions {
+            time_limit_s: Some(1.5),
+            ..RunOptions::default()
+        });
+        let mission = root().join("missions/door_pass.yaml");
+        let (requests, _) = mission_selections(&mission, &opts).unwrap();
+        let phase1 = requests
+            .iter()
+            .filter(|r| r.phase == ModelPhase::HeadPose)
+            .count();
+        assert!(phase1 >= 1, "{} selections", requests.len());
+        let d = door_run_selections(&robot, &requests, &ControlParams::default());
+        assert_eq!(d.count, requests.len());
+        assert_eq!(d.all_modes_phase1.count, phase1);
+        assert_eq!(d.all_modes_phase1.modes, 2015);
+        assert_eq!(d.all_modes_phase2.count, requests.len() - phase1);
+        assert_eq!(d.all_modes_phase2.modes, 894);
+        assert!(d.all_modes_phase1.mean_ms > 0.0);
+        assert!(d.all_modes_phase1.max_ms >= d.all_modes_phase1.mean_ms);
     }
 
     #[test]
