@@ -841,3 +841,115 @@ window.selftestReport=function(text){
 };
 window.onerror=function(msg,src,line,col){ window.selftestReport('error '+msg+' (line '+line+':'+col+')'); };
 "#;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::telemetry::record::{ForceRecord, TruthRecord};
+
+    /// The `points` of every polyline in `svg`, in order, as pixel pairs.
+    fn polylines(svg: &str) -> Vec<Vec<(f64, f64)>> {
+        svg.split("<polyline")
+            .skip(1)
+            .map(|p| {
+                let start = p.find("points=\"").expect("points") + 8;
+                let end = start + p[start..].find('"').expect("closing quote");
+                p[start..end]
+                    .split(' ')
+                    .map(|xy| {
+                        let (x, y) = xy.split_once(',').expect("x,y");
+                        (x.parse().expect("x"), y.parse().expect("y"))
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// `values` drawn as `pixels` on one linear axis: the pixel heights are `a − b·v` with
+    /// `b > 0`, and time runs left to right. Returns `(a, b)`, fitted through the smallest and
+    /// the largest value. The plot rounds every pixel to 0.1, so each is within 0.05 of its
+    /// exact place and the line through two of them predicts the others within 0.15.
+    fn on_a_linear_axis(values: &[f64], pixels: &[(f64, f64)]) -> (f64, f64) {
+        assert_eq!(values.len(), pixels.len());
+        assert!(pixels.windows(2).all(|w| w[1].0 > w[0].0), "{pixels:?}");
+        let by_value = |a: &usize, b: &usize| values[*a].total_cmp(&values[*b]);
+        let lo = (0..values.len()).min_by(by_value).expect("values");
+        let hi = (0..values.len()).max_by(by_value).expect("values");
+        let b = (pixels[lo].1 - pixels[hi].1) / (values[hi] - values[lo]);
+        let a = pixels[lo].1 + b * values[lo];
+        assert!(b > 0.0, "larger values are drawn higher: {b}");
+        on_the_axis(values, pixels, (a, b));
+        (a, b)
+    }
+
+    /// Every pixel within 0.15 of `a − b·v` (values inside the range the axis was fitted on).
+    fn on_the_axis(values: &[f64], pixels: &[(f64, f64)], (a, b): (f64, f64)) {
+        for (v, (_, py)) in values.iter().zip(pixels) {
+            assert!(
+                (a - b * v - py).abs() <= 0.15 + 1e-9,
+                "{v} at {py}, expected {}",
+                a - b * v
+            );
+        }
+    }
+
+    #[test]
+    fn the_force_plots_draw_the_forces_of_the_truth() {
+        let hook = [1.0, 3.0, 2.0, 5.0, 4.0, 0.5];
+        let door = [0.0, 0.5, 2.5, 1.0, 3.5, 2.0];
+        let ticks: Vec<TickRecord> = (0..hook.len())
+            .map(|i| {
+                let f = i as f64;
+                TickRecord {
+                    t: 0.1 * f,
+                    truth: Some(TruthRecord {
+                        forces: Some(ForceRecord {
+                            hook_pull_n: hook[i],
+                            door_push_n: door[i],
+                            wheel_normal_n: vec![10.0 + f, 10.0, 10.0 - 2.0 * f],
+                            wheel_slip_m_s: vec![0.01 * f, -0.02 * (5.0 - f), 0.0],
+                            joint_torque_n_m: vec![1.0, -(2.0 + f), 0.5 * f],
+                        }),
+                        ..TruthRecord::default()
+                    }),
+                    ..TickRecord::default()
+                }
+            })
+            .collect();
+        let html = forces_section(&ticks, &[], None);
+        for name in [
+            "hook pull",
+            "door push",
+            "wheels' normal force / 10",
+            "largest |τ_k|",
+            "slip",
+        ] {
+            assert!(html.contains(&format!(">{}<", escape(name))), "{name}");
+        }
+        let lines = polylines(&html);
+        assert_eq!(
+            lines.len(),
+            5,
+            "three series in the force plot, one each in the others"
+        );
+        let floor: Vec<f64> = (0..6).map(|i| (30.0 - i as f64) / 10.0).collect();
+        let torque: Vec<f64> = (0..6).map(|i| 2.0 + i as f64).collect();
+        let slip: Vec<f64> = (0..6)
+            .map(|i| f64::max(0.01 * i as f64, 0.02 * (5.0 - i as f64)))
+            .collect();
+        // The three forces share one axis (the door's and the floor's values lie within the
+        // hook's range, 0.5–5 N).
+        let axis = on_a_linear_axis(&hook, &lines[0]);
+        on_the_axis(&door[1..], &lines[1][1..], axis);
+        on_the_axis(&floor, &lines[2], axis);
+        on_a_linear_axis(&door, &lines[1]);
+        on_a_linear_axis(&torque, &lines[3]);
+        on_a_linear_axis(&slip, &lines[4]);
+        // Without forces in the truth there is no section.
+        let mut kinematic = ticks.clone();
+        for t in &mut kinematic {
+            t.truth = Some(TruthRecord::default());
+        }
+        assert_eq!(forces_section(&kinematic, &[], None), "");
+    }
+}
