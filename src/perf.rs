@@ -224,11 +224,7 @@ impl Agreement {
 }
 
 fn min_option(a: Option<f64>, b: Option<f64>) -> Option<f64> {
-    match (a, b) {
-        (Some(x), Some(y)) => Some(x.min(y)),
-        (x, None) => x,
-        (None, y) => y,
-    }
+    a.into_iter().chain(b).reduce(f64::min)
 }
 
 /// Runs every request with the selector the controller uses and the reference selector and
@@ -350,8 +346,8 @@ pub fn door_run_selections(
 ) -> DoorRunSelections {
     let g = Geometry::of(robot);
     let mut selector = ModeSelector::new(&g);
-    let times = time_each(requests, &mut selector, params);
-    let all_modes = |phase: ModelPhase| {
+    let own = Timing::of(&time_each(requests, &mut selector, params), 0);
+    let mut over_all_modes = |phase: ModelPhase| {
         let candidates = enumerate(g.n, g.n_h, robot.n_c, phase);
         let widened: Vec<SelectionRequest> = requests
             .iter()
@@ -361,27 +357,18 @@ pub fn door_run_selections(
                 ..r.clone()
             })
             .collect();
-        (widened, candidates.len())
+        Timing::of(
+            &time_each(&widened, &mut selector, params),
+            candidates.len(),
+        )
     };
-    let mut timing = |phase: ModelPhase| {
-        let (widened, modes) = all_modes(phase);
-        Timing::of(&time_each(&widened, &mut selector, params), modes)
-    };
-    let (all_modes_phase1, all_modes_phase2) =
-        (timing(ModelPhase::HeadPose), timing(ModelPhase::TwoPoint));
-    let Timing {
-        count,
-        mean_ms,
-        max_ms,
-        ..
-    } = Timing::of(&times, 0);
     DoorRunSelections {
-        count,
-        mean_ms,
-        max_ms,
+        count: own.count,
+        mean_ms: own.mean_ms,
+        max_ms: own.max_ms,
         agreement: agreement(&g, requests, params),
-        all_modes_phase1,
-        all_modes_phase2,
+        all_modes_phase1: over_all_modes(ModelPhase::HeadPose),
+        all_modes_phase2: over_all_modes(ModelPhase::TwoPoint),
     }
 }
 

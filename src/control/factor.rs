@@ -231,21 +231,6 @@ impl Factored {
         true
     }
 
-    /// `oriented` = the rows (wide) or columns (tall) of `m`, row-major.
-    fn orient(&mut self, m: &MatX) {
-        let (k, len) = (self.k(), self.len());
-        self.oriented.resize(k * len, 0.0);
-        if self.wide {
-            for (c, column) in m.as_slice().chunks_exact(self.rows).enumerate() {
-                for (i, v) in column.iter().enumerate() {
-                    self.oriented[i * len + c] = *v;
-                }
-            }
-        } else {
-            self.oriented.copy_from_slice(m.as_slice());
-        }
-    }
-
     /// `x_i = Σ_l short[i][l] · (row or column l of m)`, reading `m` where it is.
     fn warm_start_in_place(&mut self, m: &MatX) {
         let (k, len) = (self.k(), self.len());
@@ -265,7 +250,8 @@ impl Factored {
     /// short[i][l] · m_l`: every entry is the same sum in the same order, so the same bits.
     fn warm_start_oriented(&mut self, m: &MatX) {
         let (k, len) = (self.k(), self.len());
-        self.orient(m);
+        self.oriented.resize(k * len, 0.0);
+        orient(m, &mut self.oriented);
         for i in 0..k {
             let x = &mut self.x[i * len..(i + 1) * len];
             x.fill(0.0);
@@ -428,8 +414,9 @@ impl Factored {
 
     /// The bound on `κ₂` of the Gram matrix of the last [`Kernels::Gram`] factorisation
     /// ([`crate::control::gram`]; infinite at a pivot that is not positive).
-    pub fn gram_condition_bound(&self) -> f64 {
-        self.gram.condition_bound
+    #[cfg(test)]
+    pub(crate) fn gram_condition_bound(&self) -> f64 {
+        self.gram.condition_bound()
     }
 
     /// `out = M⁺ x` (`x` of length `rows`, `out` of length `cols`).
@@ -565,6 +552,21 @@ pub(crate) mod reference {
         let out = f();
         COLUMN_VIEWS.with(|c| c.set(false));
         out
+    }
+}
+
+/// The `min(rows, cols)` short-side vectors of `m` as rows of `out`, row-major: the rows of a
+/// wide `m` (a transposed copy of its column-major storage), the columns of a tall one (a copy).
+pub(crate) fn orient(m: &MatX, out: &mut [f64]) {
+    let (rows, cols) = m.shape();
+    if rows <= cols {
+        for (c, column) in m.as_slice().chunks_exact(rows).enumerate() {
+            for (i, v) in column.iter().enumerate() {
+                out[i * cols + c] = *v;
+            }
+        }
+    } else {
+        out.copy_from_slice(m.as_slice());
     }
 }
 

@@ -10,9 +10,8 @@
 //!
 //! The cost is that of `G` and two triangular products, about five thousand multiply–adds for the
 //! paper robot's `12 × 18` `B_p`, against tens of thousands for the Jacobi sweeps. The arrays
-//! live in one buffer at offsets fixed by the shape: in separate allocations the time of a
-//! selection varied by up to 50 % from process to process with the addresses the allocator
-//! happened to give (`serpens bench --sequential`, five runs).
+//! live in one buffer at offsets fixed by the shape, so that their relative placement, and with
+//! it the time of a selection, does not depend on where the allocator puts them.
 //!
 //! ## When it is used
 //! Forming `G` squares the condition number. The factorisation is therefore accepted only when
@@ -25,7 +24,7 @@
 //! deficiency: every singular value of `M` is above the rank tolerance, so the pseudo-inverse
 //! truncates nothing, as the SVD's would not.
 
-use crate::control::factor::dot4;
+use crate::control::factor::{dot4, orient};
 use crate::math::{MatX, VecX};
 
 /// The largest accepted bound `κ̂` on `κ₂(G)`: the first-order bound on the relative error of
@@ -42,7 +41,7 @@ pub struct GramFactor {
     layout: Layout,
     det: f64,
     /// `tr G · ‖L⁻¹‖_F²`, the bound on `κ₂(G)` of the last factorisation.
-    pub condition_bound: f64,
+    condition_bound: f64,
 }
 
 /// Offsets into [`GramFactor::buf`], each array starting on a multiple of eight `f64`s: `X`,
@@ -133,18 +132,9 @@ impl GramFactor {
         if self.buf.len() < self.layout.end {
             self.buf.resize(self.layout.end, 0.0);
         }
-        let (k, len, wide) = (self.k(), self.len(), self.wide());
+        let (k, len) = (self.k(), self.len());
         let p = self.parts();
-        if wide {
-            // The rows of the column-major M.
-            for (e, column) in m.as_slice().chunks_exact(k).enumerate() {
-                for (i, v) in column.iter().enumerate() {
-                    p.x[i * len + e] = *v;
-                }
-            }
-        } else {
-            p.x.copy_from_slice(m.as_slice());
-        }
+        orient(m, p.x);
         gram(p.x, p.l, k, len);
         let trace: f64 = (0..k).map(|i| p.l[i * k + i]).sum();
         if !cholesky(p.l, k) {
@@ -162,6 +152,12 @@ impl GramFactor {
         self.condition_bound = bound;
         self.det = det;
         accepted
+    }
+
+    /// `tr G · ‖L⁻¹‖_F²`, the bound on `κ₂(G)` of the last factorisation (infinite at a pivot
+    /// that is not positive).
+    pub fn condition_bound(&self) -> f64 {
+        self.condition_bound
     }
 
     /// `det G`.
