@@ -86,6 +86,8 @@ pub struct Chain {
     origins: Vec<DVec3>,
     rotations: Vec<DMat3>,
     head_pose: [f64; 6],
+    /// [`Chain::euler_rate_axes`] of `head_pose`, computed once per update.
+    rate_axes: [DVec3; 3],
 }
 
 impl Chain {
@@ -98,6 +100,7 @@ impl Chain {
             origins: vec![DVec3::ZERO; frames],
             rotations: vec![DMat3::IDENTITY; frames],
             head_pose: *head_pose,
+            rate_axes: [DVec3::X, DVec3::Y, DVec3::Z],
         };
         chain.update(head_pose, psi);
         chain
@@ -114,6 +117,7 @@ impl Chain {
     pub fn update(&mut self, head_pose: &[f64; 6], psi: &[f64]) {
         assert_eq!(psi.len(), self.geometry.joint_count(), "ψ has 2n−1 entries");
         self.head_pose = *head_pose;
+        self.rate_axes = euler_rate_axes(head_pose[4], head_pose[5]);
         let l = self.geometry.link_length_m;
         self.origins[0] = DVec3::new(head_pose[0], head_pose[1], head_pose[2]);
         self.rotations[0] = rot_zyx(head_pose[3], head_pose[4], head_pose[5]);
@@ -211,11 +215,7 @@ impl Chain {
 
     /// Axes of the Euler-rate map for `R = Rz(Y) Ry(P) Rx(R)`: `ω = e_R Ṙ + e_P Ṗ + e_Y Ẏ`.
     pub fn euler_rate_axes(&self) -> [DVec3; 3] {
-        let (_, pitch, yaw) = (self.head_pose[3], self.head_pose[4], self.head_pose[5]);
-        let rz = DMat3::from_rotation_z(yaw);
-        let e_roll = rz * (DMat3::from_rotation_y(pitch) * DVec3::X);
-        let e_pitch = rz * DVec3::Y;
-        [e_roll, e_pitch, DVec3::Z]
+        self.rate_axes
     }
 
     /// Jacobian of the world velocity of point `p` (world coordinates) rigidly attached to frame
@@ -263,6 +263,14 @@ impl Chain {
             };
         }
     }
+}
+
+/// Axes of the Euler-rate map at head pitch `P` and yaw `Y` ([`Chain::euler_rate_axes`]).
+fn euler_rate_axes(pitch: f64, yaw: f64) -> [DVec3; 3] {
+    let rz = DMat3::from_rotation_z(yaw);
+    let e_roll = rz * (DMat3::from_rotation_y(pitch) * DVec3::X);
+    let e_pitch = rz * DVec3::Y;
+    [e_roll, e_pitch, DVec3::Z]
 }
 
 /// The head pose that puts the first base link (frame `2n_h+3`) level with yaw `base_yaw_rad`

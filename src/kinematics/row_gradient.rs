@@ -169,9 +169,11 @@ impl RowGradient {
                 };
                 // Σ_{k<frame} g_k c_k, needed by world directions for the columns beyond j.
                 let mut total_c = DVec3::ZERO;
-                for k in 1..frame {
-                    let c = chain.joint_axis(k).cross(p - chain.joint_position(k));
-                    total_c += self.joint_weight[k - 1] * c;
+                if !attached {
+                    for k in 1..frame {
+                        let c = chain.joint_axis(k).cross(p - chain.joint_position(k));
+                        total_c += self.joint_weight[k - 1] * c;
+                    }
                 }
                 let lever = p - head_tip;
                 let head_rot = head_angular.cross(lever);

@@ -74,6 +74,9 @@ pub struct Door {
     sides: Vec<Option<Side>>,
     /// The body of the previous step (top view), for the push bound.
     prev_body: Vec<Capsule>,
+    /// [`Door::blocked_interval`] of every link of `prev_body`: a link that has not moved since
+    /// keeps it (it depends on the link and the door's fixed geometry only).
+    intervals: Vec<Option<(f64, f64)>>,
 }
 
 /// The side of the leaf a link lies on.
@@ -103,6 +106,7 @@ impl Door {
             contact: false,
             sides: Vec::new(),
             prev_body: Vec::new(),
+            intervals: Vec::new(),
         }
     }
 
@@ -263,13 +267,22 @@ impl Door {
             self.sides.clear();
             self.sides.resize(body.len(), None);
         }
-        let have_prev = self.prev_body.len() == body.len();
+        let have_prev = self.prev_body.len() == body.len() && self.intervals.len() == body.len();
+        if !have_prev {
+            self.intervals.clear();
+            self.intervals.resize(body.len(), None);
+        }
+        for (i, link) in body.iter().enumerate() {
+            if !have_prev || self.prev_body[i] != *link {
+                self.intervals[i] = self.blocked_interval(link);
+            }
+        }
         let (mut lo, mut hi) = (0.0, self.params.max_opening_rad);
         let up = (theta_free - prev).max(0.0) + ANGLE_RESOLUTION_RAD;
         let down = (prev - theta_free).max(0.0) + ANGLE_RESOLUTION_RAD;
         let mut blocked = false;
         for (i, link) in body.iter().enumerate() {
-            let Some((a, b)) = self.blocked_interval(link) else {
+            let Some((a, b)) = self.intervals[i] else {
                 self.sides[i] = None;
                 continue;
             };
@@ -303,8 +316,8 @@ impl Door {
         };
         // A link the leaf is clear of lies on the side it is on now (a link still overlapping
         // keeps the side it came from).
-        for (i, link) in body.iter().enumerate() {
-            if let Some((a, b)) = self.blocked_interval(link).filter(|(a, _)| a.is_finite()) {
+        for (i, interval) in self.intervals.iter().enumerate() {
+            if let Some((a, b)) = interval.filter(|(a, _)| a.is_finite()) {
                 if b <= theta {
                     self.sides[i] = Some(Side::Closing);
                 } else if a >= theta {
