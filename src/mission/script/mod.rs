@@ -42,7 +42,7 @@ pub use sandbox::{
     check_syntax, stays_inside, stdlib_module, NativeFunctions, SandboxResolver, ScriptError,
     ScriptLimits, StdlibModule, API, STDLIB_ENV,
 };
-use state::StateView;
+use state::{RhaiCache, StateView};
 
 /// Which script of a phase.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -74,6 +74,8 @@ pub struct ScriptHost {
     budget: Arc<Budget>,
     /// Mission time of the cycle the tick budget counts (a new `state.t` starts a new cycle).
     tick_t_s: f64,
+    /// The last conversion of `state`'s JSON-converted parts.
+    state_cache: RhaiCache,
 }
 
 impl std::fmt::Debug for ScriptHost {
@@ -233,6 +235,7 @@ impl ScriptHost {
             log,
             budget,
             tick_t_s: f64::NAN,
+            state_cache: RhaiCache::default(),
         })
     }
 
@@ -271,7 +274,8 @@ impl ScriptHost {
         let Some(c) = self.scripts.get(&(phase, slot)) else {
             return Ok(None);
         };
-        let mut scope = base_scope(state.to_rhai(), t_s, self.mem.clone());
+        let state = state.to_rhai_with(&mut self.state_cache);
+        let mut scope = base_scope(state, t_s, self.mem.clone());
         self.budget.used_call.store(0, Ordering::Relaxed);
         let result = self
             .engine

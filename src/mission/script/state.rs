@@ -112,9 +112,55 @@ pub(crate) fn dynamic_to_json(v: &Dynamic) -> Result<serde_json::Value, String> 
     Err(format!("a value of type `{}`", v.type_name()))
 }
 
+/// The parts of `state` that go through their JSON form (`params`, `sim_truth`), kept from one
+/// conversion to the next while they are equal: a cycle runs several scripts on one state, and
+/// the JSON round trip of the truth costs more than the scripts.
+#[derive(Debug, Clone, Default)]
+pub struct RhaiCache {
+    params: Option<(ControlParams, Dynamic)>,
+    truth: Option<(Option<SimTruth>, Dynamic)>,
+}
+
+/// `value` as Rhai, from `cache` if it holds the same value, else converted and kept.
+fn cached<T: PartialEq + Clone>(
+    cache: &mut Option<(T, Dynamic)>,
+    value: &T,
+    convert: impl FnOnce(&T) -> Dynamic,
+) -> Dynamic {
+    match cache {
+        Some((v, d)) if v == value => d.clone(),
+        _ => {
+            let d = convert(value);
+            *cache = Some((value.clone(), d.clone()));
+            d
+        }
+    }
+}
+
+fn params_to_rhai(params: &ControlParams) -> Dynamic {
+    serde_json::to_value(params)
+        .map(|v| json_to_dynamic(&v))
+        .unwrap_or(Dynamic::UNIT)
+}
+
+fn truth_to_rhai(truth: &Option<SimTruth>) -> Dynamic {
+    match truth {
+        Some(s) => serde_json::to_value(s)
+            .map(|v| json_to_dynamic(&v))
+            .unwrap_or(Dynamic::UNIT),
+        None => Dynamic::UNIT,
+    }
+}
+
 impl StateView {
     /// The Rhai object map `state`.
     pub fn to_rhai(&self) -> Dynamic {
+        self.to_rhai_with(&mut RhaiCache::default())
+    }
+
+    /// [`StateView::to_rhai`], with the JSON-converted parts taken from `cache` where they have
+    /// not changed (the same map, converted less often).
+    pub fn to_rhai_with(&self, cache: &mut RhaiCache) -> Dynamic {
         let mut m = Map::new();
         let mut put = |k: &str, v: Dynamic| {
             m.insert(k.into(), v);
@@ -159,9 +205,7 @@ impl StateView {
         put("operator", Dynamic::from_map(op));
         put(
             "params",
-            serde_json::to_value(&self.params)
-                .map(|v| json_to_dynamic(&v))
-                .unwrap_or(Dynamic::UNIT),
+            cached(&mut cache.params, &self.params, params_to_rhai),
         );
         let mut frames = Map::new();
         for (k, f) in &self.frames {
@@ -170,12 +214,7 @@ impl StateView {
         put("frames", Dynamic::from_map(frames));
         put(
             "sim_truth",
-            match &self.sim_truth {
-                Some(s) => serde_json::to_value(s)
-                    .map(|v| json_to_dynamic(&v))
-                    .unwrap_or(Dynamic::UNIT),
-                None => Dynamic::UNIT,
-            },
+            cached(&mut cache.truth, &self.sim_truth, truth_to_rhai),
         );
         Dynamic::from_map(m)
     }
