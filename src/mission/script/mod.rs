@@ -390,6 +390,7 @@ impl ScriptHost {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::backend::SimTruth;
 
     fn mission(body: &str) -> Mission {
         let dir = std::env::temp_dir().join(format!("serpens-script-{}", std::process::id()));
@@ -472,6 +473,40 @@ mod tests {
             ScriptHost::new(&hook("mem.count = mem.count + 1"), ScriptLimits::default()).unwrap();
         let e = h.run_hook(0, Slot::OnTick, &state).unwrap_err();
         assert!(e.to_string().contains("count"), "{e}");
+    }
+
+    #[test]
+    fn every_run_sees_the_state_it_is_given() {
+        // A hook that writes into `state` and notes what it read: the converted parts are
+        // reused from run to run, so neither the write nor an old value may leak into the next.
+        let m = hook(
+            "'mem.seen = state.params.k_v; mem.door = state.sim_truth.door_angle_rad; \
+             state.params.k_v = 99.0; state.sim_truth.door_angle_rad = 99.0'",
+        );
+        let mut h = ScriptHost::new(&m, ScriptLimits::default()).unwrap();
+        let mut state = StateView {
+            sim_truth: Some(SimTruth {
+                door_angle_rad: Some(0.25),
+                ..SimTruth::default()
+            }),
+            ..StateView::default()
+        };
+        let seen = |h: &ScriptHost| {
+            let mem = h.mem().clone().cast::<Map>();
+            (
+                mem["seen"].as_float().unwrap(),
+                mem["door"].as_float().unwrap(),
+            )
+        };
+        let k_v = state.params.k_v;
+        for _ in 0..2 {
+            h.run_hook(0, Slot::OnTick, &state).unwrap();
+            assert_eq!(seen(&h), (k_v, 0.25));
+        }
+        state.params.k_v = 0.5;
+        state.sim_truth.as_mut().unwrap().door_angle_rad = Some(0.5);
+        h.run_hook(0, Slot::OnTick, &state).unwrap();
+        assert_eq!(seen(&h), (0.5, 0.5));
     }
 
     #[test]
