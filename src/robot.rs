@@ -161,30 +161,73 @@ pub const DEFAULT_HOOK_PULL_OFF_N: f64 = 15.0;
 #[serde(deny_unknown_fields)]
 pub struct PhysicsSpec {
     /// Mass of one link (kg); default 0.2.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "written_number")]
+    #[schemars(with = "f64", transform = without_default)]
     pub link_mass_kg: Option<f64>,
     /// Mass of one wheel (kg); default 0.01.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "written_number")]
+    #[schemars(with = "f64", transform = without_default)]
     pub wheel_mass_kg: Option<f64>,
     /// Width of one wheel (m); default 0.015.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "written_number")]
+    #[schemars(with = "f64", transform = without_default)]
     pub wheel_width_m: Option<f64>,
     /// Distance between the mid-planes of a pair's wheels (m); default 0.1.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "written_number")]
+    #[schemars(with = "f64", transform = without_default)]
     pub wheel_track_m: Option<f64>,
     /// Wheel-floor friction coefficient; default 1.0.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "written_number")]
+    #[schemars(with = "f64", transform = without_default)]
     pub wheel_friction: Option<f64>,
     /// Friction coefficient of the shell against door and walls; default 0.3.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "written_number")]
+    #[schemars(with = "f64", transform = without_default)]
     pub body_friction: Option<f64>,
     /// Pull above which the hook slips off the knob (N); default 15.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "written_number")]
+    #[schemars(with = "f64", transform = without_default)]
     pub hook_pull_off_n: Option<f64>,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "written_number")]
+    #[schemars(with = "f64", transform = without_default)]
     pub servo_stall_torque_n_m: Option<f64>,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "written_number")]
+    #[schemars(with = "f64", transform = without_default)]
     pub servo_stiffness_n_m_per_rad: Option<f64>,
+}
+
+/// A `physics:` number: optional as a key (absent, it takes its default), but a key that is
+/// written needs a number. `link_mass_kg:` with nothing after it (YAML null) is an error at its
+/// position, not the default: a value left out by mistake is not silently replaced.
+fn written_number<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    struct Written;
+    impl<'de> serde::de::Visitor<'de> for Written {
+        type Value = Option<f64>;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("a number")
+        }
+        fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Self::Value, E> {
+            Ok(Some(v))
+        }
+        fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Self::Value, E> {
+            Ok(Some(v as f64))
+        }
+        fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Self::Value, E> {
+            Ok(Some(v as f64))
+        }
+        fn visit_unit<E: serde::de::Error>(self) -> Result<Self::Value, E> {
+            Err(E::custom(
+                "the key has no value: write a number, or leave the key out for its default",
+            ))
+        }
+    }
+    d.deserialize_any(Written)
+}
+
+/// The schema of a [`written_number`]: a number; its default is in the description (the
+/// `Option`'s `null` is not a value the file may write).
+fn without_default(schema: &mut schemars::Schema) {
+    schema.remove("default");
 }
 
 /// The robot's validated physical properties, used by the physics backend only.

@@ -285,7 +285,7 @@ fn the_door_closes_from_sixty_degrees_on_its_spring_and_stays_on_its_stop() {
 }
 
 #[test]
-fn robot_files_with_zero_negative_or_non_finite_masses_or_friction_are_refused() {
+fn robot_files_with_empty_zero_negative_or_non_finite_masses_or_friction_are_refused() {
     let text = std::fs::read_to_string(manifest("missions/robots/paper_snake15.yaml")).unwrap();
     // The paper robot's own `physics:` section is its last: cut it to write another.
     let text = format!("{}\n", text.split("\nphysics:").next().unwrap());
@@ -315,6 +315,18 @@ fn robot_files_with_zero_negative_or_non_finite_masses_or_friction_are_refused()
             "{field}={value}: {err}"
         );
         assert!(err.starts_with("r.yaml: "), "{err}");
+    }
+    // A key written without a value is refused at its position, not given its default.
+    let lines = text.lines().count();
+    for (field, value) in [("link_mass_kg", ""), ("wheel_friction", " ~")] {
+        let bad = format!("{text}physics:\n  {field}:{value}\n");
+        let err = Robot::from_yaml_str(&bad, Path::new("r.yaml"))
+            .unwrap_err()
+            .to_string();
+        let at = format!("r.yaml:{}:", lines + 2);
+        assert!(err.starts_with(&at), "{field}:{value}: {err}");
+        assert!(err.contains(&format!("physics.{field}")), "{err}");
+        assert!(err.contains("no value"), "{err}");
     }
     let unknown = format!("{text}physics:\n  link_mass: 0.2\n");
     let err = Robot::from_yaml_str(&unknown, Path::new("r.yaml"))
