@@ -11,7 +11,6 @@ use serde_yaml::Value;
 use super::draw::Case;
 use super::path::FileKind;
 use super::spec::{BackendKind, Sweep, Trees};
-use crate::backend::physics::PhysicsParams;
 use crate::backend::sim::World;
 use crate::mission::launch::{run_loaded_in_physics, run_loaded_in_sim, RunOptions, SimRun};
 
@@ -257,7 +256,7 @@ pub fn run_case(sweep: &Sweep, trees: &Trees, i: u64, dir: &Path, keep_passed: b
                 robot,
                 world,
                 &opts,
-                PhysicsParams::default(),
+                sweep.physics.clone(),
                 &mut |_| {},
             ),
         }

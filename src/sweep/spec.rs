@@ -8,6 +8,7 @@ use serde_yaml::Value;
 
 use super::path::{as_number, FieldPath, FileKind};
 use super::SweepError;
+use crate::backend::physics::{PhysicsError, PhysicsParams};
 use crate::mission::compile::yaml_field_position;
 use crate::mission::Diagnostic;
 
@@ -36,6 +37,9 @@ struct SweepFile {
     /// Mission time limit of each case (s).
     #[serde(default)]
     time_limit_s: Option<f64>,
+    /// The physics backend's time step and solver iterations (`backend: physics` only).
+    #[serde(default)]
+    physics: Option<PhysicsSolver>,
     /// What a passed case is.
     #[serde(default)]
     pass: PassCriteria,
@@ -50,6 +54,19 @@ struct SweepFile {
 /// The JSON Schema of a sweep file, from the type the loader deserializes.
 pub fn sweep_file_schema() -> schemars::Schema {
     schemars::schema_for!(SweepFile)
+}
+
+/// The physics backend's solver settings a sweep may set; each absent one keeps its default
+/// (`PhysicsParams::default`).
+#[derive(Debug, Clone, Default, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+struct PhysicsSolver {
+    /// Rigid-body time step (s); default 0.005.
+    #[serde(default)]
+    step_s: Option<f64>,
+    /// Solver iterations per step; default 4.
+    #[serde(default)]
+    solver_iterations: Option<u32>,
 }
 
 /// How grid variables combine.
@@ -207,6 +224,8 @@ pub struct Sweep {
     /// file's folder).
     pub mission: PathBuf,
     pub backend: BackendKind,
+    /// The physics backend's parameters (the defaults but for the file's `physics:` section).
+    pub physics: PhysicsParams,
     pub samples: u64,
     pub seed: u64,
     pub design: Design,
@@ -303,6 +322,40 @@ impl Checker<'_> {
     }
 }
 
+/// The physics parameters of a sweep: the defaults with the file's `physics:` section, each
+/// number checked as the command line's are (`PhysicsParams::validate`).
+fn check_physics(
+    c: &mut Checker,
+    solver: Option<&PhysicsSolver>,
+    backend: BackendKind,
+) -> PhysicsParams {
+    let d = PhysicsParams::default();
+    let Some(solver) = solver else { return d };
+    if backend != BackendKind::Physics {
+        c.error(
+            "physics",
+            "`physics:` sets the physics backend's solver: it needs `backend: physics`".into(),
+        );
+        return d;
+    }
+    let p = PhysicsParams {
+        step_s: solver.step_s.unwrap_or(d.step_s),
+        solver_iterations: solver
+            .solver_iterations
+            .map_or(d.solver_iterations, |n| n as usize),
+        ..d
+    };
+    if let Err(e) = p.validate() {
+        match &e {
+            PhysicsError::Params { field, message } => {
+                c.error(&format!("physics.{field}"), message.clone())
+            }
+            _ => c.error("physics", e.to_string()),
+        }
+    }
+    p
+}
+
 fn valid_name(n: &str) -> bool {
     let mut c = n.chars();
     c.next()
@@ -364,6 +417,7 @@ impl Sweep {
                 );
             }
         }
+        let physics = check_physics(&mut c, f.physics.as_ref(), backend);
         let design = f.design.unwrap_or(Design::Product);
         let mut variables = Vec::new();
         for (i, v) in f.vary.iter().enumerate() {
@@ -395,6 +449,7 @@ impl Sweep {
                 name,
                 mission,
                 backend,
+                physics,
                 samples,
                 seed: f.seed.unwrap_or(0),
                 design,

@@ -183,6 +183,74 @@ fn sweep_file_errors_name_file_line_and_column() {
         "derive:\n  - { field: params.u_lim, expr: \"1.0 +\" }\n",
     );
     assert!(e.contains("s.yaml:3:28:") && e.contains("Rhai"), "{e}");
+    // The physics solver's settings: for the physics backend only, each in range.
+    let e = sweep_error("physics-kinematic", "physics: { step_s: 0.0025 }\n");
+    assert!(
+        e.contains("s.yaml:2:1:") && e.contains("needs `backend: physics`"),
+        "{e}"
+    );
+    let e = sweep_error(
+        "physics-step",
+        "backend: physics\nphysics:\n  solver_iterations: 8\n  step_s: 0.5\n",
+    );
+    assert!(e.contains("s.yaml:5:3:") && e.contains("0.5"), "{e}");
+    let e = sweep_error(
+        "physics-field",
+        "backend: physics\nphysics: { step: 0.01 }\n",
+    );
+    assert!(e.contains("s.yaml:3:") && e.contains("step"), "{e}");
+}
+
+/// The truth of the one case of a physics sweep of the trivial mission, with `physics` (a
+/// `physics:` section, or nothing) in the sweep file.
+fn physics_case_truth(name: &str, physics: &str) -> Vec<String> {
+    let mission = common::root().join("tests/missions/sweep_trivial.yaml");
+    let dir = common::out_dir("sweep", name);
+    std::fs::create_dir_all(&dir).expect("dir");
+    let file = dir.join("s.yaml");
+    std::fs::write(
+        &file,
+        format!(
+            "mission: {}\nbackend: physics\n{physics}samples: 1\nvary:\n  - field: params.k_v\n    values: [1.0]\n",
+            mission.display()
+        ),
+    )
+    .expect("write");
+    let out = dir.join("out");
+    let o = serpens(&[
+        "sweep",
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--keep-passed",
+    ]);
+    assert!(o.status.success(), "{}", common::text(&o));
+    let telemetry = read(out.join("runs/000000/telemetry.jsonl"));
+    let truth = telemetry
+        .lines()
+        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+        .filter(|v| v["type"] == "tick")
+        .map(|v| v["truth"].to_string())
+        .collect();
+    let _ = std::fs::remove_dir_all(&dir);
+    truth
+}
+
+#[test]
+fn a_physics_sweep_runs_its_cases_with_the_solver_it_sets() {
+    let default = physics_case_truth("solver-default", "");
+    assert!(!default.is_empty());
+    // The default step written out changes nothing; another step changes the truth.
+    let same = physics_case_truth(
+        "solver-same",
+        "physics: { step_s: 0.005, solver_iterations: 4 }\n",
+    );
+    assert_eq!(same, default);
+    let finer = physics_case_truth("solver-finer", "physics: { step_s: 0.0025 }\n");
+    assert_ne!(finer, default);
+    let iterations = physics_case_truth("solver-iterations", "physics: { solver_iterations: 2 }\n");
+    assert_ne!(iterations, default);
 }
 
 #[test]
