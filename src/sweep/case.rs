@@ -256,7 +256,7 @@ pub fn run_case(sweep: &Sweep, trees: &Trees, i: u64, dir: &Path, keep_passed: b
                 robot,
                 world,
                 &opts,
-                sweep.physics.clone(),
+                sweep.physics,
                 &mut |_| {},
             ),
         }
