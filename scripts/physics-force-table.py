@@ -3,7 +3,8 @@
 
     cargo run --release -- sweep run missions/sweeps/physics_door_force.yaml \
         --keep-passed --out out/physics_force
-    python3 scripts/physics-force-table.py out/physics_force [--svg docs/physics_door_force.svg]
+    python3 scripts/physics-force-table.py out/physics_force [--svg docs/physics_door_force.svg] \
+        [--compare OTHER_OUT]
 
 Reads every case's result (`results/NNNNNN.json`) and telemetry (`runs/NNNNNN/telemetry.jsonl`,
 kept for every case with `--keep-passed`) and prints, per case, what the truth says phase by
@@ -12,7 +13,9 @@ stall torque, the fastest side slip, where the hook lost the knob and how hard i
 the door's push on the body, and whether the robot got through. Then, for every robot mass and
 stall torque, the largest closing force at which the pull opens the door to the entry angle and
 at which the robot gets through. With `--svg`, a plot of the door angle reached in the pull
-against the closing force, one line per mass and torque.
+against the closing force, one line per mass and torque. With `--compare`, the same cases of
+another run of the sweep (e.g. at another time step: the sweep file's `physics: { step_s }`)
+side by side: the door angle each reaches in the pull, the limit, and whether it got through.
 """
 
 import argparse
@@ -26,6 +29,9 @@ import sys
 SATURATED = 0.98
 # Side slip (m/s) above which a grounded pair skids rather than creeps.
 SKID_M_S = 0.05
+# The body's centroid moving this far toward the wall (m) during the pull: the robot is dragged
+# to the door instead of the door to the robot.
+DRAG_M = 0.05
 # The door angle the mission's enter phase needs: the kinematic simulator's pull reaches 44°,
 # and the tail arm does not fit through the doorway below about 40°.
 ENTRY_DEG = 40.0
@@ -148,6 +154,9 @@ def limit(facts):
     pull = per.get("pull")
     if pull is None:
         return "no pull (%s)" % (facts["reason"] or "?")
+    drag = drag_m(pull)
+    if drag is not None and drag <= -DRAG_M:
+        return "dragged %.0f cm toward the door in the pull" % (-100 * drag)
     if pull["slip_max"] > SKID_M_S:
         return "wheels skid in the pull (%.2f m/s)" % pull["slip_max"]
     if pull["door_max_deg"] < ENTRY_DEG:
@@ -158,6 +167,13 @@ def limit(facts):
         if saturated(facts, phase):
             return "joint %d saturates in the %s" % (per[phase]["torque_joint"], phase)
     return "not through (%d collisions)" % (facts["collisions"] or 0)
+
+
+def drag_m(pull):
+    """How far the body's centroid moved away from the wall plane (x) over the pull (m)."""
+    if not pull or not pull["centroid_first"]:
+        return None
+    return pull["centroid_last"][0] - pull["centroid_first"][0]
 
 
 def fmt(x, spec="%.1f"):
@@ -177,9 +193,8 @@ def table(cases):
         pull = per.get("pull")
         enter = per.get("enter")
         push = per.get("push")
-        drag = None
-        if pull and pull["centroid_first"]:
-            drag = 100.0 * (pull["centroid_last"][0] - pull["centroid_first"][0])
+        drag = drag_m(pull)
+        drag = None if drag is None else 100.0 * drag
         loss = f.get("loss")
         lost = "—" if not loss else "%s %.1f s, %.1f N" % (loss["phase"], loss["t"], loss["pull_n"])
         print(
@@ -230,6 +245,20 @@ def largest(cases):
                 "%g N" % max(opens) if opens else "none of %s N" % ", ".join("%g" % f["force_n"] for f in fs),
                 "%g N" % max(through) if through else "none",
             )
+        )
+
+
+def compare(cases, others, label):
+    print()
+    print("| force (N) | mass | torque | pull: door | pull: door, %s | limit | limit, %s |" % (label, label))
+    print("|---|---|---|---|---|---|---|")
+    by_index = {f["index"]: f for f in others}
+    for f in cases:
+        o = by_index.get(f["index"])
+        door = lambda c: fmt(c and c.get("per_phase", {}).get("pull") and c["per_phase"]["pull"]["door_max_deg"], "%.1f°")
+        print(
+            "| %g | ×%g | ×%g | %s | %s | %s | %s |"
+            % (f["force_n"], f["mass"], f["torque"], door(f), door(o), limit(f), limit(o) if o else "—")
         )
 
 
@@ -303,8 +332,19 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("out", help="the sweep's output folder")
     ap.add_argument("--svg", help="write the plot here")
+    ap.add_argument("--compare", help="another output folder of the same sweep")
     a = ap.parse_args()
-    rdir = os.path.join(a.out, "results")
+    cases = read_cases(a.out)
+    table(cases)
+    largest(cases)
+    if a.compare:
+        compare(cases, read_cases(a.compare), os.path.basename(os.path.normpath(a.compare)))
+    if a.svg:
+        svg(cases, a.svg)
+
+
+def read_cases(out):
+    rdir = os.path.join(out, "results")
     results = []
     for name in sorted(os.listdir(rdir)):
         if name.endswith(".json"):
@@ -312,11 +352,7 @@ def main():
                 results.append(json.load(f))
     if not results:
         sys.exit("no results in %s" % rdir)
-    cases = [case_facts(a.out, r) for r in results]
-    table(cases)
-    largest(cases)
-    if a.svg:
-        svg(cases, a.svg)
+    return [case_facts(out, r) for r in results]
 
 
 if __name__ == "__main__":
