@@ -201,21 +201,14 @@ fn sweep_file_errors_name_file_line_and_column() {
     assert!(e.contains("s.yaml:3:") && e.contains("step"), "{e}");
 }
 
-/// The truth of the one case of a physics sweep of the trivial mission, with `physics` (a
-/// `physics:` section, or nothing) in the sweep file.
-fn physics_case_truth(name: &str, physics: &str) -> Vec<String> {
+/// Runs a sweep of the trivial mission (`body`: the sweep file after its `mission:` line) with
+/// `--keep-passed` in a folder of its own, and returns the output folder.
+fn trivial_sweep(name: &str, body: &str) -> PathBuf {
     let mission = common::root().join("tests/missions/sweep_trivial.yaml");
     let dir = common::out_dir("sweep", name);
     std::fs::create_dir_all(&dir).expect("dir");
     let file = dir.join("s.yaml");
-    std::fs::write(
-        &file,
-        format!(
-            "mission: {}\nbackend: physics\n{physics}samples: 1\nvary:\n  - field: params.k_v\n    values: [1.0]\n",
-            mission.display()
-        ),
-    )
-    .expect("write");
+    std::fs::write(&file, format!("mission: {}\n{body}", mission.display())).expect("write");
     let out = dir.join("out");
     let o = serpens(&[
         "sweep",
@@ -226,15 +219,23 @@ fn physics_case_truth(name: &str, physics: &str) -> Vec<String> {
         "--keep-passed",
     ]);
     assert!(o.status.success(), "{}", common::text(&o));
+    out
+}
+
+/// The truth of the one case of a physics sweep of the trivial mission, with `physics` (a
+/// `physics:` section, or nothing) in the sweep file.
+fn physics_case_truth(name: &str, physics: &str) -> Vec<String> {
+    let out = trivial_sweep(
+        name,
+        &format!("backend: physics\n{physics}samples: 1\nvary:\n  - field: params.k_v\n    values: [1.0]\n"),
+    );
     let telemetry = read(out.join("runs/000000/telemetry.jsonl"));
-    let truth = telemetry
+    telemetry
         .lines()
         .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
         .filter(|v| v["type"] == "tick")
         .map(|v| v["truth"].to_string())
-        .collect();
-    let _ = std::fs::remove_dir_all(&dir);
-    truth
+        .collect()
 }
 
 #[test]
@@ -255,31 +256,13 @@ fn a_physics_sweep_runs_its_cases_with_the_solver_it_sets() {
 
 #[test]
 fn a_sweep_runs_its_cases_on_the_backend_it_names() {
-    let mission = common::root().join("tests/missions/sweep_trivial.yaml");
     let headers: Vec<String> = ["kinematic", "physics"]
         .iter()
         .map(|backend| {
-            let dir = common::out_dir("sweep", &format!("backend-{backend}"));
-            std::fs::create_dir_all(&dir).expect("dir");
-            let file = dir.join("s.yaml");
-            std::fs::write(
-                &file,
-                format!(
-                    "mission: {}\nbackend: {backend}\nsamples: 2\nseed: 4\nvary:\n  - field: params.k_v\n    uniform: [0.5, 1.5]\n",
-                    mission.display()
-                ),
-            )
-            .expect("write");
-            let out = dir.join("out");
-            let o = serpens(&[
-                "sweep",
-                "run",
-                file.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-                "--keep-passed",
-            ]);
-            assert!(o.status.success(), "{}", common::text(&o));
+            let out = trivial_sweep(
+                &format!("backend-{backend}"),
+                &format!("backend: {backend}\nsamples: 2\nseed: 4\nvary:\n  - field: params.k_v\n    uniform: [0.5, 1.5]\n"),
+            );
             let cases = read(out.join("cases.jsonl"));
             assert_eq!(cases.lines().count(), 2);
             let mut kept = Vec::new();
