@@ -251,14 +251,9 @@ pub fn run_case(sweep: &Sweep, trees: &Trees, i: u64, dir: &Path, keep_passed: b
                 let opts = SimRun::from(opts);
                 run_loaded_in_sim(&mission, robot, world, &opts, &mut |_| {})
             }
-            BackendKind::Physics => run_loaded_in_physics(
-                &mission,
-                robot,
-                world,
-                &opts,
-                sweep.physics,
-                &mut |_| {},
-            ),
+            BackendKind::Physics => {
+                run_loaded_in_physics(&mission, robot, world, &opts, sweep.physics, &mut |_| {})
+            }
         }
         .map(|s| (mission, s))
         .map_err(|e| CaseError::Run(e.to_string()))
