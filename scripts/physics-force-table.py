@@ -4,7 +4,7 @@
     cargo run --release -- sweep run missions/sweeps/physics_door_force.yaml \
         --keep-passed --out out/physics_force
     python3 scripts/physics-force-table.py out/physics_force [--svg docs/physics_door_force.svg] \
-        [--compare OTHER_OUT]
+        [--note "2.5 ms step"] [--compare OTHER_OUT]
 
 Reads every case's result (`results/NNNNNN.json`) and telemetry (`runs/NNNNNN/telemetry.jsonl`,
 kept for every case with `--keep-passed`) and prints, per case, what the truth says phase by
@@ -262,12 +262,12 @@ def compare(cases, others, label):
         )
 
 
-def svg(cases, path):
+def svg(cases, path, note):
     groups = {}
     for f in cases:
         groups.setdefault((f["mass"], f["torque"]), []).append(f)
     forces = sorted({f["force_n"] for f in cases})
-    w, h, ml, mr, mt, mb = 640, 320, 60, 170, 30, 40
+    w, h, ml, mr, mt, mb = 700, 320, 60, 220, 30, 40
     fmax = max(forces)
     amax = 75.0
 
@@ -282,7 +282,7 @@ def svg(cases, path):
         '<svg xmlns="http://www.w3.org/2000/svg" width="%d" height="%d" font-family="sans-serif" font-size="12">'
         % (w, h),
         '<rect width="100%" height="100%" fill="white"/>',
-        '<text x="6" y="16">door_pass.yaml on the physics backend (servos 200 N·m/rad): largest door angle in the pull</text>',
+        '<text x="6" y="16">door_pass.yaml on the physics backend (servos 200 N·m/rad%s): largest door angle in the pull</text>' % (", " + note if note else ""),
     ]
     for deg in range(0, int(amax) + 1, 15):
         out.append(
@@ -290,8 +290,8 @@ def svg(cases, path):
             % (ml, y(deg), w - mr, y(deg), ml - 6, y(deg) + 4, deg)
         )
     out.append(
-        '<line x1="%d" y1="%.1f" x2="%d" y2="%.1f" stroke="#888" stroke-dasharray="4 3"/><text x="%d" y="%.1f">entry %.0f°</text>'
-        % (ml, y(ENTRY_DEG), w - mr, y(ENTRY_DEG), w - mr + 4, y(ENTRY_DEG) + 4, ENTRY_DEG)
+        '<line x1="%d" y1="%.1f" x2="%d" y2="%.1f" stroke="#888" stroke-dasharray="4 3"/><text x="%d" y="%.1f" text-anchor="end" fill="#555">entry %.0f°</text>'
+        % (ml, y(ENTRY_DEG), w - mr, y(ENTRY_DEG), w - mr - 4, y(ENTRY_DEG) - 4, ENTRY_DEG)
     )
     for force in forces:
         out.append(
@@ -306,19 +306,23 @@ def svg(cases, path):
         pts = []
         for f in sorted(fs, key=lambda f: f["force_n"]):
             pull = f.get("per_phase", {}).get("pull")
-            deg = pull["door_max_deg"] if pull else 0.0
-            pts.append((x(f["force_n"]), y(deg), f.get("through")))
-        out.append(
-            '<polyline fill="none" stroke="%s" stroke-width="2" points="%s"/>'
-            % (c, " ".join("%.1f,%.1f" % (px, py) for px, py, _ in pts))
-        )
+            # A case that never pulled (the hook never caught or lost the knob first) has no
+            # door angle to plot.
+            if pull:
+                pts.append((x(f["force_n"]), y(pull["door_max_deg"]), f.get("through")))
+        if pts:
+            out.append(
+                '<polyline fill="none" stroke="%s" stroke-width="2" points="%s"/>'
+                % (c, " ".join("%.1f,%.1f" % (px, py) for px, py, _ in pts))
+            )
         for px, py, through in pts:
             fill = c if through else "white"
             out.append('<circle cx="%.1f" cy="%.1f" r="4" stroke="%s" fill="%s"/>' % (px, py, c, fill))
         ly = mt + 16 * i + 10
+        label = "mass ×%g, torque ×%g%s" % (m, t, "" if pts else ": no pull")
         out.append(
-            '<line x1="%d" y1="%d" x2="%d" y2="%d" stroke="%s" stroke-width="2"/><text x="%d" y="%d">mass ×%g, torque ×%g</text>'
-            % (w - mr + 10, ly, w - mr + 30, ly, c, w - mr + 34, ly + 4, m, t)
+            '<line x1="%d" y1="%d" x2="%d" y2="%d" stroke="%s" stroke-width="2"/><text x="%d" y="%d">%s</text>'
+            % (w - mr + 10, ly, w - mr + 30, ly, c, w - mr + 34, ly + 4, label)
         )
     out.append(
         '<text x="%d" y="%d">filled: through the door</text>' % (w - mr + 10, mt + 16 * len(groups) + 14)
@@ -333,6 +337,7 @@ def main():
     ap.add_argument("out", help="the sweep's output folder")
     ap.add_argument("--svg", help="write the plot here")
     ap.add_argument("--compare", help="another output folder of the same sweep")
+    ap.add_argument("--note", help="added to the plot's title, e.g. the time step")
     a = ap.parse_args()
     cases = read_cases(a.out)
     table(cases)
@@ -340,7 +345,7 @@ def main():
     if a.compare:
         compare(cases, read_cases(a.compare), os.path.basename(os.path.normpath(a.compare)))
     if a.svg:
-        svg(cases, a.svg)
+        svg(cases, a.svg, a.note)
 
 
 def read_cases(out):
