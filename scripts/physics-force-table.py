@@ -59,8 +59,8 @@ def case_facts(root, result):
     facts = {
         "index": result["index"],
         "force_n": values["door_spring_closing_force_n"],
-        "mass": values["mass_factor"],
-        "torque": values["torque_factor"],
+        "mass": values.get("mass_factor", 1.0),
+        "torque": values.get("torque_factor", 1.0),
         "stall_n_m": stall,
         "status": result["status"],
         "outcome": summary.get("outcome"),

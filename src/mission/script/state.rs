@@ -114,7 +114,7 @@ pub(crate) fn dynamic_to_json(v: &Dynamic) -> Result<serde_json::Value, String> 
 
 /// The parts of `state` that go through their JSON form (`params`, `sim_truth`), kept from one
 /// conversion to the next while they are equal: a cycle runs several scripts on one state, and
-/// the JSON round trip of the truth costs more than the scripts.
+/// the JSON round trip of the truth cost about as much as running the door mission's scripts.
 #[derive(Debug, Clone, Default)]
 pub struct RhaiCache {
     params: Option<(ControlParams, Dynamic)>,
