@@ -98,7 +98,8 @@ def case_facts(root, result):
                 "centroid_last": None,
             },
         )
-        deg = math.degrees(tr.get("door_angle_rad", 0.0))
+        # The closed stop is soft: a closed door reads a hair below 0.
+        deg = max(0.0, math.degrees(tr.get("door_angle_rad", 0.0)))
         s["door_max_deg"] = max(s["door_max_deg"], deg)
         s["door_min_deg"] = min(s["door_min_deg"], deg)
         s["hook_max_n"] = max(s["hook_max_n"], fo.get("hook_pull_n", 0.0))
