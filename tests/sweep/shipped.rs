@@ -127,3 +127,45 @@ fn the_overhead_sweep_loads() {
     let (m, _, _) = load_case(&sweep, &trees, 7).expect("case 7");
     assert!((0.5..=1.5).contains(&m.params.k_v), "{}", m.params.k_v);
 }
+
+#[test]
+fn the_physics_force_sweeps_are_the_documented_grid() {
+    use serpens::sweep::spec::BackendKind;
+    // docs/physics.md: force × mass × torque at 2.5 ms, then the paper robot at 3 and 4 N.
+    for (file, samples) in [
+        ("missions/sweeps/physics_door_force.yaml", 24),
+        ("missions/sweeps/physics_door_force_between.yaml", 2),
+    ] {
+        let (sweep, trees) = Sweep::load(&root().join(file)).expect("loads");
+        assert_eq!(sweep.backend, BackendKind::Physics, "{file}");
+        assert_eq!(sweep.physics.step_s, 0.0025, "{file}");
+        assert_eq!(sweep.samples, samples, "{file}");
+        let mut cases = Vec::new();
+        for i in 0..sweep.samples {
+            let (_, robot, world) =
+                load_case(&sweep, &trees, i).unwrap_or_else(|e| panic!("{file} case {i}: {e}"));
+            let p = robot.physics;
+            assert_eq!(
+                p.servo_stiffness_n_m_per_rad,
+                Some(200.0),
+                "{file} case {i}"
+            );
+            let force = world.door.expect("door").closing_force_n;
+            cases.push((p.link_mass_kg, p.servo_stall_torque_n_m, force));
+        }
+        cases.sort_by(|a, b| a.partial_cmp(b).expect("finite"));
+        cases.dedup();
+        assert_eq!(cases.len() as u64, samples, "{file}: every case differs");
+        let forces: std::collections::BTreeSet<u64> = cases.iter().map(|c| c.2.to_bits()).collect();
+        let expected: &[f64] = if samples == 24 {
+            &[2.0, 5.0, 10.0, 20.0]
+        } else {
+            &[3.0, 4.0]
+        };
+        assert_eq!(
+            forces,
+            expected.iter().map(|f| f.to_bits()).collect(),
+            "{file}"
+        );
+    }
+}
