@@ -36,7 +36,7 @@ pub fn run(
     opts: &RunOptions,
 ) -> Result<Collected, SweepError> {
     let plan = Plan::new(sweep, opts.keep_passed);
-    plan.write_or_check(dir)?;
+    plan.write_or_check(dir, sweep)?;
     let todo: Vec<u64> = plan
         .cases
         .iter()

@@ -75,7 +75,7 @@ fn header(s: &mut String, name: &str, log: &Path, opts: &SlurmOptions) {
 /// Writes the plan (or checks it, for `--missing`) and the two scripts into `dir`.
 pub fn plan(sweep: &Sweep, dir: &Path, opts: &SlurmOptions) -> Result<Planned, SweepError> {
     let plan = Plan::new(sweep, opts.keep_passed);
-    plan.write_or_check(dir)?;
+    plan.write_or_check(dir, sweep)?;
     let dir = dir.canonicalize().map_err(|e| io(dir, e))?;
     let indices: Vec<u64> = plan
         .cases
@@ -170,7 +170,7 @@ pub fn submit(p: &Planned) -> Result<(String, String), SweepError> {
 /// `serpens sweep case DIR --index i`: runs one planned case and writes its result file.
 pub fn case(dir: &Path, index: u64) -> Result<super::CaseRecord, SweepError> {
     let plan = Plan::read(dir)?;
-    let (sweep, trees) = plan.sweep()?;
+    let (sweep, trees) = plan.sweep(dir)?;
     plan.check_case(&sweep, index)?;
     let record = run_case(&sweep, &trees, index, dir, plan.keep_passed);
     store::write_result(dir, &record)?;

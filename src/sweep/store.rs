@@ -12,8 +12,9 @@ use serde::{Deserialize, Serialize};
 use serde_yaml::Value;
 
 use super::case::{value_text, CaseRecord};
-use super::spec::{Sweep, Trees};
+use super::spec::{BackendKind, Sweep, Trees};
 use super::{io, SweepError};
+use crate::backend::physics::PhysicsParams;
 
 /// One planned case.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -37,6 +38,28 @@ pub struct Plan {
     /// Variable and derived names in the file's order (the CSV's value columns).
     pub columns: Vec<String>,
     pub cases: Vec<PlannedCase>,
+    /// The physics backend's step and solver iterations every case runs with (`backend:
+    /// physics` only). A plan written before sweeps could set them has none: its cases ran
+    /// with the defaults.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub physics: Option<Solver>,
+}
+
+/// The solver settings of a physics sweep's cases, as the plan records them.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Solver {
+    pub step_s: f64,
+    pub solver_iterations: usize,
+}
+
+impl Solver {
+    /// The settings `sweep`'s cases run with; `None` unless it runs on the physics backend.
+    fn of(sweep: &Sweep) -> Option<Solver> {
+        (sweep.backend == BackendKind::Physics).then_some(Solver {
+            step_s: sweep.physics.step_s,
+            solver_iterations: sweep.physics.solver_iterations,
+        })
+    }
 }
 
 impl Plan {
@@ -70,7 +93,36 @@ impl Plan {
             keep_passed,
             columns,
             cases,
+            physics: Solver::of(sweep),
         }
+    }
+
+    /// The settings the plan's cases ran with: the recorded ones, or the defaults for a physics
+    /// plan from before they were recorded.
+    fn solver_or_default(&self, backend: BackendKind) -> Option<Solver> {
+        let d = PhysicsParams::default();
+        self.physics
+            .or((backend == BackendKind::Physics).then_some(Solver {
+                step_s: d.step_s,
+                solver_iterations: d.solver_iterations,
+            }))
+    }
+
+    /// An error if `sweep`'s solver settings are not the ones this plan's cases ran with
+    /// (`place`: the sweep folder, for the message).
+    fn check_solver(&self, sweep: &Sweep, place: &Path) -> Result<(), SweepError> {
+        let (planned, now) = (self.solver_or_default(sweep.backend), Solver::of(sweep));
+        if planned != now {
+            return Err(SweepError::Other(format!(
+                "{}: the plan's cases run with the physics solver at {}, {} now sets {}: \
+                 give another --out, or remove the folder",
+                place.display(),
+                describe(planned),
+                self.sweep.display(),
+                describe(now)
+            )));
+        }
+        Ok(())
     }
 
     /// Reads `DIR/plan.json`.
@@ -82,7 +134,7 @@ impl Plan {
 
     /// Writes `DIR/plan.json`, or checks that the one there is this plan (a resumed sweep
     /// must be the same sweep).
-    pub fn write_or_check(&self, dir: &Path) -> Result<(), SweepError> {
+    pub fn write_or_check(&self, dir: &Path, sweep: &Sweep) -> Result<(), SweepError> {
         std::fs::create_dir_all(dir.join("results")).map_err(|e| io(dir, e))?;
         let p = dir.join("plan.json");
         if p.exists() {
@@ -94,6 +146,7 @@ impl Plan {
                     dir.display()
                 )));
             }
+            old.check_solver(sweep, dir)?;
             if old == *self {
                 return Ok(());
             }
@@ -102,12 +155,13 @@ impl Plan {
         write_atomic(&p, text.as_bytes())
     }
 
-    /// Loads the plan's sweep with the plan's seed and sample count, and checks that the sweep
-    /// file still draws the planned values.
-    pub fn sweep(&self) -> Result<(Sweep, Trees), SweepError> {
+    /// Loads the plan's sweep (of the sweep folder `dir`) with the plan's seed and sample count,
+    /// and checks that the sweep file still sets the planned physics solver.
+    pub fn sweep(&self, dir: &Path) -> Result<(Sweep, Trees), SweepError> {
         let (mut sweep, trees) = Sweep::load(&self.sweep)?;
         sweep.seed = self.seed;
         sweep.samples = self.samples;
+        self.check_solver(&sweep, dir)?;
         Ok((sweep, trees))
     }
 
@@ -126,6 +180,13 @@ impl Plan {
             )));
         }
         Ok(())
+    }
+}
+
+fn describe(solver: Option<Solver>) -> String {
+    match solver {
+        Some(s) => format!("{} s, {} iterations", s.step_s, s.solver_iterations),
+        None => "(none: not the physics backend)".into(),
     }
 }
 

@@ -239,6 +239,45 @@ fn physics_case_truth(name: &str, physics: &str) -> Vec<String> {
 }
 
 #[test]
+fn a_sweep_folder_is_not_resumed_with_another_physics_solver() {
+    let mission = common::root().join("tests/missions/sweep_trivial.yaml");
+    let dir = common::out_dir("sweep", "solver-resume");
+    std::fs::create_dir_all(&dir).expect("dir");
+    let file = dir.join("s.yaml");
+    let out = dir.join("out");
+    let run = |physics: &str| {
+        std::fs::write(
+            &file,
+            format!(
+                "mission: {}\nbackend: physics\n{physics}samples: 1\nvary:\n  - field: params.k_v\n    values: [1.0]\n",
+                mission.display()
+            ),
+        )
+        .expect("write");
+        serpens(&[
+            "sweep",
+            "run",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
+    let _ = std::fs::remove_dir_all(&out);
+    assert!(run("").status.success());
+    // The default written out is the same solver: the folder resumes (nothing left to run).
+    let same = run("physics: { step_s: 0.005 }\n");
+    assert!(same.status.success(), "{}", common::text(&same));
+    let other = run("physics: { step_s: 0.0025 }\n");
+    assert!(!other.status.success());
+    let text = common::text(&other);
+    assert!(
+        text.contains("0.005 s, 4 iterations") && text.contains("0.0025 s, 4 iterations"),
+        "{text}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn a_physics_sweep_runs_its_cases_with_the_solver_it_sets() {
     let default = physics_case_truth("solver-default", "");
     assert!(!default.is_empty());
