@@ -124,10 +124,12 @@ pub struct RobotFile {
     #[serde(default)]
     pub hook_offset_m: Option<[f64; 3]>,
     /// Radius of the capsule around each link for collision checks (m); default 0.045.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "written_number")]
+    #[schemars(with = "f64", transform = without_default)]
     pub body_radius_m: Option<f64>,
     /// Height by which a lifted base wheel is raised (m); default 0.01.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "written_number")]
+    #[schemars(with = "f64", transform = without_default)]
     pub lift_height_m: Option<f64>,
     /// The servo chain.
     pub servos: ServoSpec,
@@ -196,8 +198,8 @@ pub struct PhysicsSpec {
     pub servo_stiffness_n_m_per_rad: Option<f64>,
 }
 
-/// A `physics:` number: optional as a key (absent, it takes its default), but a key that is
-/// written needs a number. `link_mass_kg:` with nothing after it (YAML null) is an error at its
+/// An optional number of the robot file: optional as a key (absent, it takes its default), but
+/// a key that is written needs a number. `link_mass_kg:` with nothing after it (YAML null) is an error at its
 /// position, not the default: a value left out by mistake is not silently replaced.
 fn written_number<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
     struct Written;
@@ -782,6 +784,30 @@ pub(crate) mod tests {
             .unwrap_err()
             .to_string();
         assert!(err.starts_with("r.yaml:3:"), "{err}");
+    }
+
+    #[test]
+    fn a_number_written_without_a_value_is_refused_at_its_line() {
+        let text = std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/robots/paper_snake15.yaml"),
+        )
+        .unwrap();
+        // The paper robot writes both (lines 14 and 15); written empty, neither takes its
+        // default.
+        for (field, line) in [("body_radius_m", 14), ("lift_height_m", 15)] {
+            let empty: Vec<String> = text
+                .lines()
+                .map(|l| match l.starts_with(&format!("{field}:")) {
+                    true => format!("{field}:"),
+                    false => l.to_string(),
+                })
+                .collect();
+            let err = Robot::from_yaml_str(&empty.join("\n"), Path::new("r.yaml"))
+                .unwrap_err()
+                .to_string();
+            assert!(err.starts_with(&format!("r.yaml:{line}:")), "{err}");
+            assert!(err.contains(field) && err.contains("no value"), "{err}");
+        }
     }
 
     #[test]
