@@ -252,7 +252,8 @@ pub fn run_case(sweep: &Sweep, trees: &Trees, i: u64, dir: &Path, keep_passed: b
                 run_loaded_in_sim(&mission, robot, world, &opts, &mut |_| {})
             }
             BackendKind::Physics => {
-                run_loaded_in_physics(&mission, robot, world, &opts, sweep.physics, &mut |_| {})
+                let params = sweep.solver.unwrap_or_default().params();
+                run_loaded_in_physics(&mission, robot, world, &opts, params, &mut |_| {})
             }
         }
         .map(|s| (mission, s))

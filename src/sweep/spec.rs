@@ -69,6 +69,36 @@ struct PhysicsSolver {
     solver_iterations: Option<u32>,
 }
 
+/// The physics backend's step and solver iterations that every case of a physics sweep runs
+/// with: the file's `physics:` section over the defaults (`PhysicsParams::default`). `plan.json`
+/// records them.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, Deserialize)]
+pub struct Solver {
+    pub step_s: f64,
+    pub solver_iterations: usize,
+}
+
+impl Default for Solver {
+    fn default() -> Self {
+        let d = PhysicsParams::default();
+        Solver {
+            step_s: d.step_s,
+            solver_iterations: d.solver_iterations,
+        }
+    }
+}
+
+impl Solver {
+    /// The physics backend's parameters: the defaults with this step and iteration count.
+    pub fn params(self) -> PhysicsParams {
+        PhysicsParams {
+            step_s: self.step_s,
+            solver_iterations: self.solver_iterations,
+            ..PhysicsParams::default()
+        }
+    }
+}
+
 /// How grid variables combine.
 #[derive(
     Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize, schemars::JsonSchema,
@@ -224,8 +254,8 @@ pub struct Sweep {
     /// file's folder).
     pub mission: PathBuf,
     pub backend: BackendKind,
-    /// The physics backend's parameters (the defaults but for the file's `physics:` section).
-    pub physics: PhysicsParams,
+    /// The physics solver of the cases (`None` unless `backend` is the physics backend).
+    pub solver: Option<Solver>,
     pub samples: u64,
     pub seed: u64,
     pub design: Design,
@@ -322,30 +352,30 @@ impl Checker<'_> {
     }
 }
 
-/// The physics parameters of a sweep: the defaults with the file's `physics:` section, each
-/// number checked as the command line's are (`PhysicsParams::validate`).
+/// The physics solver of a sweep: the defaults with the file's `physics:` section, each number
+/// checked as the command line's are (`PhysicsParams::validate`); `None` for another backend.
 fn check_physics(
     c: &mut Checker,
-    solver: Option<&PhysicsSolver>,
+    written: Option<&PhysicsSolver>,
     backend: BackendKind,
-) -> PhysicsParams {
-    let d = PhysicsParams::default();
-    let Some(solver) = solver else { return d };
+) -> Option<Solver> {
     if backend != BackendKind::Physics {
-        c.error(
-            "physics",
-            "`physics:` sets the physics backend's solver: it needs `backend: physics`".into(),
-        );
-        return d;
+        if written.is_some() {
+            c.error(
+                "physics",
+                "`physics:` sets the physics backend's solver: it needs `backend: physics`".into(),
+            );
+        }
+        return None;
     }
-    let p = PhysicsParams {
-        step_s: solver.step_s.unwrap_or(d.step_s),
-        solver_iterations: solver
+    let d = Solver::default();
+    let solver = written.map_or(d, |w| Solver {
+        step_s: w.step_s.unwrap_or(d.step_s),
+        solver_iterations: w
             .solver_iterations
             .map_or(d.solver_iterations, |n| n as usize),
-        ..d
-    };
-    if let Err(e) = p.validate() {
+    });
+    if let Err(e) = solver.params().validate() {
         match &e {
             PhysicsError::Params { field, message } => {
                 c.error(&format!("physics.{field}"), message.clone())
@@ -353,7 +383,7 @@ fn check_physics(
             _ => c.error("physics", e.to_string()),
         }
     }
-    p
+    Some(solver)
 }
 
 fn valid_name(n: &str) -> bool {
@@ -417,7 +447,7 @@ impl Sweep {
                 );
             }
         }
-        let physics = check_physics(&mut c, f.physics.as_ref(), backend);
+        let solver = check_physics(&mut c, f.physics.as_ref(), backend);
         let design = f.design.unwrap_or(Design::Product);
         let mut variables = Vec::new();
         for (i, v) in f.vary.iter().enumerate() {
@@ -449,7 +479,7 @@ impl Sweep {
                 name,
                 mission,
                 backend,
-                physics,
+                solver,
                 samples,
                 seed: f.seed.unwrap_or(0),
                 design,

@@ -12,9 +12,8 @@ use serde::{Deserialize, Serialize};
 use serde_yaml::Value;
 
 use super::case::{value_text, CaseRecord};
-use super::spec::{BackendKind, Sweep, Trees};
+use super::spec::{BackendKind, Solver, Sweep, Trees};
 use super::{io, SweepError};
-use crate::backend::physics::PhysicsParams;
 
 /// One planned case.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -43,23 +42,6 @@ pub struct Plan {
     /// with the defaults.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub physics: Option<Solver>,
-}
-
-/// The solver settings of a physics sweep's cases, as the plan records them.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Solver {
-    pub step_s: f64,
-    pub solver_iterations: usize,
-}
-
-impl Solver {
-    /// The settings `sweep`'s cases run with; `None` unless it runs on the physics backend.
-    fn of(sweep: &Sweep) -> Option<Solver> {
-        (sweep.backend == BackendKind::Physics).then_some(Solver {
-            step_s: sweep.physics.step_s,
-            solver_iterations: sweep.physics.solver_iterations,
-        })
-    }
 }
 
 impl Plan {
@@ -93,25 +75,21 @@ impl Plan {
             keep_passed,
             columns,
             cases,
-            physics: Solver::of(sweep),
+            physics: sweep.solver,
         }
     }
 
     /// The settings the plan's cases ran with: the recorded ones, or the defaults for a physics
     /// plan from before they were recorded.
     fn solver_or_default(&self, backend: BackendKind) -> Option<Solver> {
-        let d = PhysicsParams::default();
         self.physics
-            .or((backend == BackendKind::Physics).then_some(Solver {
-                step_s: d.step_s,
-                solver_iterations: d.solver_iterations,
-            }))
+            .or((backend == BackendKind::Physics).then(Solver::default))
     }
 
     /// An error if `sweep`'s solver settings are not the ones this plan's cases ran with
     /// (`place`: the sweep folder, for the message).
     fn check_solver(&self, sweep: &Sweep, place: &Path) -> Result<(), SweepError> {
-        let (planned, now) = (self.solver_or_default(sweep.backend), Solver::of(sweep));
+        let (planned, now) = (self.solver_or_default(sweep.backend), sweep.solver);
         if planned != now {
             return Err(SweepError::Other(format!(
                 "{}: the plan's cases run with the physics solver at {}, {} now sets {}: \

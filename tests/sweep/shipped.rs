@@ -138,7 +138,7 @@ fn the_physics_force_sweeps_are_the_documented_grid() {
     ] {
         let (sweep, trees) = Sweep::load(&root().join(file)).expect("loads");
         assert_eq!(sweep.backend, BackendKind::Physics, "{file}");
-        assert_eq!(sweep.physics.step_s, 0.0025, "{file}");
+        assert_eq!(sweep.solver.map(|s| s.step_s), Some(0.0025), "{file}");
         assert_eq!(sweep.samples, samples, "{file}");
         let mut cases = Vec::new();
         for i in 0..sweep.samples {
