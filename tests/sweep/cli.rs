@@ -201,34 +201,44 @@ fn sweep_file_errors_name_file_line_and_column() {
     assert!(e.contains("s.yaml:3:") && e.contains("step"), "{e}");
 }
 
-/// Runs a sweep of the trivial mission (`body`: the sweep file after its `mission:` line) with
-/// `--keep-passed` in a folder of its own, and returns the output folder.
-fn trivial_sweep(name: &str, body: &str) -> PathBuf {
+/// Writes `dir/s.yaml`, the trivial mission with `body` (the sweep file after its `mission:`
+/// line), and runs it into `dir/out` with `--keep-passed`.
+fn run_trivial_sweep(dir: &Path, body: &str) -> Output {
     let mission = common::root().join("tests/missions/sweep_trivial.yaml");
-    let dir = common::out_dir("sweep", name);
-    std::fs::create_dir_all(&dir).expect("dir");
+    std::fs::create_dir_all(dir).expect("dir");
     let file = dir.join("s.yaml");
     std::fs::write(&file, format!("mission: {}\n{body}", mission.display())).expect("write");
     let out = dir.join("out");
-    let o = serpens(&[
+    serpens(&[
         "sweep",
         "run",
         file.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
         "--keep-passed",
-    ]);
-    assert!(o.status.success(), "{}", common::text(&o));
-    out
+    ])
 }
 
-/// The truth of the one case of a physics sweep of the trivial mission, with `physics` (a
-/// `physics:` section, or nothing) in the sweep file.
+/// Runs a sweep of the trivial mission in a folder of its own (`body` as for
+/// [`run_trivial_sweep`]) and returns its output folder.
+fn trivial_sweep(name: &str, body: &str) -> PathBuf {
+    let dir = common::out_dir("sweep", name);
+    let o = run_trivial_sweep(&dir, body);
+    assert!(o.status.success(), "{}", common::text(&o));
+    dir.join("out")
+}
+
+/// The sweep file body of one physics case of the trivial mission, with `physics` (a
+/// `physics:` section, or nothing).
+fn one_physics_case(physics: &str) -> String {
+    format!(
+        "backend: physics\n{physics}samples: 1\nvary:\n  - field: params.k_v\n    values: [1.0]\n"
+    )
+}
+
+/// The truth of that case's run.
 fn physics_case_truth(name: &str, physics: &str) -> Vec<String> {
-    let out = trivial_sweep(
-        name,
-        &format!("backend: physics\n{physics}samples: 1\nvary:\n  - field: params.k_v\n    values: [1.0]\n"),
-    );
+    let out = trivial_sweep(name, &one_physics_case(physics));
     let telemetry = read(out.join("runs/000000/telemetry.jsonl"));
     telemetry
         .lines()
@@ -240,29 +250,9 @@ fn physics_case_truth(name: &str, physics: &str) -> Vec<String> {
 
 #[test]
 fn a_sweep_folder_is_not_resumed_with_another_physics_solver() {
-    let mission = common::root().join("tests/missions/sweep_trivial.yaml");
     let dir = common::out_dir("sweep", "solver-resume");
-    std::fs::create_dir_all(&dir).expect("dir");
-    let file = dir.join("s.yaml");
-    let out = dir.join("out");
-    let run = |physics: &str| {
-        std::fs::write(
-            &file,
-            format!(
-                "mission: {}\nbackend: physics\n{physics}samples: 1\nvary:\n  - field: params.k_v\n    values: [1.0]\n",
-                mission.display()
-            ),
-        )
-        .expect("write");
-        serpens(&[
-            "sweep",
-            "run",
-            file.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-    };
-    let _ = std::fs::remove_dir_all(&out);
+    let _ = std::fs::remove_dir_all(dir.join("out"));
+    let run = |physics: &str| run_trivial_sweep(&dir, &one_physics_case(physics));
     assert!(run("").status.success());
     // The default written out is the same solver: the folder resumes (nothing left to run).
     let same = run("physics: { step_s: 0.005 }\n");
