@@ -267,7 +267,8 @@ impl Door {
             self.sides.clear();
             self.sides.resize(body.len(), None);
         }
-        let have_prev = self.prev_body.len() == body.len() && self.intervals.len() == body.len();
+        // `intervals` always has the length of `prev_body` (both are set for every step's body).
+        let have_prev = self.prev_body.len() == body.len();
         if !have_prev {
             self.intervals.clear();
             self.intervals.resize(body.len(), None);
