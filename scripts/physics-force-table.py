@@ -223,20 +223,26 @@ def table(cases):
         )
 
 
+def by_robot(cases):
+    """The cases grouped by (mass, torque) factor: full torque first, then by mass."""
+    groups = {}
+    for f in cases:
+        groups.setdefault((f["mass"], f["torque"]), []).append(f)
+    return sorted(groups.items(), key=lambda kv: (-kv[0][1], kv[0][0]))
+
+
+def pull_deg(f):
+    """The largest door angle of the case's pull (°), or None if it never pulled."""
+    pull = f.get("per_phase", {}).get("pull")
+    return pull["door_max_deg"] if pull else None
+
+
 def largest(cases):
     print()
     print("| mass | torque | largest force the pull opens to %.0f° | largest force through |" % ENTRY_DEG)
     print("|---|---|---|---|")
-    groups = {}
-    for f in cases:
-        groups.setdefault((f["mass"], f["torque"]), []).append(f)
-    for (m, t), fs in sorted(groups.items(), key=lambda kv: (kv[0][1] * -1, kv[0][0])):
-        opens = [
-            f["force_n"]
-            for f in fs
-            if f.get("per_phase", {}).get("pull")
-            and f["per_phase"]["pull"]["door_max_deg"] >= ENTRY_DEG
-        ]
+    for (m, t), fs in by_robot(cases):
+        opens = [f["force_n"] for f in fs if (pull_deg(f) or 0.0) >= ENTRY_DEG]
         through = [f["force_n"] for f in fs if f.get("through")]
         print(
             "| ×%g | ×%g | %s | %s |"
@@ -256,7 +262,7 @@ def compare(cases, others, label):
     by_index = {f["index"]: f for f in others}
     for f in cases:
         o = by_index.get(f["index"])
-        door = lambda c: fmt(c and c.get("per_phase", {}).get("pull") and c["per_phase"]["pull"]["door_max_deg"], "%.1f°")
+        door = lambda c: fmt(c and pull_deg(c), "%.1f°")
         print(
             "| %g | ×%g | ×%g | %s | %s | %s | %s |"
             % (f["force_n"], f["mass"], f["torque"], door(f), door(o), limit(f), limit(o) if o else "—")
@@ -264,9 +270,7 @@ def compare(cases, others, label):
 
 
 def svg(cases, path, note):
-    groups = {}
-    for f in cases:
-        groups.setdefault((f["mass"], f["torque"]), []).append(f)
+    groups = by_robot(cases)
     forces = sorted({f["force_n"] for f in cases})
     w, h, ml, mr, mt, mb = 700, 320, 60, 220, 30, 40
     fmax = max(forces)
@@ -302,15 +306,15 @@ def svg(cases, path, note):
         '<text x="%.1f" y="%d" text-anchor="middle">closing force at the knob</text>'
         % ((ml + w - mr) / 2, h - 6)
     )
-    for i, ((m, t), fs) in enumerate(sorted(groups.items(), key=lambda kv: (-kv[0][1], kv[0][0]))):
+    for i, ((m, t), fs) in enumerate(groups):
         c = colours[i % len(colours)]
-        pts = []
-        for f in sorted(fs, key=lambda f: f["force_n"]):
-            pull = f.get("per_phase", {}).get("pull")
-            # A case that never pulled (the hook never caught or lost the knob first) has no
-            # door angle to plot.
-            if pull:
-                pts.append((x(f["force_n"]), y(pull["door_max_deg"]), f.get("through")))
+        # A case that never pulled (the hook never caught or lost the knob first) has no door
+        # angle to plot.
+        pts = [
+            (x(f["force_n"]), y(pull_deg(f)), f.get("through"))
+            for f in sorted(fs, key=lambda f: f["force_n"])
+            if pull_deg(f) is not None
+        ]
         if pts:
             out.append(
                 '<polyline fill="none" stroke="%s" stroke-width="2" points="%s"/>'
