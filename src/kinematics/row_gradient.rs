@@ -56,6 +56,9 @@ pub struct RowGradient {
     full: Vec<f64>,
     /// Index in `ψ~` of every joint (None for the base pitch joints).
     model_index: Vec<Option<usize>>,
+    /// The joints of `ψ~` (1-based, increasing). The others have weight 0 in every row and no
+    /// entry in `out`, so the sums skip them.
+    model_joints: Vec<usize>,
 }
 
 impl RowGradient {
@@ -69,6 +72,7 @@ impl RowGradient {
             joint_weight: vec![0.0; joints],
             full: vec![0.0; joints],
             model_index,
+            model_joints: geometry.model_joints(),
         }
     }
 
@@ -170,7 +174,7 @@ impl RowGradient {
                 // Σ_{k<frame} g_k c_k, needed by world directions for the columns beyond j.
                 let mut total_c = DVec3::ZERO;
                 if !attached {
-                    for k in 1..frame {
+                    for &k in self.model_joints.iter().take_while(|&&k| k < frame) {
                         let c = chain.joint_axis(k).cross(p - chain.joint_position(k));
                         total_c += self.joint_weight[k - 1] * c;
                     }
@@ -179,7 +183,7 @@ impl RowGradient {
                 let head_rot = head_angular.cross(lever);
                 let mut sum_c = DVec3::ZERO; // Σ_{k≤j} g_k c_k
                 let mut sum_a = DVec3::ZERO; // Σ_{k≤j} g_k a_k
-                for j in 1..frame {
+                for &j in self.model_joints.iter().take_while(|&&j| j < frame) {
                     let a_j = chain.joint_axis(j);
                     let o_j = chain.joint_position(j);
                     let weight = self.joint_weight[j - 1];
@@ -198,10 +202,10 @@ impl RowGradient {
             }
             RowKind::Angular { frame, d } => {
                 let mut beyond = DVec3::ZERO; // Σ_{k<frame} g_k a_k, then minus the prefix
-                for k in 1..frame {
+                for &k in self.model_joints.iter().take_while(|&&k| k < frame) {
                     beyond += self.joint_weight[k - 1] * chain.joint_axis(k);
                 }
-                for j in 1..frame {
+                for &j in self.model_joints.iter().take_while(|&&j| j < frame) {
                     let a_j = chain.joint_axis(j);
                     beyond -= self.joint_weight[j - 1] * a_j;
                     self.full[j - 1] += d.dot(a_j.cross(beyond));
@@ -216,11 +220,11 @@ impl RowGradient {
                 let q_sq = tail_yaw_planar_sq(x);
                 let c = DVec3::Z - x.z / q_sq * q;
                 let mut omega = head_angular;
-                for k in 1..frame {
+                for &k in self.model_joints.iter().take_while(|&&k| k < frame) {
                     omega += self.joint_weight[k - 1] * chain.joint_axis(k);
                 }
                 let mut beyond = omega - head_angular;
-                for j in 1..frame {
+                for &j in self.model_joints.iter().take_while(|&&j| j < frame) {
                     let a_j = chain.joint_axis(j);
                     beyond -= self.joint_weight[j - 1] * a_j;
                     let dx = a_j.cross(x);
