@@ -425,6 +425,7 @@ impl Factored {
             self.gram.pinv_mul(x, out);
             return;
         }
+        let (x, out) = (x.as_slice(), out.as_mut_slice());
         out.fill(0.0);
         let (k, len) = (self.k(), self.len());
         for i in 0..k {
@@ -436,12 +437,12 @@ impl Factored {
             let short = &self.short[i * k..(i + 1) * k];
             if self.wide {
                 // M = Σ σ_i short_i long_iᵀ/σ_i... : M⁺x = Σ (long_i/σ_i)(short_i·x)/σ_i.
-                let coef = dot(short, x.as_slice()) / (s * s);
+                let coef = dot(short, x) / (s * s);
                 for (o, l) in out.iter_mut().zip(long) {
                     *o += coef * l;
                 }
             } else {
-                let coef = dot(long, x.as_slice()) / (s * s);
+                let coef = dot(long, x) / (s * s);
                 for (o, v) in out.iter_mut().zip(short) {
                     *o += coef * v;
                 }
@@ -455,7 +456,8 @@ impl Factored {
             self.gram.kernel_projection(x, out);
             return;
         }
-        out.copy_from(x);
+        let (x, out) = (x.as_slice(), out.as_mut_slice());
+        out.copy_from_slice(x);
         let (k, len) = (self.k(), self.len());
         for i in 0..k {
             let s = self.sigma[i];
@@ -464,13 +466,13 @@ impl Factored {
             }
             if self.wide {
                 let v = &self.x[i * len..(i + 1) * len];
-                let coef = dot(v, x.as_slice()) / (s * s);
+                let coef = dot(v, x) / (s * s);
                 for (o, e) in out.iter_mut().zip(v) {
                     *o -= coef * e;
                 }
             } else {
                 let v = &self.short[i * k..(i + 1) * k];
-                let coef = dot(v, x.as_slice());
+                let coef = dot(v, x);
                 for (o, e) in out.iter_mut().zip(v) {
                     *o -= coef * e;
                 }

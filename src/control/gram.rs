@@ -168,6 +168,7 @@ impl GramFactor {
     /// `out = M⁺x`: `Yᵀx = Σ_i x_i y_i` for a wide `M` (`M⁺ = MᵀG⁻¹`), `(y_i·x)_i` for a tall
     /// one (`M⁺ = G⁻¹Mᵀ`).
     pub fn pinv_mul(&self, x: &VecX, out: &mut VecX) {
+        let (x, out) = (x.as_slice(), out.as_mut_slice());
         if self.wide() {
             out.fill(0.0);
             for (i, xi) in x.iter().enumerate() {
@@ -177,7 +178,7 @@ impl GramFactor {
             }
         } else {
             for (i, o) in out.iter_mut().enumerate() {
-                *o = dot4(self.y_row(i), x.as_slice());
+                *o = dot4(self.y_row(i), x);
             }
         }
     }
@@ -189,9 +190,10 @@ impl GramFactor {
             out.fill(0.0);
             return;
         }
-        out.copy_from(x);
+        let (x, out) = (x.as_slice(), out.as_mut_slice());
+        out.copy_from_slice(x);
         for i in 0..self.k() {
-            let coef = dot4(self.x_row(i), x.as_slice());
+            let coef = dot4(self.x_row(i), x);
             for (o, y) in out.iter_mut().zip(self.y_row(i)) {
                 *o -= coef * y;
             }

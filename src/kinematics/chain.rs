@@ -228,6 +228,29 @@ impl Chain {
         head: &mut [DVec3; 6],
         joints: &mut [DVec3],
     ) {
+        self.point_head_columns(p, head);
+        for (k0, col) in joints.iter_mut().enumerate() {
+            *col = self.point_joint_column(frame, p, k0 + 1);
+        }
+    }
+
+    /// [`Chain::point_jacobian`] with only the columns of the joints in `only` (1-based) written;
+    /// the other entries of `joints` are left as they are.
+    pub fn point_jacobian_of(
+        &self,
+        frame: usize,
+        p: DVec3,
+        head: &mut [DVec3; 6],
+        joints: &mut [DVec3],
+        only: &[usize],
+    ) {
+        self.point_head_columns(p, head);
+        for &k in only {
+            joints[k - 1] = self.point_joint_column(frame, p, k);
+        }
+    }
+
+    fn point_head_columns(&self, p: DVec3, head: &mut [DVec3; 6]) {
         let lever = p - self.origins[0];
         let axes = self.euler_rate_axes();
         head[0] = DVec3::X;
@@ -236,13 +259,13 @@ impl Chain {
         for c in 0..3 {
             head[3 + c] = axes[c].cross(lever);
         }
-        for (k0, col) in joints.iter_mut().enumerate() {
-            let k = k0 + 1;
-            *col = if k < frame {
-                self.joint_axis(k).cross(p - self.joint_position(k))
-            } else {
-                DVec3::ZERO
-            };
+    }
+
+    fn point_joint_column(&self, frame: usize, p: DVec3, k: usize) -> DVec3 {
+        if k < frame {
+            self.joint_axis(k).cross(p - self.joint_position(k))
+        } else {
+            DVec3::ZERO
         }
     }
 

@@ -96,15 +96,17 @@ impl ModelRows {
         for wheel in (1..=g.n).filter(|&w| lateral(w)) {
             let frame = g.wheel_frame(wheel);
             let axle = chain.wheel_axle(wheel);
-            chain.point_jacobian(frame, chain.wheel_center(wheel), &mut head, &mut joints);
+            let center = chain.wheel_center(wheel);
+            chain.point_jacobian_of(frame, center, &mut head, &mut joints, &self.model_joints);
             self.put_row(Target::Lateral(wheel - 1), &head, &joints, |v| axle.dot(v));
         }
         let base_wheel = g.n_h + 1;
-        chain.point_jacobian(
+        chain.point_jacobian_of(
             g.wheel_frame(base_wheel),
             chain.wheel_center(base_wheel),
             &mut head,
             &mut joints,
+            &self.model_joints,
         );
         self.put_row(Target::Planar(0), &head, &joints, |v| v.z);
         chain.angular_jacobian(g.base_frame(), &mut head, &mut joints);
@@ -120,7 +122,13 @@ impl ModelRows {
     /// so they are stored with their own sign (no A = −J_p flip).
     fn compute_tail_rows(&mut self, chain: &Chain, head: &mut [DVec3; 6], joints: &mut [DVec3]) {
         let tail_frame = 2 * chain.geometry().n;
-        chain.point_jacobian(tail_frame, chain.tail_tip(), head, joints);
+        chain.point_jacobian_of(
+            tail_frame,
+            chain.tail_tip(),
+            head,
+            joints,
+            &self.model_joints,
+        );
         self.put_row(Target::Tail(0), head, joints, |v| v.x);
         self.put_row(Target::Tail(1), head, joints, |v| v.y);
         // Ẏ_t = (x_x ẋ_y − x_y ẋ_x) / (x_x² + x_y²) with ẋ = ω × x, x = x axis of frame 2n.
