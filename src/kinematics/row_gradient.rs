@@ -47,32 +47,31 @@ enum RowKind {
     TailYaw,
 }
 
-/// Scratch buffers for [`RowGradient::compute`]; allocated once per geometry.
+/// Scratch buffers for [`RowGradient::compute`]; allocated once per geometry. Everything is
+/// indexed by the entries of `ψ~` (the model joints, increasing): the base pitch joints have
+/// weight 0 in every row and no entry in the output, so the sums skip them.
 #[derive(Debug, Clone)]
 pub struct RowGradient {
-    /// Weight of every joint's column in the current row (0 for joints outside `ψ~`).
-    joint_weight: Vec<f64>,
-    /// `∂(weighted row sum)/∂ψ_k` over all `2n − 1` joints, accumulated over rows.
-    full: Vec<f64>,
-    /// Index in `ψ~` of every joint (None for the base pitch joints).
-    model_index: Vec<Option<usize>>,
-    /// The joints of `ψ~` (1-based, increasing). The others have weight 0 in every row and no
-    /// entry in `out`, so the sums skip them.
+    /// The joint number (1-based) of every entry of `ψ~`.
     model_joints: Vec<usize>,
+    /// Axis and position of every model joint at the chain of the current call.
+    axes: Vec<DVec3>,
+    origins: Vec<DVec3>,
+    /// Weight of every model joint's column in the current row.
+    weight: Vec<f64>,
+    /// `∂(weighted row sum)/∂ψ~_j`, accumulated over rows.
+    sum: Vec<f64>,
 }
 
 impl RowGradient {
     pub fn new(geometry: &crate::kinematics::Geometry) -> Self {
-        let joints = geometry.joint_count();
-        let mut model_index = vec![None; joints];
-        for (j, k) in geometry.model_joints().into_iter().enumerate() {
-            model_index[k - 1] = Some(j);
-        }
+        let dof = geometry.model_dof();
         RowGradient {
-            joint_weight: vec![0.0; joints],
-            full: vec![0.0; joints],
-            model_index,
             model_joints: geometry.model_joints(),
+            axes: vec![DVec3::ZERO; dof],
+            origins: vec![DVec3::ZERO; dof],
+            weight: vec![0.0; dof],
+            sum: vec![0.0; dof],
         }
     }
 
@@ -89,7 +88,11 @@ impl RowGradient {
         out: &mut [f64],
     ) {
         let g = chain.geometry();
-        self.full.iter_mut().for_each(|s| *s = 0.0);
+        for (m, &k) in self.model_joints.iter().enumerate() {
+            self.axes[m] = chain.joint_axis(k);
+            self.origins[m] = chain.joint_position(k);
+        }
+        self.sum.iter_mut().for_each(|s| *s = 0.0);
         let mut row = 0;
         for wheel in mode.grounded_wheels() {
             let kind = RowKind::Point {
@@ -140,23 +143,20 @@ impl RowGradient {
                 row += 1;
             }
         }
-        out.iter_mut().for_each(|s| *s = 0.0);
-        for (k0, s) in self.full.iter().enumerate() {
-            if let Some(j) = self.model_index[k0] {
-                out[j] = *s;
-            }
-        }
+        out.copy_from_slice(&self.sum);
+    }
+
+    /// How many model joints move a point of frame `frame` (those numbered below it).
+    fn moving(&self, frame: usize) -> usize {
+        self.model_joints.partition_point(|&k| k < frame)
     }
 
     /// Adds the derivative of `Σ_c w_a[row, c]·A[row, c] + Σ_j w_b[row, j]·B[row, j]` to
-    /// `self.full`. `A` entries are `−f(head column)` (constraint rows and `−J~_t1` alike), `B`
+    /// `self.sum`. `A` entries are `−f(head column)` (constraint rows and `−J~_t1` alike), `B`
     /// entries `f(joint column)`; the identity block of `A~` is constant.
     fn add_row(&mut self, chain: &Chain, kind: RowKind, w_a: &MatX, w_b: &MatX, row: usize) {
-        self.joint_weight.iter_mut().for_each(|w| *w = 0.0);
-        for (k0, j) in self.model_index.iter().enumerate() {
-            if let Some(j) = j {
-                self.joint_weight[k0] = w_b[(row, *j)];
-            }
+        for (m, w) in self.weight.iter_mut().enumerate() {
+            *w = w_b[(row, m)];
         }
         // Head weights: linear (world x, y, z) and the Euler-rate axes combined.
         let head_linear = -DVec3::new(w_a[(row, 0)], w_a[(row, 1)], w_a[(row, 2)]);
@@ -165,73 +165,82 @@ impl RowGradient {
             + w_a[(row, 4)] * rate_axes[1]
             + w_a[(row, 5)] * rate_axes[2]);
         let head_tip = chain.head_tip();
+        let frame = match kind {
+            RowKind::Point { frame, .. } | RowKind::Angular { frame, .. } => frame,
+            RowKind::TailYaw => 2 * chain.geometry().n,
+        };
+        let moving = self.moving(frame);
+        let joints = self.axes[..moving]
+            .iter()
+            .zip(&self.origins[..moving])
+            .zip(&self.weight[..moving])
+            .zip(&mut self.sum[..moving]);
         match kind {
-            RowKind::Point { frame, p, d } => {
+            RowKind::Point { p, d, .. } => {
                 let (d_vec, attached) = match d {
                     Direction::Attached(v) => (v, true),
                     Direction::World(v) => (v, false),
                 };
-                // Σ_{k<frame} g_k c_k, needed by world directions for the columns beyond j.
-                let mut total_c = DVec3::ZERO;
+                // Σ_{k<frame} g_k c_k, then minus the prefix: the columns beyond j, which a
+                // world direction sees turn.
+                let mut beyond = DVec3::ZERO;
                 if !attached {
-                    for &k in self.model_joints.iter().take_while(|&&k| k < frame) {
-                        let c = chain.joint_axis(k).cross(p - chain.joint_position(k));
-                        total_c += self.joint_weight[k - 1] * c;
+                    for ((a, o), w) in self.axes[..moving]
+                        .iter()
+                        .zip(&self.origins[..moving])
+                        .zip(&self.weight[..moving])
+                    {
+                        beyond += *w * a.cross(p - *o);
                     }
                 }
-                let lever = p - head_tip;
-                let head_rot = head_angular.cross(lever);
-                let mut sum_c = DVec3::ZERO; // Σ_{k≤j} g_k c_k
-                let mut sum_a = DVec3::ZERO; // Σ_{k≤j} g_k a_k
-                for &j in self.model_joints.iter().take_while(|&&j| j < frame) {
-                    let a_j = chain.joint_axis(j);
-                    let o_j = chain.joint_position(j);
-                    let weight = self.joint_weight[j - 1];
-                    sum_c += weight * a_j.cross(p - o_j);
-                    sum_a += weight * a_j;
-                    let dp = a_j.cross(p - o_j);
-                    let mut s = d_vec.dot(sum_a.cross(dp)) + d_vec.dot(head_angular.cross(dp));
+                // spin = ω_h + Σ_{k≤j} g_k a_k turns p and d alike; shift = v_h + ω_h × (p − p_h)
+                // + Σ_{k≤j} g_k c_k is what an attached direction's turn a_j × d meets.
+                let mut spin = head_angular;
+                let mut shift = head_linear + head_angular.cross(p - head_tip);
+                for (((a_j, o_j), weight), out) in joints {
+                    let c = a_j.cross(p - *o_j);
+                    spin += *weight * *a_j;
+                    let mut s = d_vec.dot(spin.cross(c));
                     if attached {
-                        let dd = a_j.cross(d_vec);
-                        s += dd.dot(sum_c) + dd.dot(head_linear) + dd.dot(head_rot);
+                        shift += *weight * c;
+                        s += a_j.cross(d_vec).dot(shift);
                     } else {
-                        s += d_vec.dot(a_j.cross(total_c - sum_c));
+                        beyond -= *weight * c;
+                        s += d_vec.dot(a_j.cross(beyond));
                     }
-                    self.full[j - 1] += s;
+                    *out += s;
                 }
             }
-            RowKind::Angular { frame, d } => {
-                let mut beyond = DVec3::ZERO; // Σ_{k<frame} g_k a_k, then minus the prefix
-                for &k in self.model_joints.iter().take_while(|&&k| k < frame) {
-                    beyond += self.joint_weight[k - 1] * chain.joint_axis(k);
+            RowKind::Angular { d, .. } => {
+                // Σ_{k<frame} g_k a_k, then minus the prefix.
+                let mut beyond = DVec3::ZERO;
+                for (a, w) in self.axes[..moving].iter().zip(&self.weight[..moving]) {
+                    beyond += *w * *a;
                 }
-                for &j in self.model_joints.iter().take_while(|&&j| j < frame) {
-                    let a_j = chain.joint_axis(j);
-                    beyond -= self.joint_weight[j - 1] * a_j;
-                    self.full[j - 1] += d.dot(a_j.cross(beyond));
+                for (((a_j, _), weight), out) in joints {
+                    beyond -= *weight * *a_j;
+                    *out += d.dot(a_j.cross(beyond));
                 }
             }
             RowKind::TailYaw => {
                 // Ẏ_t = c(x)·ω with c(x) = e_z − x_z (x_x, x_y, 0)/(x_x² + x_y²), x the x axis of
                 // frame 2n (the form of `ModelRows::compute` expanded).
-                let frame = 2 * chain.geometry().n;
                 let x = chain.rotation(frame).x_axis;
                 let q = DVec3::new(x.x, x.y, 0.0);
                 let q_sq = tail_yaw_planar_sq(x);
                 let c = DVec3::Z - x.z / q_sq * q;
                 let mut omega = head_angular;
-                for &k in self.model_joints.iter().take_while(|&&k| k < frame) {
-                    omega += self.joint_weight[k - 1] * chain.joint_axis(k);
+                for (a, w) in self.axes[..moving].iter().zip(&self.weight[..moving]) {
+                    omega += *w * *a;
                 }
                 let mut beyond = omega - head_angular;
-                for &j in self.model_joints.iter().take_while(|&&j| j < frame) {
-                    let a_j = chain.joint_axis(j);
-                    beyond -= self.joint_weight[j - 1] * a_j;
+                for (((a_j, _), weight), out) in joints {
+                    beyond -= *weight * *a_j;
                     let dx = a_j.cross(x);
                     let dq = DVec3::new(dx.x, dx.y, 0.0);
                     let dc = -(dx.z / q_sq) * q - (x.z / q_sq) * dq
                         + (2.0 * x.z * q.dot(dq) / (q_sq * q_sq)) * q;
-                    self.full[j - 1] += dc.dot(omega) + c.dot(a_j.cross(beyond));
+                    *out += dc.dot(omega) + c.dot(a_j.cross(beyond));
                 }
             }
         }
