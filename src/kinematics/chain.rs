@@ -124,12 +124,15 @@ impl Chain {
         for k in 1..self.origins.len() {
             let r = self.rotations[k - 1];
             self.origins[k] = self.origins[k - 1] - l * r.x_axis;
-            let joint = if k % 2 == 1 {
-                DMat3::from_rotation_z(psi[k - 1])
+            let angle = psi[k - 1];
+            // A joint at exactly 0 (the model's base pitch joints always) turns nothing.
+            self.rotations[k] = if angle == 0.0 {
+                r
+            } else if k % 2 == 1 {
+                r * DMat3::from_rotation_z(angle)
             } else {
-                DMat3::from_rotation_y(psi[k - 1])
+                r * DMat3::from_rotation_y(angle)
             };
-            self.rotations[k] = r * joint;
         }
     }
 

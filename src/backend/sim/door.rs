@@ -177,11 +177,10 @@ impl Door {
         (w.atan2(u), u.hypot(w))
     }
 
-    fn clearance(&self, angle_rad: f64, body: &[Capsule]) -> f64 {
+    /// Whether some link of `body` is within [`CONTACT_CLEARANCE_M`] of the leaf at `angle_rad`.
+    fn touches(&self, angle_rad: f64, body: &[Capsule]) -> bool {
         let leaf = self.leaf(angle_rad);
-        body.iter()
-            .map(|c| leaf.clearance(c))
-            .fold(f64::INFINITY, f64::min)
+        body.iter().any(|c| leaf.clearance(c) < CONTACT_CLEARANCE_M)
     }
 
     /// One step of `dt_s`: spring, hook, then body contact. `body` holds the top-view link
@@ -236,7 +235,7 @@ impl Door {
             theta = clamped;
             rate = 0.0;
         }
-        let contact = !body.is_empty() && self.clearance(theta, body) < CONTACT_CLEARANCE_M;
+        let contact = self.touches(theta, body);
         self.angle_rad = theta;
         self.rate_rad_s = rate;
         self.contact = contact;
