@@ -141,6 +141,18 @@ pub struct JointInput {
     /// `ẇ_d + K_p (w_d − w)`, and `A_p⁺ B_p u`.
     reference: VecX,
     w_rate: VecX,
+    /// With [`JointInput::share_start`]: the chain and every row at the state the last cold
+    /// build started from.
+    start: Option<Start>,
+}
+
+/// The forward kinematics and every row at one state, which each cold build from that state
+/// copies instead of computing: the candidates of a selection all start from one state.
+#[derive(Debug, Clone)]
+struct Start {
+    state: ModelState,
+    chain: Chain,
+    rows: ModelRows,
 }
 
 /// The buffers whose size depends on the rows of `A_p`, `B_p`.
@@ -226,7 +238,22 @@ impl JointInput {
             fb: Factored::new(),
             reference: VecX::zeros(0),
             w_rate: VecX::zeros(0),
+            start: None,
         }
+    }
+
+    /// Keeps the chain and every row of the state of each cold build (the warm start off), and
+    /// copies them when the next cold build starts from the same state: bit for bit what
+    /// computing them gives, at the cost of a copy. Off by default.
+    pub fn share_start(&mut self) {
+        self.start = Some(Start {
+            state: ModelState {
+                head_pose: [f64::NAN; 6],
+                psi: Vec::new(),
+            },
+            chain: self.chain.clone(),
+            rows: self.rows.clone(),
+        });
     }
 
     /// Builds the model of `mode` at `state`: after this, [`JointInput::matrices`] are `A_p, B_p`,
@@ -245,9 +272,25 @@ impl JointInput {
 
     /// The chain, the rows and `A_p`, `B_p` of `mode` at `state`, without their SVDs.
     fn build_matrices(&mut self, state: &ModelState, mode: &Mode, phase: ModelPhase) {
-        self.geometry.expand_model(&state.psi, &mut self.psi_full);
-        self.chain.update(&state.head_pose, &self.psi_full);
-        self.rows.compute_for(&self.chain, mode, phase);
+        match &mut self.start {
+            Some(start) if !self.warm_start => {
+                if start.state != *state {
+                    start.state.head_pose = state.head_pose;
+                    start.state.psi.clear();
+                    start.state.psi.extend_from_slice(&state.psi);
+                    self.geometry.expand_model(&state.psi, &mut self.psi_full);
+                    start.chain.update(&state.head_pose, &self.psi_full);
+                    start.rows.compute(&start.chain);
+                }
+                self.chain.copy_from(&start.chain);
+                self.rows.copy_from(&start.rows);
+            }
+            _ => {
+                self.geometry.expand_model(&state.psi, &mut self.psi_full);
+                self.chain.update(&state.head_pose, &self.psi_full);
+                self.rows.compute_for(&self.chain, mode, phase);
+            }
+        }
         let rows = self.rows.phase_shape(mode, phase).0 .0;
         self.current = 2 * rows + usize::from(phase == ModelPhase::TwoPoint);
         if self.shaped.len() <= self.current {

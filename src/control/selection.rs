@@ -21,7 +21,8 @@
 //! does not allocate on either path (`tests/control_allocation.rs` counts). What a selection
 //! still allocates is its result: the predictions, the scores and their modes, one each per
 //! candidate. Every candidate's first step starts its SVDs cold, so the result does not depend on
-//! which predictor evaluated it. The targets of the period are sampled once per selection by the
+//! which predictor evaluated it; its forward kinematics and rows, the same for every candidate,
+//! each predictor computes once per start and copies ([`JointInput::share_start`]). The targets of the period are sampled once per selection by the
 //! caller, not per candidate.
 
 use std::cell::RefCell;
@@ -89,6 +90,7 @@ impl Predictor {
         let dof = geometry.model_dof();
         let mut joint_input = JointInput::new(geometry);
         joint_input.set_kernels(kernels);
+        joint_input.share_start();
         Predictor {
             joint_input,
             state: ModelState {
@@ -695,6 +697,45 @@ mod tests {
                 .map(|c| (c.j.to_bits(), c.admissible_steps, c.excluded))
                 .collect(),
         )
+    }
+
+    #[test]
+    fn a_prediction_from_a_shared_start_is_bit_identical_to_one_from_scratch() {
+        // One predictor predicts a candidate of each phase from two starts in turn (the second
+        // and later candidates from a start copy the chain and rows the first computed); a new
+        // predictor, which computes them, must give the same bits for each.
+        let (g, p, psi) = check_value_posture();
+        let params = ControlParams::default();
+        let mut moved = psi.clone();
+        moved[0] += 0.05;
+        moved[7] -= 0.04;
+        let starts = [
+            ModelState {
+                head_pose: p,
+                psi: psi.clone(),
+            },
+            ModelState {
+                head_pose: p,
+                psi: moved,
+            },
+        ];
+        let mut shared = Predictor::new(&g);
+        for (phase, rate) in moving_rates() {
+            let set = if phase == ModelPhase::HeadPose {
+                modes(&PHASE_1)
+            } else {
+                modes(&["LLGLLGGLGLGLGLL", "LLGGLGLGLGLGLGG", "LLLGGLGGLGGLGLL"])
+            };
+            for start in &starts {
+                let targets = moving_targets(&g, start, &set[0], phase, &rate, &params);
+                for mode in &set {
+                    let bits = |pr: Prediction| (pr.j.to_bits(), pr.admissible_steps, pr.excluded);
+                    let from_shared = shared.predict(start, mode, phase, &targets, &params);
+                    let fresh = Predictor::new(&g).predict(start, mode, phase, &targets, &params);
+                    assert_eq!(bits(from_shared), bits(fresh), "{mode} {phase:?}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -113,6 +113,14 @@ impl Chain {
         Chain::new(geometry, head_pose, &psi)
     }
 
+    /// Copies the configuration of `other` (a chain of the same geometry) without allocating.
+    pub fn copy_from(&mut self, other: &Chain) {
+        self.origins.copy_from_slice(&other.origins);
+        self.rotations.copy_from_slice(&other.rotations);
+        self.head_pose = other.head_pose;
+        self.rate_axes = other.rate_axes;
+    }
+
     /// Recomputes every frame in place (no allocation).
     pub fn update(&mut self, head_pose: &[f64; 6], psi: &[f64]) {
         assert_eq!(psi.len(), self.geometry.joint_count(), "ψ has 2n−1 entries");

@@ -72,6 +72,16 @@ impl ModelRows {
         rows
     }
 
+    /// Copies every row of `other` (rows of the same geometry) without allocating.
+    pub fn copy_from(&mut self, other: &ModelRows) {
+        self.lateral_a.copy_from(&other.lateral_a);
+        self.lateral_b.copy_from(&other.lateral_b);
+        self.planar_a.copy_from(&other.planar_a);
+        self.planar_b.copy_from(&other.planar_b);
+        self.tail_j1.copy_from(&other.tail_j1);
+        self.tail_j2.copy_from(&other.tail_j2);
+    }
+
     /// Fills every row from the chain, without allocating.
     pub fn compute(&mut self, chain: &Chain) {
         self.compute_rows(chain, |_| true, true);
