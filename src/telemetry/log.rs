@@ -154,7 +154,7 @@ impl Telemetry {
             if text.trim().is_empty() {
                 continue;
             }
-            match serde_json::from_str::<Line>(text) {
+            match parse_line(text) {
                 Ok(Line::Header(h)) => header = Some(h),
                 Ok(Line::Tick(t)) => ticks.push(*t),
                 Ok(Line::Summary(s)) => summary = Some(s),
@@ -169,6 +169,26 @@ impl Telemetry {
             summary,
         })
     }
+}
+
+/// The `type` of a telemetry line. Read first and alone, it lets the record be parsed straight
+/// into its struct: parsing the internally tagged [`Line`] buffers every value of the line
+/// before it can look at the tag, which took most of the time of reading a file back.
+#[derive(serde::Deserialize)]
+struct Kind<'a> {
+    #[serde(rename = "type", borrow)]
+    kind: std::borrow::Cow<'a, str>,
+}
+
+/// One line as [`Line`]; where the direct parse fails, the error is [`Line`]'s own.
+fn parse_line(text: &str) -> Result<Line, serde_json::Error> {
+    let direct = match serde_json::from_str::<Kind>(text).map(|k| k.kind) {
+        Ok(kind) if kind == "tick" => serde_json::from_str(text).map(|t| Line::Tick(Box::new(t))),
+        Ok(kind) if kind == "header" => serde_json::from_str(text).map(Line::Header),
+        Ok(kind) if kind == "summary" => serde_json::from_str(text).map(Line::Summary),
+        _ => return serde_json::from_str::<Line>(text),
+    };
+    direct.or_else(|_| serde_json::from_str::<Line>(text))
 }
 
 #[cfg(test)]
@@ -196,6 +216,34 @@ mod tests {
             w_v: [1.0, 1.0, 1.0],
             phases: vec!["p".into()],
             forces: false,
+        }
+    }
+
+    #[test]
+    fn a_line_parsed_by_its_type_equals_the_tagged_parse_and_errors_as_it() {
+        let tick = TickRecord {
+            t: 0.3,
+            phase: "p".into(),
+            u: vec![0.5, -0.25],
+            events: vec!["enter phase p".into()],
+            ..Default::default()
+        };
+        for line in [Line::Header(header()), Line::Tick(Box::new(tick))] {
+            let text = serde_json::to_string(&line).unwrap();
+            assert_eq!(parse_line(&text).unwrap(), line);
+            assert_eq!(
+                parse_line(&text).unwrap(),
+                serde_json::from_str::<Line>(&text).unwrap()
+            );
+        }
+        for bad in [
+            r#"{"type":"tick","t":"soon"}"#,
+            r#"{"type":"nonsense","t":1.0}"#,
+            r#"{"t":1.0}"#,
+            r#"{"type":"tick","t":0.1,"#,
+        ] {
+            let expected = serde_json::from_str::<Line>(bad).unwrap_err().to_string();
+            assert_eq!(parse_line(bad).unwrap_err().to_string(), expected, "{bad}");
         }
     }
 
