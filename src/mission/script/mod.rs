@@ -275,15 +275,17 @@ impl ScriptHost {
             return Ok(None);
         };
         let state = state.to_rhai_with(&mut self.state_cache);
-        let mut scope = base_scope(state, t_s, self.mem.clone());
+        // `mem` moves into the scope and back out (the last variable of that name, as a script
+        // that shadows it leaves it), whether the script succeeded or not.
+        let mut scope = base_scope(state, t_s, std::mem::take(&mut self.mem));
         self.budget.used_call.store(0, Ordering::Relaxed);
         let result = self
             .engine
             .eval_ast_with_scope::<Dynamic>(&mut scope, &c.ast);
         let used = self.budget.used_call.swap(0, Ordering::Relaxed);
         self.budget.used_tick.fetch_add(used, Ordering::Relaxed);
-        if let Some(m) = scope.get_value::<Dynamic>("mem") {
-            self.mem = m;
+        if let Some(m) = scope.get_mut("mem") {
+            self.mem = std::mem::take(m);
         }
         result.map(Some).map_err(|e| runtime_error(&c.script, &e))
     }
@@ -473,6 +475,29 @@ mod tests {
             ScriptHost::new(&hook("mem.count = mem.count + 1"), ScriptLimits::default()).unwrap();
         let e = h.run_hook(0, Slot::OnTick, &state).unwrap_err();
         assert!(e.to_string().contains("count"), "{e}");
+    }
+
+    #[test]
+    fn mem_carries_from_run_to_run_and_keeps_what_a_failing_run_wrote() {
+        let count =
+            |h: &ScriptHost, key: &str| h.mem().clone().cast::<Map>()[key].as_int().unwrap();
+        let mut h = ScriptHost::new(
+            &hook("'if \"n\" in mem { mem.n += 1 } else { mem.n = 1 }'"),
+            ScriptLimits::default(),
+        )
+        .unwrap();
+        let state = StateView::default();
+        for _ in 0..3 {
+            h.run_hook(0, Slot::OnTick, &state).unwrap();
+        }
+        assert_eq!(count(&h, "n"), 3);
+        let mut h = ScriptHost::new(
+            &hook("'mem.n = 7; mem.m = mem.n + 1; throw \"stop\"'"),
+            ScriptLimits::default(),
+        )
+        .unwrap();
+        assert!(h.run_hook(0, Slot::OnTick, &state).is_err());
+        assert_eq!((count(&h, "n"), count(&h, "m")), (7, 8));
     }
 
     #[test]
