@@ -153,52 +153,53 @@ fn sweep_error(name: &str, text: &str) -> String {
 
 #[test]
 fn sweep_file_errors_name_file_line_and_column() {
-    let e = sweep_error(
-        "unknown",
-        "samples: 2\nvary:\n  - field: params.u_lim\n    valuse: [1.0]\n",
-    );
-    assert!(e.contains("s.yaml:5:5:") && e.contains("valuse"), "{e}");
-    let e = sweep_error("backend", "backend: warp\n");
-    assert!(
-        e.contains("s.yaml:2:1:") && e.contains("unknown backend `warp`"),
-        "{e}"
-    );
-    let e = sweep_error(
-        "field",
-        "vary:\n  - field: door.knob.height_m\n    values: [0.2]\n  - field: params.u_lim\n    uniform: [2.0, 1.0]\n",
-    );
-    // The world of this mission has no door; the range is the wrong way round.
-    assert!(
-        e.contains("s.yaml:3:5:") && e.contains("no field `door`"),
-        "{e}"
-    );
-    assert!(e.contains("s.yaml:6:5:") && e.contains("lo ≤ hi"), "{e}");
-    let e = sweep_error(
-        "samples",
-        "vary:\n  - field: params.u_lim\n    normal: { mean: 1.0, sd: 0.1 }\n",
-    );
-    assert!(e.contains("s.yaml:3:3:") && e.contains("samples: N"), "{e}");
-    let e = sweep_error(
-        "expr",
-        "derive:\n  - { field: params.u_lim, expr: \"1.0 +\" }\n",
-    );
-    assert!(e.contains("s.yaml:3:28:") && e.contains("Rhai"), "{e}");
-    // The physics solver's settings: for the physics backend only, each in range.
-    let e = sweep_error("physics-kinematic", "physics: { step_s: 0.0025 }\n");
-    assert!(
-        e.contains("s.yaml:2:1:") && e.contains("needs `backend: physics`"),
-        "{e}"
-    );
-    let e = sweep_error(
-        "physics-step",
-        "backend: physics\nphysics:\n  solver_iterations: 8\n  step_s: 0.5\n",
-    );
-    assert!(e.contains("s.yaml:5:3:") && e.contains("0.5"), "{e}");
-    let e = sweep_error(
-        "physics-field",
-        "backend: physics\nphysics: { step: 0.01 }\n",
-    );
-    assert!(e.contains("s.yaml:3:") && e.contains("step"), "{e}");
+    // (folder, sweep file body after its `mission:` line, what the error must contain).
+    let cases: [(&str, &str, &[&str]); 8] = [
+        (
+            "unknown",
+            "samples: 2\nvary:\n  - field: params.u_lim\n    valuse: [1.0]\n",
+            &["s.yaml:5:5:", "valuse"],
+        ),
+        ("backend", "backend: warp\n", &["s.yaml:2:1:", "unknown backend `warp`"]),
+        // The world of this mission has no door; the range is the wrong way round.
+        (
+            "field",
+            "vary:\n  - field: door.knob.height_m\n    values: [0.2]\n  - field: params.u_lim\n    uniform: [2.0, 1.0]\n",
+            &["s.yaml:3:5:", "no field `door`", "s.yaml:6:5:", "lo ≤ hi"],
+        ),
+        (
+            "samples",
+            "vary:\n  - field: params.u_lim\n    normal: { mean: 1.0, sd: 0.1 }\n",
+            &["s.yaml:3:3:", "samples: N"],
+        ),
+        (
+            "expr",
+            "derive:\n  - { field: params.u_lim, expr: \"1.0 +\" }\n",
+            &["s.yaml:3:28:", "Rhai"],
+        ),
+        // The physics solver's settings: for the physics backend only, each in range.
+        (
+            "physics-kinematic",
+            "physics: { step_s: 0.0025 }\n",
+            &["s.yaml:2:1:", "needs `backend: physics`"],
+        ),
+        (
+            "physics-step",
+            "backend: physics\nphysics:\n  solver_iterations: 8\n  step_s: 0.5\n",
+            &["s.yaml:5:3:", "0.5"],
+        ),
+        (
+            "physics-field",
+            "backend: physics\nphysics: { step: 0.01 }\n",
+            &["s.yaml:3:", "step"],
+        ),
+    ];
+    for (name, body, expected) in cases {
+        let e = sweep_error(name, body);
+        for part in expected {
+            assert!(e.contains(part), "{name}: no `{part}` in {e}");
+        }
+    }
 }
 
 /// Writes `dir/s.yaml`, the trivial mission with `body` (the sweep file after its `mission:`
