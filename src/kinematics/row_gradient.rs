@@ -194,9 +194,14 @@ impl RowGradient {
                     }
                 }
                 // spin = ω_h + Σ_{k≤j} g_k a_k turns p and d alike; shift = v_h + ω_h × (p − p_h)
-                // + Σ_{k≤j} g_k c_k is what an attached direction's turn a_j × d meets.
+                // + Σ_{k≤j} g_k c_k is what an attached direction's turn a_j × d meets (a world
+                // direction does not turn).
                 let mut spin = head_angular;
-                let mut shift = head_linear + head_angular.cross(p - head_tip);
+                let mut shift = if attached {
+                    head_linear + head_angular.cross(p - head_tip)
+                } else {
+                    DVec3::ZERO
+                };
                 for (((a_j, o_j), weight), out) in joints {
                     let c = a_j.cross(p - *o_j);
                     spin += *weight * *a_j;
