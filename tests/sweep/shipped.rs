@@ -131,14 +131,32 @@ fn the_overhead_sweep_loads() {
 #[test]
 fn the_physics_force_sweeps_are_the_documented_grid() {
     use serpens::sweep::spec::BackendKind;
-    // docs/physics.md: force × mass × torque at 2.5 ms, then the paper robot at 3 and 4 N.
-    for (file, samples) in [
-        ("missions/sweeps/physics_door_force.yaml", 24),
-        ("missions/sweeps/physics_door_force_between.yaml", 2),
-    ] {
+    // docs/physics.md: force × mass × torque at 2.5 ms, the paper robot at 3 and 4 N, and at 2
+    // and 5 N with the step halved. (file, step, cases, closing forces)
+    let grids: [(&str, f64, u64, &[f64]); 3] = [
+        (
+            "missions/sweeps/physics_door_force.yaml",
+            0.0025,
+            24,
+            &[2.0, 5.0, 10.0, 20.0],
+        ),
+        (
+            "missions/sweeps/physics_door_force_between.yaml",
+            0.0025,
+            2,
+            &[3.0, 4.0],
+        ),
+        (
+            "missions/sweeps/physics_door_force_fine_step.yaml",
+            0.00125,
+            2,
+            &[2.0, 5.0],
+        ),
+    ];
+    for (file, step_s, samples, expected) in grids {
         let (sweep, trees) = Sweep::load(&root().join(file)).expect("loads");
         assert_eq!(sweep.backend, BackendKind::Physics, "{file}");
-        assert_eq!(sweep.solver.map(|s| s.step_s), Some(0.0025), "{file}");
+        assert_eq!(sweep.solver.map(|s| s.step_s), Some(step_s), "{file}");
         assert_eq!(sweep.samples, samples, "{file}");
         let mut cases = Vec::new();
         for i in 0..sweep.samples {
@@ -157,11 +175,6 @@ fn the_physics_force_sweeps_are_the_documented_grid() {
         cases.dedup();
         assert_eq!(cases.len() as u64, samples, "{file}: every case differs");
         let forces: std::collections::BTreeSet<u64> = cases.iter().map(|c| c.2.to_bits()).collect();
-        let expected: &[f64] = if samples == 24 {
-            &[2.0, 5.0, 10.0, 20.0]
-        } else {
-            &[3.0, 4.0]
-        };
         assert_eq!(
             forces,
             expected.iter().map(|f| f.to_bits()).collect(),
