@@ -275,6 +275,10 @@ fn invert_l(l: &[f64], l_inv: &mut [f64], k: usize) -> f64 {
 
 /// `out_i = Σ_p T_ip · rows_p` for the lower-triangular `T` (`p ≤ i`), or for `Tᵀ` (`p ≥ i`,
 /// `T_pi`) with `transposed` (`rows`, `out`: `k` rows of length `len`).
+///
+/// Each entry of `out_i` is summed in increasing `p`, one product at a time; four rows `p` go in
+/// one pass over the entries (`((o + f_p r_p) + f_{p+1} r_{p+1}) + …`, the same additions in
+/// the same order as four passes), so that `out_i` is loaded and stored once per four rows.
 fn triangular_combination(
     t: &[f64],
     rows: &[f64],
@@ -283,15 +287,22 @@ fn triangular_combination(
     len: usize,
     transposed: bool,
 ) {
+    let coef = |i: usize, p: usize| if transposed { t[p * k + i] } else { t[i * k + p] };
     for (i, o) in out.chunks_exact_mut(len).enumerate() {
         o.fill(0.0);
-        let range = if transposed { i..k } else { 0..i + 1 };
-        for p in range {
-            let f = if transposed {
-                t[p * k + i]
-            } else {
-                t[i * k + p]
-            };
+        let (mut p, end) = if transposed { (i, k) } else { (0, i + 1) };
+        while p + 4 <= end {
+            let f = [coef(i, p), coef(i, p + 1), coef(i, p + 2), coef(i, p + 3)];
+            let (r0, r) = rows[p * len..(p + 4) * len].split_at(len);
+            let (r1, r) = r.split_at(len);
+            let (r2, r3) = r.split_at(len);
+            for ((((a, b0), b1), b2), b3) in o.iter_mut().zip(r0).zip(r1).zip(r2).zip(r3) {
+                *a = *a + f[0] * b0 + f[1] * b1 + f[2] * b2 + f[3] * b3;
+            }
+            p += 4;
+        }
+        for p in p..end {
+            let f = coef(i, p);
             for (a, b) in o.iter_mut().zip(&rows[p * len..(p + 1) * len]) {
                 *a += f * b;
             }
