@@ -69,7 +69,7 @@ impl fmt::Display for EndReason {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             EndReason::Done => write!(f, "mission done"),
-            EndReason::TimeLimit { limit_s } => write!(f, "time limit of {limit_s:.0} s reached"),
+            EndReason::TimeLimit { limit_s } => write!(f, "time limit of {limit_s} s reached"),
             EndReason::Stopped => write!(f, "stopped"),
             EndReason::Transition { reason } => write!(f, "{reason}"),
             EndReason::Script(e) => write!(f, "{e}"),
@@ -116,6 +116,11 @@ mod tests {
                 EndReason::TimeLimit { limit_s: 60.0 },
                 "failed",
                 "time limit of 60 s reached",
+            ),
+            (
+                EndReason::TimeLimit { limit_s: 0.5 },
+                "failed",
+                "time limit of 0.5 s reached",
             ),
             (EndReason::Stopped, "failed", "stopped"),
             (
