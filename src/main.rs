@@ -376,9 +376,12 @@ struct BenchArgs {
     /// World of the simulator figure (one simulated second of the robot in it).
     #[arg(long, default_value = "missions/worlds/paper_door.yaml")]
     world: PathBuf,
-    /// Mission of the whole-run figure (one simulated run, no telemetry files).
+    /// Mission of the whole-run figure (simulated runs, no telemetry files).
     #[arg(long, default_value = "missions/door_pass.yaml")]
     door_mission: PathBuf,
+    /// Timed runs of the whole-run figure (its median; every run's figure is in the JSON).
+    #[arg(long, default_value_t = 5)]
+    door_runs: usize,
     /// Skip the two simulator figures (null in the JSON).
     #[arg(long)]
     skip_sim: bool,
@@ -463,8 +466,10 @@ fn bench(args: &BenchArgs) -> Result<(), Failure> {
             serpens::perf::sim_realtime_factor(&robot, &world, args.repeats.max(1))
                 .map_err(bad_input)?,
         );
-        let run = serpens::perf::door_run_realtime_factor(&args.door_mission).map_err(bad_input)?;
+        let run = serpens::perf::door_run_realtime_factor(&args.door_mission, args.door_runs)
+            .map_err(bad_input)?;
         r.door_run_realtime_factor = Some(run.realtime_factor);
+        r.door_run_realtime_factors = run.realtime_factors;
         r.door_run_selections = Some(serpens::perf::door_run_selections(
             &robot,
             &run.selections,
@@ -529,9 +534,15 @@ fn bench(args: &BenchArgs) -> Result<(), Failure> {
                     );
                 }
             }
+            let each: Vec<String> = r
+                .door_run_realtime_factors
+                .iter()
+                .map(|f| format!("{f:.1}"))
+                .collect();
             println!(
-                "  whole run of {}  {run:>10.1}× real time ({outcome})",
-                args.door_mission.display()
+                "  whole run of {}  {run:>10.1}× real time ({outcome}; median of {})",
+                args.door_mission.display(),
+                each.join(", ")
             );
         }
     }

@@ -20,6 +20,7 @@ use crate::kinematics::Mode;
 use crate::kinematics::{head_pose_for_base, Geometry, ModelPhase};
 use crate::mission::launch::{run_in_sim, LaunchError, SimRun};
 use crate::robot::Robot;
+use crate::telemetry::record::Summary;
 
 /// The figures `serpens bench --json` prints (keys are a contract).
 #[derive(Debug, Clone, Serialize)]
@@ -36,9 +37,12 @@ pub struct BenchReport {
     /// Simulated time over wall time for one simulated second of the robot in the world (see
     /// [`sim_realtime_factor`]); `None` when no world was given.
     pub sim_realtime_factor: Option<f64>,
-    /// Mission time over wall time of one whole simulated run of the door mission (see
-    /// [`door_run_realtime_factor`]); `None` when no mission was given.
+    /// Mission time over wall time of a whole simulated run of the door mission, the median
+    /// over [`BenchReport::door_run_realtime_factors`] (see [`door_run_realtime_factor`]);
+    /// `None` when no mission was given.
     pub door_run_realtime_factor: Option<f64>,
+    /// The same ratio for each timed run, in run order (empty when no mission was given).
+    pub door_run_realtime_factors: Vec<f64>,
     /// The same selections with the reference kernels ([`ModeSelector::reference`]).
     pub select_all_phase1_reference_ms: f64,
     pub select_all_phase2_reference_ms: f64,
@@ -331,6 +335,7 @@ pub fn run(robot: &Robot, params: &ControlParams, repeats: usize) -> BenchReport
         repeats,
         sim_realtime_factor: None,
         door_run_realtime_factor: None,
+        door_run_realtime_factors: Vec::new(),
         door_run_selections: None,
     }
 }
@@ -429,27 +434,69 @@ pub fn simulated_second(
     Ok(())
 }
 
-/// A whole simulated mission run, timed ([`door_run_realtime_factor`]).
+/// Whole simulated runs of a mission, timed ([`door_run_realtime_factor`]).
 #[derive(Debug, Clone)]
 pub struct TimedRun {
-    /// Mission time over the wall time of the run.
+    /// Mission time over the wall time of the run, the median over the runs.
     pub realtime_factor: f64,
-    /// The run's outcome.
+    /// Mission time over the wall time of each run, in run order.
+    pub realtime_factors: Vec<f64>,
+    /// The run's outcome (every run's: the runs are deterministic).
     pub outcome: String,
-    /// Every selection the run made, in order ([`record_requests`]): the workload of
+    /// Every selection the first run made, in order ([`record_requests`]): the workload of
     /// [`door_run_selections`].
     pub selections: Vec<SelectionRequest>,
 }
 
-/// Times a whole simulated mission run (no telemetry files) and keeps its selections.
-pub fn door_run_realtime_factor(mission: &Path) -> Result<TimedRun, LaunchError> {
-    let t = Instant::now();
-    let (run, selections) =
-        record_requests(|| run_in_sim(mission, &SimRun::default(), &mut |_| {}));
-    let wall_s = t.elapsed().as_secs_f64();
-    let (_, summary) = run?;
+/// Why [`door_run_realtime_factor`] has no figure.
+#[derive(Debug, thiserror::Error)]
+pub enum TimedRunError {
+    #[error(transparent)]
+    Launch(#[from] LaunchError),
+    /// A repeated run ended with another summary than the first.
+    #[error(
+        "{mission}: run {run} ended {} ({}, {} s), the first {} ({}, {} s): the simulated run is \
+         not deterministic",
+        later.outcome, later.reason, later.duration_s, first.outcome, first.reason, first.duration_s
+    )]
+    Nondeterministic {
+        mission: String,
+        run: usize,
+        first: Box<Summary>,
+        later: Box<Summary>,
+    },
+}
+
+/// Times `runs` (at least one) whole simulated runs of a mission (no telemetry files) and keeps
+/// the selections of the first. A run whose summary differs from the first's is an error: the
+/// simulation is deterministic, so a difference is a fault of the code, not noise.
+pub fn door_run_realtime_factor(mission: &Path, runs: usize) -> Result<TimedRun, TimedRunError> {
+    let mut factors = Vec::new();
+    let mut first: Option<(Summary, Vec<SelectionRequest>)> = None;
+    for index in 0..runs.max(1) {
+        let t = Instant::now();
+        let (run, selections) =
+            record_requests(|| run_in_sim(mission, &SimRun::default(), &mut |_| {}));
+        let wall_s = t.elapsed().as_secs_f64();
+        let (_, summary) = run?;
+        factors.push(summary.duration_s / wall_s);
+        match &first {
+            None => first = Some((summary, selections)),
+            Some((s, _)) if *s != summary => {
+                return Err(TimedRunError::Nondeterministic {
+                    mission: mission.display().to_string(),
+                    run: index + 1,
+                    first: Box::new(s.clone()),
+                    later: Box::new(summary),
+                })
+            }
+            Some(_) => {}
+        }
+    }
+    let (summary, selections) = first.expect("at least one run");
     Ok(TimedRun {
-        realtime_factor: summary.duration_s / wall_s,
+        realtime_factor: median(factors.clone()),
+        realtime_factors: factors,
         outcome: summary.outcome,
         selections,
     })
@@ -478,6 +525,7 @@ mod tests {
             repeats: 1,
             sim_realtime_factor: Some(1.0),
             door_run_realtime_factor: None,
+            door_run_realtime_factors: Vec::new(),
             select_all_phase1_reference_ms: 1.0,
             select_all_phase2_reference_ms: 1.0,
             select_all_phase1_jacobi_ms: 1.0,
@@ -496,6 +544,7 @@ mod tests {
             "threads",
             "sim_realtime_factor",
             "door_run_realtime_factor",
+            "door_run_realtime_factors",
         ] {
             assert!(keys.contains(&k), "{k} missing from {keys:?}");
         }
@@ -616,9 +665,16 @@ mod tests {
         let world = World::load(&root().join("missions/worlds/paper_door.yaml")).unwrap();
         let f = sim_realtime_factor(&robot, &world, 1).unwrap();
         assert!(f.is_finite() && f > 0.0, "{f}");
-        let run = door_run_realtime_factor(&root().join("missions/tail_transport.yaml")).unwrap();
-        let f = run.realtime_factor;
-        assert!(f.is_finite() && f > 0.0, "{f}");
+        let run =
+            door_run_realtime_factor(&root().join("missions/tail_transport.yaml"), 3).unwrap();
+        assert_eq!(run.realtime_factors.len(), 3);
+        assert!(run
+            .realtime_factors
+            .iter()
+            .all(|f| f.is_finite() && *f > 0.0));
+        let mut sorted = run.realtime_factors.clone();
+        sorted.sort_by(f64::total_cmp);
+        assert_eq!(run.realtime_factor, sorted[1], "the median of three");
         assert_eq!(run.outcome, "passed");
     }
 }
