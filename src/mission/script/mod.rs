@@ -62,6 +62,18 @@ pub enum Slot {
 struct Compiled {
     ast: AST,
     script: Script,
+    /// Whether the script can see `state` ([`reads_state`]); if not, it runs with an empty map
+    /// there instead of the converted state.
+    reads_state: bool,
+}
+
+/// Whether a script's source can read the scope's `state`: true when its text contains
+/// `state` anywhere (as a name, in a string, in a comment) or calls `is_def_var`. Only the
+/// script's own statements run in the scope (the library contributes functions, which see
+/// their arguments only), so a script without the word cannot observe the map: this is a
+/// conservative test, never a guess.
+fn reads_state(source: &str) -> bool {
+    source.contains("state") || source.contains("is_def_var")
 }
 
 /// Owns the engine and every compiled script of one mission (compiled once, at load).
@@ -214,6 +226,7 @@ impl ScriptHost {
                         Compiled {
                             ast: lib.merge(&ast),
                             script: s.clone(),
+                            reads_state: reads_state(&s.source),
                         },
                     );
                 }
@@ -274,7 +287,11 @@ impl ScriptHost {
         let Some(c) = self.scripts.get(&(phase, slot)) else {
             return Ok(None);
         };
-        let state = state.to_rhai_with(&mut self.state_cache);
+        let state = if c.reads_state {
+            state.to_rhai_with(&mut self.state_cache)
+        } else {
+            Dynamic::from_map(Map::new())
+        };
         // `mem` moves into the scope and back out (the last variable of that name, as a script
         // that shadows it leaves it), whether the script succeeded or not.
         let mut scope = base_scope(state, t_s, std::mem::take(&mut self.mem));
@@ -498,6 +515,33 @@ mod tests {
         .unwrap();
         assert!(h.run_hook(0, Slot::OnTick, &state).is_err());
         assert_eq!((count(&h, "n"), count(&h, "m")), (7, 8));
+    }
+
+    #[test]
+    fn only_a_script_that_names_state_gets_it_converted() {
+        for (src, reads) in [
+            ("state.hook == \"engaged\"", true),
+            ("let s = state; s.t > 1.0", true),
+            ("door_centred(mem.door, state)", true),
+            ("is_def_var(\"st\" + \"ate\")", true),
+            ("// the state is not needed\nt * 2.0", true),
+            ("door_reach(t, mem.door)", false),
+            ("mem.n = (mem.n ?? 0) + 1; t * 2.0", false),
+        ] {
+            assert_eq!(reads_state(src), reads, "{src}");
+        }
+        // A script that does not name `state` still runs with `t` and `mem`, and one that asks
+        // for the variable by a computed name still finds it.
+        let m = hook("'mem.twice = t * 2.0; mem.found = is_def_var(\"st\" + \"ate\")'");
+        let mut h = ScriptHost::new(&m, ScriptLimits::default()).unwrap();
+        let state = StateView {
+            phase_t_s: 1.5,
+            ..StateView::default()
+        };
+        h.run_hook(0, Slot::OnTick, &state).unwrap();
+        let mem = h.mem().clone().cast::<Map>();
+        assert_eq!(mem["twice"].as_float().unwrap(), 3.0);
+        assert!(mem["found"].as_bool().unwrap());
     }
 
     #[test]
