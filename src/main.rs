@@ -1,6 +1,7 @@
 //! The `serpens` command line. Argument parsing and exit codes only; the library does the work.
 //!
-//! Exit codes: 0 success, 1 a mission failed or aborted, 2 bad input.
+//! Exit codes: 0 success, 1 a mission failed or aborted, 2 bad input, 141 standard output
+//! closed by its reader (`serpens … | head`).
 #![forbid(unsafe_code)]
 
 use std::path::PathBuf;
@@ -12,6 +13,34 @@ use serpens::backend::dynamixel::cli::{run_emulate, run_servo, EmulateArgs, Serv
 use serpens::inspect::{self, Placement, Request};
 use serpens::mission::operator::{Console, LiveKind, LiveOperator};
 use serpens::robot::Robot;
+
+/// `println!` to standard output, except that a reader who has gone away (`serpens run … |
+/// head -1`) ends the program quietly with 141, the shell's code for a broken pipe, instead of
+/// a panic; any other write error ends it with a message and 1.
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        write_stdout(format_args!("{}\n", format_args!($($arg)*)))
+    };
+}
+
+/// `print!` as [`outln!`] does it.
+macro_rules! out {
+    ($($arg:tt)*) => {
+        write_stdout(format_args!($($arg)*))
+    };
+}
+
+fn write_stdout(args: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let mut stdout = std::io::stdout().lock();
+    if let Err(e) = stdout.write_fmt(args).and_then(|()| stdout.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(141);
+        }
+        eprintln!("error: standard output: {e}");
+        std::process::exit(1);
+    }
+}
 
 #[derive(Parser)]
 #[command(
@@ -445,9 +474,9 @@ fn model(args: &ModelArgs) -> Result<(), Failure> {
             code: 1,
             message: e.to_string(),
         })?;
-        println!("{text}");
+        outln!("{text}");
     } else {
-        print!("{}", report.render());
+        out!("{}", report.render());
     }
     Ok(())
 }
@@ -478,7 +507,7 @@ fn bench(args: &BenchArgs) -> Result<(), Failure> {
         door_outcome = Some(run.outcome);
     }
     if args.json {
-        println!(
+        outln!(
             "{}",
             serde_json::to_string(&r).map_err(|e| Failure {
                 code: 1,
@@ -486,51 +515,62 @@ fn bench(args: &BenchArgs) -> Result<(), Failure> {
             })?
         );
     } else {
-        println!(
+        outln!(
             "robot {} (n = {}, n_h = {}), {} thread(s), median of {} runs",
-            robot.name, robot.n, robot.n_h, r.threads, r.repeats
+            robot.name,
+            robot.n,
+            robot.n_h,
+            r.threads,
+            r.repeats
         );
-        println!(
+        outln!(
             "  control step (mode fixed)            {:>10.1} µs",
             r.control_step_us
         );
-        println!(
+        outln!(
             "  mode selection, 5 candidates          {:>10.2} ms",
             r.select_5_ms
         );
-        println!(
+        outln!(
             "  mode selection, all {:>4} of phase 1   {:>10.1} ms",
-            r.modes_phase1, r.select_all_phase1_ms
+            r.modes_phase1,
+            r.select_all_phase1_ms
         );
-        println!(
+        outln!(
             "  mode selection, all {:>4} of phase 2   {:>10.1} ms",
-            r.modes_phase2, r.select_all_phase2_ms
+            r.modes_phase2,
+            r.select_all_phase2_ms
         );
-        println!(
+        outln!(
             "  the same with the reference kernels    {:>10.1} ms, {:.1} ms",
-            r.select_all_phase1_reference_ms, r.select_all_phase2_reference_ms
+            r.select_all_phase1_reference_ms,
+            r.select_all_phase2_reference_ms
         );
-        println!(
+        outln!(
             "  the same with the fast Jacobi kernels  {:>10.1} ms, {:.1} ms",
-            r.select_all_phase1_jacobi_ms, r.select_all_phase2_jacobi_ms
+            r.select_all_phase1_jacobi_ms,
+            r.select_all_phase2_jacobi_ms
         );
         if let (Some(sim), Some(run), Some(outcome)) = (
             r.sim_realtime_factor,
             r.door_run_realtime_factor,
             door_outcome,
         ) {
-            println!("  simulator, one simulated second       {sim:>10.0}× real time");
+            outln!("  simulator, one simulated second       {sim:>10.0}× real time");
             if let Some(d) = &r.door_run_selections {
-                println!(
+                outln!(
                     "  the door run's {:>3} selections         {:>10.1} ms each (longest {:.1} ms); \
                      {} chosen differently from the reference",
                     d.count, d.mean_ms, d.max_ms, d.agreement.chosen_differently
                 );
                 for (phase, t) in [(1, &d.all_modes_phase1), (2, &d.all_modes_phase2)] {
-                    println!(
+                    outln!(
                         "  the same {:>3} of phase {phase} over all {:>4} modes {:>8.1} ms each \
                          (longest {:.1} ms)",
-                        t.count, t.modes, t.mean_ms, t.max_ms
+                        t.count,
+                        t.modes,
+                        t.mean_ms,
+                        t.max_ms
                     );
                 }
             }
@@ -539,7 +579,7 @@ fn bench(args: &BenchArgs) -> Result<(), Failure> {
                 .iter()
                 .map(|f| format!("{f:.1}"))
                 .collect();
-            println!(
+            outln!(
                 "  whole run of {}  {run:>10.1}× real time ({outcome}; median of {})",
                 args.door_mission.display(),
                 each.join(", ")
@@ -557,9 +597,9 @@ fn preview(args: &PreviewArgs) -> Result<(), Failure> {
             code: 1,
             message: e.to_string(),
         })?;
-        println!("{text}");
+        outln!("{text}");
     } else {
-        print!("{}", p.render());
+        out!("{}", p.render());
     }
     if let Some(path) = &args.svg {
         std::fs::write(path, p.svg()).map_err(|e| Failure {
@@ -567,7 +607,7 @@ fn preview(args: &PreviewArgs) -> Result<(), Failure> {
             message: format!("{}: cannot write: {e}", path.display()),
         })?;
         if !args.json {
-            println!("svg: {}", path.display());
+            outln!("svg: {}", path.display());
         }
     }
     Ok(())
@@ -576,8 +616,8 @@ fn preview(args: &PreviewArgs) -> Result<(), Failure> {
 fn new_mission(args: &NewArgs) -> Result<(), Failure> {
     let file =
         serpens::new::write_mission(&args.template, &args.name, &args.dir).map_err(bad_input)?;
-    println!("wrote {}", file.display());
-    println!(
+    outln!("wrote {}", file.display());
+    outln!(
         "next: serpens check {0} · serpens preview {0} · serpens run {0}",
         file.display()
     );
@@ -591,7 +631,7 @@ fn check(args: &CheckArgs) -> Result<(), Failure> {
             diags.extend(start_diagnostics(&args.mission, args.world.as_deref()));
         }
         let json = serpens::mission::check::diagnostics_json(&args.mission, &diags);
-        println!("{json}");
+        outln!("{json}");
         if serpens::mission::check::has_errors(&diags) {
             return Err(Failure {
                 code: 2,
@@ -602,7 +642,7 @@ fn check(args: &CheckArgs) -> Result<(), Failure> {
     }
     checked(&args.mission)?;
     start_checked(&args.mission, args.world.as_deref())?;
-    println!("{}: ok", args.mission.display());
+    outln!("{}: ok", args.mission.display());
     Ok(())
 }
 
@@ -662,14 +702,14 @@ fn start_diagnostics(
 }
 
 fn print_summary(s: &serpens::telemetry::Summary, quiet: bool) {
-    println!("outcome: {} ({})", s.outcome, s.reason);
+    outln!("outcome: {} ({})", s.outcome, s.reason);
     for why in &s.diagnosis {
-        println!("  why: {why}");
+        outln!("  why: {why}");
     }
     if quiet {
         return;
     }
-    println!("duration: {:.1} s", s.duration_s);
+    outln!("duration: {:.1} s", s.duration_s);
     // Phase names as wide as the longest, so the times line up whatever the names.
     let width = s
         .phases
@@ -679,36 +719,40 @@ fn print_summary(s: &serpens::telemetry::Summary, quiet: bool) {
         .unwrap_or(0)
         .max(16);
     for p in &s.phases {
-        println!(
+        outln!(
             "  phase {:<width$} {:>7.1} s … {:>7.1} s  {}",
-            p.name, p.start_s, p.end_s, p.exit
+            p.name,
+            p.start_s,
+            p.end_s,
+            p.exit
         );
     }
-    println!(
+    outln!(
         "mode switches: {}   input-limit trips: {}",
-        s.mode_switches, s.limit_trips
+        s.mode_switches,
+        s.limit_trips
     );
     if s.v_evaluated {
-        println!("min V2: {:.4e}   min V3: {:.4e}", s.min_v2, s.min_v3);
+        outln!("min V2: {:.4e}   min V3: {:.4e}", s.min_v2, s.min_v3);
     } else {
-        println!("min V2, V3: not evaluated (no head_pose or two_point phase ran)");
+        outln!("min V2, V3: not evaluated (no head_pose or two_point phase ran)");
     }
-    println!(
+    outln!(
         "largest joint angle: {:.1} % of its limit",
         100.0 * s.max_joint_ratio
     );
-    println!("collisions: {}", s.collisions);
+    outln!("collisions: {}", s.collisions);
     if let Some(c) = s.min_wall_clearance_m {
-        println!("closest approach to a wall: {:.1} mm", c * 1e3);
+        outln!("closest approach to a wall: {:.1} mm", c * 1e3);
     }
     if let Some(d) = s.door_max_angle_rad {
-        println!("largest door angle: {:.1}°", d.to_degrees());
+        outln!("largest door angle: {:.1}°", d.to_degrees());
     }
     if let Some(e) = s.max_estimate_error_m {
-        println!("largest head estimate error: {e:.3} m");
+        outln!("largest head estimate error: {e:.3} m");
     }
     if let Some(p) = s.sim_passed {
-        println!(
+        outln!(
             "simulator: robot through the door and the door closed: {}",
             if p { "yes" } else { "no" }
         );
@@ -804,8 +848,8 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
     })?;
     print_summary(&summary, quiet);
     if !quiet {
-        println!("telemetry: {}", args.out.join("telemetry.jsonl").display());
-        println!("report: {}", args.out.join("report.html").display());
+        outln!("telemetry: {}", args.out.join("telemetry.jsonl").display());
+        outln!("report: {}", args.out.join("report.html").display());
     }
     if let Some(path) = &args.summary_json {
         let text = serde_json::to_string_pretty(&summary).map_err(|e| Failure {
@@ -834,7 +878,7 @@ fn run_observers(
     let mut observers = serpens::telemetry::TickObservers::default();
     if let Some(addr) = &args.live {
         let server = serpens::telemetry::live::LivePublisher::bind(addr).map_err(bad_input)?;
-        println!("live view: ws://{}", server.addr());
+        outln!("live view: ws://{}", server.addr());
         observers.push(Arc::new(Mutex::new(server)));
     }
     if !live_operator {
@@ -853,15 +897,17 @@ fn test(args: &TestArgs) -> Result<(), Failure> {
     };
     let report = run_paths_with(&args.paths, verbosity).map_err(bad_input)?;
     for line in &report.lines {
-        println!("{line}");
+        outln!("{line}");
     }
     if report.skipped > 0 && verbosity != Verbosity::Quiet {
-        println!(
+        outln!(
             "{} passed, {} failed ({} file(s) that are not missions skipped)",
-            report.passed, report.failed, report.skipped
+            report.passed,
+            report.failed,
+            report.skipped
         );
     } else {
-        println!("{} passed, {} failed", report.passed, report.failed);
+        outln!("{} passed, {} failed", report.passed, report.failed);
     }
     if report.failed > 0 {
         return Err(Failure {
@@ -884,13 +930,13 @@ fn report(args: &ReportArgs) -> Result<(), Failure> {
         .clone()
         .unwrap_or_else(|| args.telemetry.with_file_name("report.html"));
     serpens::telemetry::report::write_report(&args.telemetry, &out).map_err(bad_input)?;
-    println!("report: {}", out.display());
+    outln!("report: {}", out.display());
     if let Some(dir) = &args.figures {
         let figures =
             serpens::telemetry::report::write_figures(&args.telemetry, dir, args.png_scale)
                 .map_err(bad_input)?;
-        println!("svg: {}", figures.svg.display());
-        println!("png: {}", figures.png.display());
+        outln!("svg: {}", figures.svg.display());
+        outln!("png: {}", figures.png.display());
     }
     Ok(())
 }
@@ -900,11 +946,11 @@ fn export(args: &ExportArgs) -> Result<(), Failure> {
         let stats =
             serpens::telemetry::mcap::export_mcap(&args.telemetry, path).map_err(bad_input)?;
         let total: u64 = stats.messages.values().sum();
-        println!("mcap: {} ({total} messages)", path.display());
+        outln!("mcap: {} ({total} messages)", path.display());
     }
     if let Some(path) = &args.svg_summary {
         serpens::telemetry::report::write_summary_svg(&args.telemetry, path).map_err(bad_input)?;
-        println!("svg: {}", path.display());
+        outln!("svg: {}", path.display());
     }
     Ok(())
 }
@@ -931,17 +977,17 @@ fn load_sweep(
 
 fn print_collected(dir: &std::path::Path, c: &serpens::sweep::store::Collected) {
     let (passed, failed, invalid) = c.counts();
-    println!(
+    outln!(
         "{} cases: {passed} passed, {failed} failed, {invalid} invalid",
         c.records.len()
     );
-    println!("{}", serpens::sweep::report::text_summary(&c.records));
+    outln!("{}", serpens::sweep::report::text_summary(&c.records));
     if !c.missing.is_empty() {
         let list: Vec<String> = c.missing.iter().map(u64::to_string).collect();
-        println!("did not run: {}", list.join(" "));
+        outln!("did not run: {}", list.join(" "));
     }
-    println!("cases: {}", dir.join("cases.jsonl").display());
-    println!("results: {}", dir.join("results.csv").display());
+    outln!("cases: {}", dir.join("cases.jsonl").display());
+    outln!("results: {}", dir.join("results.csv").display());
 }
 
 fn sweep(cmd: &SweepCommand) -> Result<(), Failure> {
@@ -969,7 +1015,7 @@ fn sweep(cmd: &SweepCommand) -> Result<(), Failure> {
         }
         SweepCommand::Report(a) => {
             let out = report::write_report(&a.dir).map_err(bad_input)?;
-            println!("report: {}", out.display());
+            outln!("report: {}", out.display());
         }
         SweepCommand::Plan(a) => {
             let (s, _) = load_sweep(&a.draw)?;
@@ -982,14 +1028,14 @@ fn sweep(cmd: &SweepCommand) -> Result<(), Failure> {
                 keep_passed: a.draw.keep_passed,
             };
             let p = slurm::plan(&s, &a.draw.out, &opts).map_err(bad_input)?;
-            println!("{} case(s) planned", p.indices.len());
-            println!("array: {}", p.array_script.display());
-            println!("collect: {}", p.collect_script.display());
+            outln!("{} case(s) planned", p.indices.len());
+            outln!("array: {}", p.array_script.display());
+            outln!("collect: {}", p.collect_script.display());
             if a.submit {
                 let (array, collect) = slurm::submit(&p).map_err(failure)?;
-                println!("submitted: array job {array}, collect job {collect}");
+                outln!("submitted: array job {array}, collect job {collect}");
             } else {
-                println!(
+                outln!(
                     "submit: id=$(sbatch --parsable {}) && sbatch --dependency=afterany:$id {}",
                     p.array_script.display(),
                     p.collect_script.display()
@@ -998,7 +1044,7 @@ fn sweep(cmd: &SweepCommand) -> Result<(), Failure> {
         }
         SweepCommand::Case(a) => {
             let r = slurm::case(&a.dir, a.index).map_err(bad_input)?;
-            println!("case {}: {} {}", r.index, r.status.as_str(), r.reason);
+            outln!("case {}: {} {}", r.index, r.status.as_str(), r.reason);
         }
         SweepCommand::Collect(a) => {
             let c = store::collect(&a.dir).map_err(bad_input)?;
@@ -1069,7 +1115,7 @@ fn main() -> ExitCode {
         Command::Emulate(args) => servo_exit(run_emulate(args).map(|()| 0)),
         Command::Sweep(cmd) => sweep(cmd),
         Command::Schema(a) => {
-            print!("{}", serpens::schema::schema_text(a.kind));
+            out!("{}", serpens::schema::schema_text(a.kind));
             Ok(())
         }
     };

@@ -18,6 +18,7 @@
 mod common;
 
 mod check;
+mod closed_stdout;
 mod export_mcap;
 mod figures;
 mod first_hour;
