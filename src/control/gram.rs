@@ -287,7 +287,13 @@ fn triangular_combination(
     len: usize,
     transposed: bool,
 ) {
-    let coef = |i: usize, p: usize| if transposed { t[p * k + i] } else { t[i * k + p] };
+    let coef = |i: usize, p: usize| {
+        if transposed {
+            t[p * k + i]
+        } else {
+            t[i * k + p]
+        }
+    };
     for (i, o) in out.chunks_exact_mut(len).enumerate() {
         o.fill(0.0);
         let (mut p, end) = if transposed { (i, k) } else { (0, i + 1) };
