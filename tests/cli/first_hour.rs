@@ -36,8 +36,9 @@ fn checks_and_runs(dir: &Path, name: &str, limit_s: &str, template: &str) {
     let o = serpens_in(dir, &args);
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(
-        stdout.contains(&format!("outcome: failed (time limit of {limit_s} s reached)"))
-            || stdout.contains("outcome: passed"),
+        stdout.contains(&format!(
+            "outcome: failed (time limit of {limit_s} s reached)"
+        )) || stdout.contains("outcome: passed"),
         "{template} in {}: {}",
         dir.display(),
         text(&o)
