@@ -19,11 +19,23 @@ use crate::kinematics::{Chain, Geometry, Mode, ModelPhase, ModelRows};
 use crate::math::VecX;
 
 /// Which joint motion drives the estimate.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    serde::Serialize,
+    serde::Deserialize,
+    schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum EstimateSource {
+    /// The commanded input through the mode's model (the paper's).
     #[default]
     Commanded,
+    /// The measured joint motion through the mode's model: follows the servos' lag.
     Measured,
 }
 

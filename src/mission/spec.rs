@@ -435,6 +435,9 @@ pub struct Mission {
     pub expect: Option<Expect>,
     /// The initial posture (else the world's, else straight at the origin).
     pub start: Option<MissionStart>,
+    /// What drives the head estimate, if the mission says (else the run's choice, by default
+    /// the commanded input).
+    pub estimate: Option<crate::control::EstimateSource>,
 }
 
 /// How a mission gives its start.

@@ -189,3 +189,48 @@ fn every_file_in_missions_is_listed_for_a_test() {
         assert!(found.contains(l), "{} is listed but not found", l.display());
     }
 }
+
+#[test]
+fn run_estimate_chooses_the_head_estimate_source() {
+    // The kinematic simulator's readings are quantised to the encoder's ticks, so an estimate
+    // driven by the measured joints differs from one driven by the commanded input.
+    let heads = |tag: &str, extra: &[&str]| -> Vec<serde_json::Value> {
+        let out = out_dir(&format!("estimate-{tag}"));
+        let mut args: Vec<&std::ffi::OsStr> = vec![
+            "run".as_ref(),
+            "missions/head_circle.yaml".as_ref(),
+            "--time-limit-s".as_ref(),
+            "2".as_ref(),
+            "-q".as_ref(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ];
+        args.extend(extra.iter().map(std::ffi::OsStr::new));
+        let o = serpens(&args);
+        // Stopped by the time limit: outcome failed, exit code 1.
+        assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+        std::fs::read_to_string(out.join("telemetry.jsonl"))
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+            .filter(|v| v["type"] == "tick")
+            .map(|v| v["estimate"]["head"].clone())
+            .collect()
+    };
+    let default = heads("default", &[]);
+    let commanded = heads("commanded", &["--estimate", "commanded"]);
+    let measured = heads("measured", &["--estimate", "measured"]);
+    assert!(default.len() >= 20, "{} ticks", default.len());
+    assert_eq!(commanded, default, "commanded is the default");
+    assert_eq!(measured.len(), default.len());
+    assert_ne!(measured, default, "--estimate measured reaches the run");
+
+    let o = serpens(&[
+        "run".as_ref(),
+        "missions/head_circle.yaml".as_ref(),
+        "--estimate".as_ref(),
+        "guessed".as_ref(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("guessed"), "{}", text(&o));
+}

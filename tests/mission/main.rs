@@ -23,6 +23,7 @@ mod door_family;
 mod door_pass;
 mod door_robots;
 mod entry_frames;
+mod estimate;
 mod failures;
 mod head_circle;
 mod joint_moves;

@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 
 use serde::Deserialize;
 
-use crate::control::ControlParams;
+use crate::control::{ControlParams, EstimateSource};
 use crate::robot::Angle;
 
 /// The top level of a mission file.
@@ -44,6 +44,11 @@ pub struct MissionFile {
     /// The start posture, replacing the world file's `robot_start`.
     #[serde(default)]
     pub start: Option<StartRaw>,
+    /// What drives the head estimate: `commanded` (the commanded input, the paper's) or
+    /// `measured` (the measured joint motion); default commanded. `serpens run --estimate`
+    /// overrides it.
+    #[serde(default)]
+    pub estimate: Option<EstimateSource>,
 }
 
 /// The initial posture: base pose (wheel `n_h+1` on the ground, first base link level) in a

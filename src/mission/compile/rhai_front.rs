@@ -15,6 +15,7 @@
 //!            targets: #{ head: #{ rhai: "circle(t)" } },
 //!            transitions: [#{ timeout_s: 10.0, next: "done" }] });
 //! m.expect(#{ outcome: "passed", max_duration_s: 20.0 });
+//! m.estimate("measured");                    // optional, default "commanded"
 //! ```
 //!
 //! Every map has exactly the fields of the YAML format (`docs/missions.md`), with the same
@@ -57,6 +58,7 @@ struct State {
     phases: Vec<PhaseRaw>,
     expect: Option<ExpectRaw>,
     start: Option<super::raw::StartRaw>,
+    estimate: Option<crate::control::EstimateSource>,
     positions: BTreeMap<String, (usize, usize)>,
     errors: Vec<(usize, usize, String)>,
 }
@@ -201,6 +203,19 @@ fn register(engine: &mut rhai::Engine, slot: Arc<Mutex<Vec<MissionBuilder>>>) {
             b.set_position("expect", pos(&ctx));
             if let Some(e) = b.take::<ExpectRaw>(&ctx, "expect", &Dynamic::from_map(m)) {
                 b.with(|s| s.expect = Some(e));
+            }
+        },
+    );
+    engine.register_fn(
+        "estimate",
+        |ctx: NativeCallContext, b: &mut MissionBuilder, source: &str| {
+            b.set_position("estimate", pos(&ctx));
+            if let Some(e) = b.take::<crate::control::EstimateSource>(
+                &ctx,
+                "estimate",
+                &Dynamic::from(source.to_string()),
+            ) {
+                b.with(|s| s.estimate = Some(e));
             }
         },
     );
@@ -351,6 +366,7 @@ pub(crate) fn parse_rhai_partial(text: &str, path: &Path) -> (Option<Mission>, V
         phases: state.phases.clone(),
         expect: state.expect.clone(),
         start: state.start.clone(),
+        estimate: state.estimate,
     };
     let loc = RhaiLocator {
         file: path.to_path_buf(),

@@ -192,6 +192,7 @@ pub(crate) fn validate(f: &MissionFile, loc: &dyn Locator) -> (Mission, Vec<Diag
         phases,
         expect,
         start,
+        estimate: f.estimate,
     };
     (mission, cx.diags)
 }

@@ -9,6 +9,7 @@ use thiserror::Error;
 use super::{Progress, RunSetup};
 use crate::backend::physics::{PhysicsBackend, PhysicsError, PhysicsParams};
 use crate::backend::sim::{Posture, SimBackend, SimError, SimParams, World};
+use crate::control::EstimateSource;
 use crate::door::{Door, DoorStartError, HingeSide};
 use crate::mission::compile::MissionError;
 use crate::mission::operator::{OperatorError, OperatorScript, OperatorSource, SharedOperator};
@@ -77,6 +78,9 @@ pub struct RunOptions {
     pub live_operator: Option<SharedOperator>,
     /// Mission time limit (s); default 600.
     pub time_limit_s: Option<f64>,
+    /// Which joint motion drives the head estimate (`docs/control.md`, *Estimator*); none:
+    /// the mission's `estimate:` field, else the commanded input (the paper's).
+    pub estimate_source: Option<EstimateSource>,
     /// Shown every tick record as it is made (progress bar, live view).
     pub observers: crate::telemetry::TickObservers,
 }
@@ -219,16 +223,18 @@ fn prepare_loaded(
 }
 
 /// The runtime's setup for a prepared mission: telemetry in `opts.out_dir`, the time limit, the
-/// pacing and the native functions.
+/// pacing, the estimate's source (the run's, else the mission's, else commanded) and the native
+/// functions.
 fn run_setup(
+    mission: &Mission,
     frames: BTreeMap<String, FramePose>,
     world: &World,
     start: Posture,
     operator: Option<Box<dyn OperatorSource>>,
-    opts: &RunOptions,
-    realtime: bool,
+    paced: Paced<'_>,
     functions: NativeFunctions,
 ) -> RunSetup {
+    let Paced { opts, realtime } = paced;
     RunSetup {
         world_frames: frames,
         world_info: world_info(world),
@@ -237,7 +243,10 @@ fn run_setup(
         telemetry_path: opts.out_dir.as_ref().map(|d| d.join("telemetry.jsonl")),
         realtime,
         time_limit_s: opts.time_limit_s.unwrap_or(600.0),
-        estimate_source: Default::default(),
+        estimate_source: opts
+            .estimate_source
+            .or(mission.estimate)
+            .unwrap_or_default(),
         functions,
         observers: opts.observers.clone(),
     }
@@ -368,15 +377,7 @@ fn run_prepared<B: crate::backend::Backend>(
     let mut backend = build(&robot, &world, posture.clone())?;
     report_door(&world, progress);
     let functions = door_functions(&world, &robot).and(functions);
-    let setup = run_setup(
-        frames,
-        &world,
-        posture,
-        operator,
-        paced.opts,
-        paced.realtime,
-        functions,
-    );
+    let setup = run_setup(mission, frames, &world, posture, operator, paced, functions);
     let telemetry_path = setup.telemetry_path.clone();
     let summary = super::run(mission, &robot, &mut backend, setup, progress)?;
     write_report_if(&telemetry_path, &paced.opts.out_dir)?;
@@ -549,7 +550,13 @@ pub fn run_on_dynamixel(
     })?;
     report_door(&world, progress);
     let functions = door_functions(&world, &robot);
-    let setup = run_setup(frames, &world, posture, operator, opts, true, functions);
+    let paced = Paced {
+        opts,
+        realtime: true,
+    };
+    let setup = run_setup(
+        &mission, frames, &world, posture, operator, paced, functions,
+    );
     let telemetry_path = setup.telemetry_path.clone();
     let summary = super::run(&mission, &robot, &mut backend, setup, progress)?;
     write_report_if(&telemetry_path, &opts.out_dir)?;
