@@ -1,0 +1,278 @@
+#!/usr/bin/env python3
+"""One door run on the physics backend, phase by phase, from its telemetry.
+
+    serpens run missions/door_pass_physics.yaml --backend physics --out out/dp_phys -q
+    python3 scripts/physics-door-run.py out/dp_phys [OTHER_OUT …] [--stall-n-m 10.6] [--ends]
+
+Reads `OUT/telemetry.jsonl` (a `serpens run` output folder) and prints, for every phase the run
+entered, what the truth says: the door angle (largest, smallest, at the end), the hook's
+largest pull, the largest servo torque (its joint, its share of the stall torque) and every
+joint that reached the stall torque (saturated: within 2 % of it) with the time it spent there,
+the fastest and the median side slip of the grounded pairs, how many wheel pairs were on the
+floor, the collision onsets by what was hit, how far the true head ended from its target
+(phase 1 and 2) and the largest distance between the estimated and the true head in the plane.
+Then the end: the summary's outcome, `sim_passed`, collisions and largest estimate error, and
+where the true body ended (the wall plane of the paper door's world is x = 0, the inside
+x < 0). With `--ends`, only the end line of every folder given; with `--table`, one table row
+per folder (a sweep's `runs/NNNNNN` folders are labelled with what their case changed, from the
+sweep's `results/NNNNNN.json`), to read variants side by side.
+"""
+
+import argparse
+import json
+import math
+import os
+import statistics
+import sys
+
+# A joint counts as saturated at this fraction of its stall torque (the servo law bounds the
+# torque at the stall torque; the truth's torque is that law's own, so it reaches it exactly).
+SATURATED = 0.98
+
+
+def records(path):
+    with open(path) as f:
+        for line in f:
+            line = line.strip()
+            if line:
+                yield json.loads(line)
+
+
+def plane_dist(a, b):
+    return math.hypot(a[0] - b[0], a[1] - b[1])
+
+
+def read_run(out, stall_n_m):
+    tel = os.path.join(out, "telemetry.jsonl")
+    if not os.path.exists(tel):
+        sys.exit("no telemetry in %s" % out)
+    phases = []
+    per = {}
+    summary = None
+    prev_t = None
+    last = None
+    for d in records(tel):
+        kind = d.get("type")
+        if kind == "summary":
+            summary = d
+            continue
+        if kind != "tick":
+            continue
+        tr = d.get("truth") or {}
+        fo = tr.get("forces") or {}
+        ph = d["phase"]
+        if ph not in per:
+            phases.append(ph)
+            per[ph] = {
+                "t0": d["t"],
+                "t1": d["t"],
+                "door_max": 0.0,
+                "door_min": 1e9,
+                "door_end": 0.0,
+                "hook_max": 0.0,
+                "torque_max": 0.0,
+                "torque_joint": None,
+                "saturated_s": {},
+                "slips": [],
+                "grounded": [],
+                "onsets": {},
+                "est_err_max": 0.0,
+                "head_err_end": None,
+                "push_max": 0.0,
+            }
+        s = per[ph]
+        dt = 0.0 if prev_t is None else d["t"] - prev_t
+        prev_t = d["t"]
+        s["t1"] = d["t"]
+        # The closed stop is soft: a closed door reads a hair below 0.
+        deg = max(0.0, math.degrees(tr.get("door_angle_rad", 0.0)))
+        s["door_max"] = max(s["door_max"], deg)
+        s["door_min"] = min(s["door_min"], deg)
+        s["door_end"] = deg
+        s["hook_max"] = max(s["hook_max"], fo.get("hook_pull_n", 0.0))
+        s["push_max"] = max(s["push_max"], fo.get("door_push_n", 0.0))
+        for k, tau in enumerate(fo.get("joint_torque_n_m", [])):
+            if abs(tau) > s["torque_max"]:
+                s["torque_max"] = abs(tau)
+                s["torque_joint"] = k + 1
+            if abs(tau) >= SATURATED * stall_n_m:
+                s["saturated_s"][k + 1] = s["saturated_s"].get(k + 1, 0.0) + dt
+        grounded = tr.get("grounded") or []
+        s["grounded"].append(sum(1 for g in grounded if g))
+        slips = [v for v, g in zip(fo.get("wheel_slip_m_s", []), grounded) if g]
+        if slips:
+            s["slips"].append(max(slips))
+        for o in tr.get("collision_onsets") or []:
+            w = o.get("with", "?")
+            s["onsets"][w] = s["onsets"].get(w, 0) + 1
+        poses = tr.get("poses") or {}
+        est = (d.get("estimate") or {}).get("head")
+        true_head = poses.get("head")
+        if est and true_head:
+            s["est_err_max"] = max(s["est_err_max"], plane_dist(est, true_head))
+        target = (d.get("target") or {}).get("head")
+        if target and true_head:
+            s["head_err_end"] = math.dist(target[:3], true_head[:3])
+        last = tr
+    return phases, per, summary, last
+
+
+def fmt(x, spec="%.1f"):
+    return "—" if x is None else spec % x
+
+
+def print_run(out, stall_n_m):
+    phases, per, summary, last = read_run(out, stall_n_m)
+    print("## %s" % out)
+    print()
+    print(
+        "| phase | t (s) | door max / min / end | hook max | torque max | saturated (s) "
+        "| slip max / median | grounded pairs | collision onsets | head to target at end "
+        "| estimate error max | door push max |"
+    )
+    print("|" + "---|" * 12)
+    for ph in phases:
+        s = per[ph]
+        sat = ", ".join("j%d %.1f" % (k, v) for k, v in sorted(s["saturated_s"].items())) or "none"
+        ons = ", ".join("%s %d" % (k, v) for k, v in sorted(s["onsets"].items())) or "none"
+        slip = (
+            "%.1f / %.1f cm/s" % (100 * max(s["slips"]), 100 * statistics.median(s["slips"]))
+            if s["slips"]
+            else "—"
+        )
+        g = s["grounded"]
+        print(
+            "| %s | %.1f–%.1f | %.1f° / %.1f° / %.1f° | %.1f N | %.1f N·m (j%s, %.0f %%) | %s | %s "
+            "| %d–%d | %s | %s | %s | %.1f N |"
+            % (
+                ph,
+                s["t0"],
+                s["t1"],
+                s["door_max"],
+                s["door_min"],
+                s["door_end"],
+                s["hook_max"],
+                s["torque_max"],
+                s["torque_joint"],
+                100 * s["torque_max"] / stall_n_m,
+                sat,
+                slip,
+                min(g),
+                max(g),
+                ons,
+                fmt(s["head_err_end"] and 100 * s["head_err_end"], "%.1f cm"),
+                fmt(100 * s["est_err_max"], "%.1f cm"),
+                s["push_max"],
+            )
+        )
+    print()
+    print(end_line(summary, last))
+
+
+def end_facts(summary, last):
+    body = (last or {}).get("body") or []
+    inside = sum(1 for p in body if p[0] < 0.0)
+    head = ((last or {}).get("poses") or {}).get("head")
+    return {
+        "outcome": summary and summary.get("outcome"),
+        "reason": summary and summary.get("reason"),
+        "duration_s": summary and summary.get("duration_s"),
+        "sim_passed": summary and summary.get("sim_passed"),
+        "collisions": summary and summary.get("collisions"),
+        "max_estimate_error_m": summary and summary.get("max_estimate_error_m"),
+        "door_end_deg": math.degrees((last or {}).get("door_angle_rad", 0.0)),
+        "head_x_m": head and head[0],
+        "inside": "%d of %d" % (inside, len(body)),
+    }
+
+
+def end_line(summary, last):
+    e = end_facts(summary, last)
+    return (
+        "end: %s (%s) at %s s; sim_passed %s; %s collisions; largest estimate error %s m; "
+        "door at %.1f°; true head at x = %s m; body points inside (x < 0): %s"
+        % (
+            e["outcome"],
+            e["reason"],
+            e["duration_s"],
+            e["sim_passed"],
+            e["collisions"],
+            fmt(e["max_estimate_error_m"], "%.3f"),
+            e["door_end_deg"],
+            fmt(e["head_x_m"], "%.3f"),
+            e["inside"],
+        )
+    )
+
+
+def case_label(out):
+    """What a sweep case's run folder changed (`runs/NNNNNN` next to `results/NNNNNN.json`):
+    the values that differ from case 0's, or the folder's name outside a sweep."""
+    out = os.path.normpath(out)
+    name = os.path.basename(out)
+    results = os.path.join(os.path.dirname(os.path.dirname(out)), "results")
+    mine = os.path.join(results, name + ".json")
+    first = os.path.join(results, "000000.json")
+    if not (os.path.exists(mine) and os.path.exists(first)):
+        return name
+    with open(mine) as f:
+        values = json.load(f)["values"]
+    with open(first) as f:
+        nominal = json.load(f)["values"]
+    changed = ["%s = %s" % (k, v) for k, v in sorted(values.items()) if nominal.get(k) != v]
+    return "%s: %s" % (name, "; ".join(changed) if changed else "as the mission is")
+
+
+def table(outs, stall_n_m):
+    head = (
+        "| run | pull: door max | pull: head to target | enter: door min | enter: head to target "
+        "| enter: slip max | enter: estimate error max | saturated (enter; push) | collisions "
+        "| body inside at the end | sim_passed |"
+    )
+    print(head)
+    print("|" + "---|" * 11)
+    for out in outs:
+        phases, per, summary, last = read_run(out, stall_n_m)
+        e = end_facts(summary, last)
+        pull, enter, push = per.get("pull"), per.get("enter"), per.get("push")
+        sat = lambda s: ", ".join("j%d %.1f s" % kv for kv in sorted(s["saturated_s"].items())) or "none"
+        print(
+            "| %s | %s | %s | %s | %s | %s | %s | %s; %s | %s | %s | %s |"
+            % (
+                case_label(out),
+                fmt(pull and pull["door_max"], "%.1f°"),
+                fmt(pull and pull["head_err_end"] and 100 * pull["head_err_end"], "%.1f cm"),
+                fmt(enter and enter["door_min"], "%.1f°"),
+                fmt(enter and enter["head_err_end"] and 100 * enter["head_err_end"], "%.1f cm"),
+                fmt(enter and enter["slips"] and 100 * max(enter["slips"]), "%.1f cm/s"),
+                fmt(enter and 100 * enter["est_err_max"], "%.1f cm"),
+                sat(enter) if enter else "—",
+                sat(push) if push else "—",
+                e["collisions"],
+                e["inside"],
+                e["sim_passed"],
+            )
+        )
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("out", nargs="+", help="`serpens run` output folders")
+    ap.add_argument("--stall-n-m", type=float, default=10.6, help="the servos' stall torque (N·m)")
+    ap.add_argument("--ends", action="store_true", help="only the end line of every run")
+    ap.add_argument("--table", action="store_true", help="one table row per run")
+    a = ap.parse_args()
+    if a.table:
+        table(a.out, a.stall_n_m)
+        return
+    for out in a.out:
+        if a.ends:
+            _, _, summary, last = read_run(out, a.stall_n_m)
+            print("%s: %s" % (out, end_line(summary, last)))
+        else:
+            print_run(out, a.stall_n_m)
+            print()
+
+
+if __name__ == "__main__":
+    main()
