@@ -149,6 +149,7 @@ const DOOR_MISSIONS: &[&str] = &[
     "missions/door_pass.yaml",
     "missions/door_pass.rhai",
     "missions/door_pass_teleop.yaml",
+    "missions/door_pass_physics.yaml",
 ];
 
 #[test]

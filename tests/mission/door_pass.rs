@@ -335,3 +335,34 @@ fn collisions_are_reported_with_link_and_wall() {
         "{onsets:?}"
     );
 }
+
+#[test]
+fn the_physics_setup_is_the_door_mission_with_stiff_servos_and_the_measured_estimate() {
+    // missions/door_pass_physics.yaml is door_pass.yaml for the physics backend: the same
+    // phases, parameters and start, its own robot file (the servos at 200 N·m/rad) and the
+    // measured estimate; on the kinematic simulator it passes as door_pass.yaml does.
+    use serpens::control::EstimateSource;
+    use serpens::mission::Mission;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let plain = Mission::load(&root.join("missions/door_pass.yaml")).expect("loads");
+    let physics = Mission::load(&root.join("missions/door_pass_physics.yaml")).expect("loads");
+    assert_eq!(physics.phases, plain.phases);
+    assert_eq!(physics.params, plain.params);
+    assert_eq!(physics.start, plain.start);
+    assert_eq!(physics.world_path, plain.world_path);
+    assert_eq!(
+        (plain.estimate, physics.estimate),
+        (None, Some(EstimateSource::Measured))
+    );
+    let robot = physics.load_robot().expect("robot");
+    assert_eq!(robot.physics.servo_stiffness_n_m_per_rad, Some(200.0));
+    // The kinematic simulator ignores the physics section: the same robot otherwise.
+    let paper = plain.load_robot().expect("robot");
+    assert_eq!(
+        (robot.n, robot.n_h, robot.link_length_m, robot.lift_height_m),
+        (paper.n, paper.n_h, paper.link_length_m, paper.lift_height_m)
+    );
+
+    let (summary, t) = run("missions/door_pass_physics.yaml", None, None);
+    assert_passed_cleanly(&summary, &t);
+}

@@ -182,3 +182,61 @@ fn the_physics_force_sweeps_are_the_documented_grid() {
         );
     }
 }
+
+#[test]
+fn the_physics_door_variants_change_one_thing_each_from_the_physics_mission() {
+    use serpens::control::EstimateSource;
+    use serpens::sweep::spec::BackendKind;
+    // docs/physics.md: missions/door_pass_physics.yaml as it is (case 0), then one change per
+    // case, at the default step.
+    let file = "missions/sweeps/physics_door_variants.yaml";
+    let (sweep, trees) = Sweep::load(&root().join(file)).expect("loads");
+    assert_eq!(sweep.backend, BackendKind::Physics);
+    assert_eq!(
+        sweep.solver.map(|s| s.step_s),
+        Some(0.005),
+        "the default step"
+    );
+    assert_eq!(sweep.samples, 9);
+    let mission = serpens::mission::Mission::load(&root().join("missions/door_pass_physics.yaml"))
+        .expect("loads");
+    let robot = mission.load_robot().expect("robot");
+    let facts = |i: u64| {
+        let (m, r, _) = load_case(&sweep, &trees, i).unwrap_or_else(|e| panic!("case {i}: {e}"));
+        let enter = m.phase_index("enter").expect("enter");
+        (
+            m.estimate,
+            m.phases[0].clone(),
+            m.phases[enter].clone(),
+            r.physics.servo_stiffness_n_m_per_rad,
+            r.lift_height_m,
+            r.physics.wheel_friction,
+        )
+    };
+    let nominal = facts(0);
+    assert_eq!(nominal.0, Some(EstimateSource::Measured));
+    assert_eq!(nominal.1, mission.phases[0], "case 0: the mission's reach");
+    assert_eq!(nominal.3, robot.physics.servo_stiffness_n_m_per_rad);
+    assert_eq!(nominal.3, Some(200.0));
+    assert_eq!(
+        (nominal.4, nominal.5),
+        (robot.lift_height_m, robot.physics.wheel_friction)
+    );
+    for i in 1..sweep.samples {
+        let f = facts(i);
+        let changed = [
+            f.0 != nominal.0,
+            f.1 != nominal.1,
+            f.2 != nominal.2,
+            f.3 != nominal.3,
+            f.4 != nominal.4,
+            f.5 != nominal.5,
+        ];
+        assert_eq!(
+            changed.iter().filter(|c| **c).count(),
+            1,
+            "case {i} changes one thing: {changed:?}"
+        );
+    }
+    assert_eq!(facts(1).0, Some(EstimateSource::Commanded));
+}
