@@ -10,7 +10,11 @@ largest pull, the largest servo torque (its joint, its share of the stall torque
 joint that reached the stall torque (saturated: within 2 % of it) with the time it spent there,
 the fastest and the median side slip of the grounded pairs, how many wheel pairs were on the
 floor, the collision onsets by what was hit, how far the true head ended from its target
-(phase 1 and 2) and the largest distance between the estimated and the true head in the plane.
+(phase 1 and 2), the largest distance between the estimated and the true head in the plane, how
+far each of them moved in the plane over the phase's first second, the share of cycles in
+which the pairs on the floor were exactly the mode's grounded pairs, and what the robot itself
+could check at the phase's end: the estimated head's distance from its target and the largest
+difference between a servo's goal and its reading.
 Then the end: the summary's outcome, `sim_passed`, collisions and largest estimate error, and
 where the true body ended (the wall plane of the paper door's world is x = 0, the inside
 x < 0). With `--ends`, only the end line of every folder given; with `--table`, one table row
@@ -79,6 +83,12 @@ def read_run(out, stall_n_m):
                 "est_err_max": 0.0,
                 "head_err_end": None,
                 "push_max": 0.0,
+                "as_mode": 0,
+                "ticks": 0,
+                "first": None,
+                "first_1s": None,
+                "est_to_target_end": None,
+                "lag_end": None,
             }
         s = per[ph]
         dt = 0.0 if prev_t is None else d["t"] - prev_t
@@ -99,6 +109,10 @@ def read_run(out, stall_n_m):
                 s["saturated_s"][k + 1] = s["saturated_s"].get(k + 1, 0.0) + dt
         grounded = tr.get("grounded") or []
         s["grounded"].append(sum(1 for g in grounded if g))
+        s["ticks"] += 1
+        mode = d.get("mode") or ""
+        if len(mode) == len(grounded) and all((c == "G") == bool(g) for c, g in zip(mode, grounded)):
+            s["as_mode"] += 1
         slips = [v for v, g in zip(fo.get("wheel_slip_m_s", []), grounded) if g]
         if slips:
             s["slips"].append(max(slips))
@@ -110,9 +124,18 @@ def read_run(out, stall_n_m):
         true_head = poses.get("head")
         if est and true_head:
             s["est_err_max"] = max(s["est_err_max"], plane_dist(est, true_head))
+            if s["first"] is None:
+                s["first"] = (d["t"], true_head, est)
+            elif d["t"] - s["first"][0] <= 1.0 + 1e-9:
+                s["first_1s"] = (plane_dist(true_head, s["first"][1]), plane_dist(est, s["first"][2]))
         target = (d.get("target") or {}).get("head")
         if target and true_head:
             s["head_err_end"] = math.dist(target[:3], true_head[:3])
+        if target and est:
+            s["est_to_target_end"] = math.dist(target[:3], est[:3])
+        goals, readings = d.get("servo_goals_rad") or [], d.get("joints_measured") or []
+        if goals and len(goals) == len(readings):
+            s["lag_end"] = max(abs(g - r) for g, r in zip(goals, readings))
         last = tr
     return phases, per, summary, last
 
@@ -128,9 +151,10 @@ def print_run(out, stall_n_m):
     print(
         "| phase | t (s) | door max / min / end | hook max | torque max | saturated (s) "
         "| slip max / median | grounded pairs | collision onsets | head to target at end "
-        "| estimate error max | door push max |"
+        "| estimate error max | first 1 s: true / estimated head moved | contact as the mode "
+        "| door push max | at the end: estimate to target, largest goal − reading |"
     )
-    print("|" + "---|" * 12)
+    print("|" + "---|" * 15)
     for ph in phases:
         s = per[ph]
         sat = ", ".join("j%d %.1f" % (k, v) for k, v in sorted(s["saturated_s"].items())) or "none"
@@ -143,7 +167,7 @@ def print_run(out, stall_n_m):
         g = s["grounded"]
         print(
             "| %s | %.1f–%.1f | %.1f° / %.1f° / %.1f° | %.1f N | %.1f N·m (j%s, %.0f %%) | %s | %s "
-            "| %d–%d | %s | %s | %s | %.1f N |"
+            "| %d–%d | %s | %s | %s | %s | %.0f %% | %.1f N | %s, %s |"
             % (
                 ph,
                 s["t0"],
@@ -162,7 +186,11 @@ def print_run(out, stall_n_m):
                 ons,
                 fmt(s["head_err_end"] and 100 * s["head_err_end"], "%.1f cm"),
                 fmt(100 * s["est_err_max"], "%.1f cm"),
+                "—" if s["first_1s"] is None else "%.1f / %.1f cm" % tuple(100 * x for x in s["first_1s"]),
+                100.0 * s["as_mode"] / max(1, s["ticks"]),
                 s["push_max"],
+                fmt(s["est_to_target_end"] and 100 * s["est_to_target_end"], "%.1f cm"),
+                fmt(s["lag_end"] and 1000 * s["lag_end"], "%.0f mrad"),
             )
         )
     print()

@@ -240,3 +240,27 @@ fn the_physics_door_variants_change_one_thing_each_from_the_physics_mission() {
     }
     assert_eq!(facts(1).0, Some(EstimateSource::Commanded));
 }
+
+#[test]
+fn the_weak_door_sweep_runs_the_physics_mission_on_doors_below_2_n() {
+    use serpens::control::EstimateSource;
+    let (sweep, trees) =
+        Sweep::load(&root().join("missions/sweeps/physics_door_weak.yaml")).expect("loads");
+    assert_eq!(
+        sweep.solver.map(|s| s.step_s),
+        Some(0.005),
+        "the default step"
+    );
+    let mut forces = Vec::new();
+    for i in 0..sweep.samples {
+        let (m, r, w) = load_case(&sweep, &trees, i).unwrap_or_else(|e| panic!("case {i}: {e}"));
+        assert_eq!(m.estimate, Some(EstimateSource::Measured), "case {i}");
+        assert_eq!(
+            r.physics.servo_stiffness_n_m_per_rad,
+            Some(200.0),
+            "case {i}"
+        );
+        forces.push(w.door.expect("door").closing_force_n);
+    }
+    assert_eq!(forces, [0.5, 1.0]);
+}
