@@ -9,12 +9,13 @@ entered, what the truth says: the door angle (largest, smallest, at the end), th
 largest pull, the largest servo torque (its joint, its share of the stall torque) and every
 joint that reached the stall torque (saturated: within 2 % of it) with the time it spent there,
 the fastest and the median side slip of the grounded pairs, how many wheel pairs were on the
-floor, the collision onsets by what was hit, how far the true head ended from its target
+floor, the collision onsets by what was hit (and the range of links that hit it), how far the true head ended from its target
 (phase 1 and 2), the largest distance between the estimated and the true head in the plane, how
 far each of them moved in the plane over the phase's first second, the share of cycles in
 which the pairs on the floor were exactly the mode's grounded pairs, and what the robot itself
 could check at the phase's end: the estimated head's distance from its target and the largest
-difference between a servo's goal and its reading.
+difference between a servo's goal and its reading; the true tail's distance from its target at
+the end (phase 2) and when the hook lost the knob.
 Then the end: the summary's outcome, `sim_passed`, collisions and largest estimate error, and
 where the true body ended (the wall plane of the paper door's world is x = 0, the inside
 x < 0). With `--ends`, only the end line of every folder given; with `--table`, one table row
@@ -89,6 +90,8 @@ def read_run(out, stall_n_m):
                 "first_1s": None,
                 "est_to_target_end": None,
                 "lag_end": None,
+                "tail_err_end": None,
+                "lost_s": None,
             }
         s = per[ph]
         dt = 0.0 if prev_t is None else d["t"] - prev_t
@@ -118,7 +121,8 @@ def read_run(out, stall_n_m):
             s["slips"].append(max(slips))
         for o in tr.get("collision_onsets") or []:
             w = o.get("with", "?")
-            s["onsets"][w] = s["onsets"].get(w, 0) + 1
+            n, links = s["onsets"].get(w, (0, []))
+            s["onsets"][w] = (n + 1, links + [o.get("link")])
         poses = tr.get("poses") or {}
         est = (d.get("estimate") or {}).get("head")
         true_head = poses.get("head")
@@ -128,6 +132,13 @@ def read_run(out, stall_n_m):
                 s["first"] = (d["t"], true_head, est)
             elif d["t"] - s["first"][0] <= 1.0 + 1e-9:
                 s["first_1s"] = (plane_dist(true_head, s["first"][1]), plane_dist(est, s["first"][2]))
+        engaged = bool(tr.get("hook_engaged"))
+        if last is not None and last.get("hook_engaged") and not engaged and s["lost_s"] is None:
+            s["lost_s"] = d["t"]
+        tail_target = (d.get("target") or {}).get("tail")
+        true_tail = poses.get("tail")
+        if tail_target and true_tail:
+            s["tail_err_end"] = plane_dist(tail_target, true_tail)
         target = (d.get("target") or {}).get("head")
         if target and true_head:
             s["head_err_end"] = math.dist(target[:3], true_head[:3])
@@ -138,6 +149,15 @@ def read_run(out, stall_n_m):
             s["lag_end"] = max(abs(g - r) for g, r in zip(goals, readings))
         last = tr
     return phases, per, summary, last
+
+
+def link_span(links):
+    """The links that hit something, as a range: `5–25`."""
+    known = [k for k in links if isinstance(k, int)]
+    if not known:
+        return "?"
+    lo, hi = min(known), max(known)
+    return "%d" % lo if lo == hi else "%d–%d" % (lo, hi)
 
 
 def fmt(x, spec="%.1f"):
@@ -152,13 +172,19 @@ def print_run(out, stall_n_m):
         "| phase | t (s) | door max / min / end | hook max | torque max | saturated (s) "
         "| slip max / median | grounded pairs | collision onsets | head to target at end "
         "| estimate error max | first 1 s: true / estimated head moved | contact as the mode "
-        "| door push max | at the end: estimate to target, largest goal − reading |"
+        "| door push max | at the end: estimate to target, largest goal − reading "
+        "| tail to target at end | hook lost at |"
     )
-    print("|" + "---|" * 15)
+    print("|" + "---|" * 17)
     for ph in phases:
         s = per[ph]
         sat = ", ".join("j%d %.1f" % (k, v) for k, v in sorted(s["saturated_s"].items())) or "none"
-        ons = ", ".join("%s %d" % (k, v) for k, v in sorted(s["onsets"].items())) or "none"
+        ons = (
+            ", ".join(
+                "%s %d (links %s)" % (k, n, link_span(links)) for k, (n, links) in sorted(s["onsets"].items())
+            )
+            or "none"
+        )
         slip = (
             "%.1f / %.1f cm/s" % (100 * max(s["slips"]), 100 * statistics.median(s["slips"]))
             if s["slips"]
@@ -167,7 +193,7 @@ def print_run(out, stall_n_m):
         g = s["grounded"]
         print(
             "| %s | %.1f–%.1f | %.1f° / %.1f° / %.1f° | %.1f N | %.1f N·m (j%s, %.0f %%) | %s | %s "
-            "| %d–%d | %s | %s | %s | %s | %.0f %% | %.1f N | %s, %s |"
+            "| %d–%d | %s | %s | %s | %s | %.0f %% | %.1f N | %s, %s | %s | %s |"
             % (
                 ph,
                 s["t0"],
@@ -191,6 +217,8 @@ def print_run(out, stall_n_m):
                 s["push_max"],
                 fmt(s["est_to_target_end"] and 100 * s["est_to_target_end"], "%.1f cm"),
                 fmt(s["lag_end"] and 1000 * s["lag_end"], "%.0f mrad"),
+                fmt(s["tail_err_end"] and 100 * s["tail_err_end"], "%.1f cm"),
+                fmt(s["lost_s"], "%.1f s"),
             )
         )
     print()
