@@ -147,3 +147,4 @@ phases:
     transitions:
       - { timeout_s: 1.0, next: done }
 expect: { outcome: passed, max_duration_s: 60 }
+estimate: measured
