@@ -167,6 +167,11 @@ fn register(engine: &mut rhai::Engine, slot: Arc<Mutex<Vec<MissionBuilder>>>) {
             b.with(|s| s.script = Some(p.to_string()));
         },
     );
+    register_sections(engine);
+}
+
+/// The builder's methods for the mission's maps: frames, phases, `expect`, `estimate`, `start`.
+fn register_sections(engine: &mut rhai::Engine) {
     engine.register_fn(
         "frame",
         |ctx: NativeCallContext, b: &mut MissionBuilder, name: &str, m: Map| {
