@@ -229,22 +229,6 @@ enum BackendChoice {
     Dynamixel,
 }
 
-/// `--estimate`: the head estimate's source.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-enum EstimateArg {
-    Commanded,
-    Measured,
-}
-
-impl From<EstimateArg> for serpens::control::EstimateSource {
-    fn from(a: EstimateArg) -> Self {
-        match a {
-            EstimateArg::Commanded => serpens::control::EstimateSource::Commanded,
-            EstimateArg::Measured => serpens::control::EstimateSource::Measured,
-        }
-    }
-}
-
 #[derive(clap::Args)]
 struct RunArgs {
     /// Mission file (.yaml or .rhai).
@@ -295,7 +279,7 @@ struct RunArgs {
     /// motion (docs/control.md, "Estimator"); default: the mission's `estimate:`, else
     /// commanded.
     #[arg(long, value_enum, value_name = "SOURCE")]
-    estimate: Option<EstimateArg>,
+    estimate: Option<serpens::control::EstimateSource>,
     #[command(flatten)]
     noise: Noise,
 }
@@ -813,7 +797,7 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
         },
         live_operator: live.as_ref().map(LiveOperator::source),
         time_limit_s: Some(args.time_limit_s),
-        estimate_source: args.estimate.map(Into::into),
+        estimate_source: args.estimate,
         observers: run_observers(args, live.is_some())?,
     };
     let realtime = args.realtime || live.is_some() || args.live.is_some();

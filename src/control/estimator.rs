@@ -29,6 +29,7 @@ use crate::math::VecX;
     serde::Serialize,
     serde::Deserialize,
     schemars::JsonSchema,
+    clap::ValueEnum,
 )]
 #[serde(rename_all = "snake_case")]
 pub enum EstimateSource {
