@@ -530,18 +530,24 @@ mod tests {
         ] {
             assert_eq!(reads_state(src), reads, "{src}");
         }
-        // A script that does not name `state` still runs with `t` and `mem`, and one that asks
-        // for the variable by a computed name still finds it.
-        let m = hook("'mem.twice = t * 2.0; mem.found = is_def_var(\"st\" + \"ate\")'");
-        let mut h = ScriptHost::new(&m, ScriptLimits::default()).unwrap();
+        // A script that does not name `state` runs on the empty map with `t` and `mem` as
+        // before; one that asks for the variable by a computed name gets the state converted.
         let state = StateView {
             phase_t_s: 1.5,
             ..StateView::default()
         };
+        let m = hook("'mem.twice = t * 2.0'");
+        let mut h = ScriptHost::new(&m, ScriptLimits::default()).unwrap();
+        assert!(!h.scripts[&(0, Slot::OnTick)].reads_state);
         h.run_hook(0, Slot::OnTick, &state).unwrap();
         let mem = h.mem().clone().cast::<Map>();
         assert_eq!(mem["twice"].as_float().unwrap(), 3.0);
-        assert!(mem["found"].as_bool().unwrap());
+        let m =
+            hook("'mem.phase_t = if is_def_var(\"st\" + \"ate\") { state.phase_t } else { -1.0 }'");
+        let mut h = ScriptHost::new(&m, ScriptLimits::default()).unwrap();
+        h.run_hook(0, Slot::OnTick, &state).unwrap();
+        let mem = h.mem().clone().cast::<Map>();
+        assert_eq!(mem["phase_t"].as_float().unwrap(), 1.5);
     }
 
     #[test]
