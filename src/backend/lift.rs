@@ -96,29 +96,61 @@ pub fn apply(robot: &Robot, mode: &Mode, goals_rad: &mut [f64]) -> f64 {
     for (joint, angle) in &closed_form {
         goals_rad[joint - 1] = *angle;
     }
-    let mut chain = Chain::new(&g, &head, goals_rad);
+    let mut frames = Frames {
+        chain: Chain::new(&g, &head, goals_rad),
+        valid: 2 * g.n,
+    };
     for m in 1..g.n - g.n_h {
         let wheel = g.n_h + 1 + m;
         let joint = 2 * (g.n_h + m);
         let want = robot.wheel_radius_m + height(robot, mode, wheel);
         for _ in 0..MAX_NEWTON_STEPS {
-            chain.update(&head, goals_rad);
-            let err = chain.wheel_center(wheel).z - want;
+            let err = frames.wheel_z(goals_rad, wheel) - want;
             if err.abs() < LIFT_TOLERANCE_M {
                 break;
             }
             let q = goals_rad[joint - 1];
             goals_rad[joint - 1] = q + FD_STEP_RAD;
-            chain.update(&head, goals_rad);
-            let slope = (chain.wheel_center(wheel).z - want - err) / FD_STEP_RAD;
+            frames.changed(joint);
+            let slope = (frames.wheel_z(goals_rad, wheel) - want - err) / FD_STEP_RAD;
             goals_rad[joint - 1] = q;
             if slope.abs() < 1e-9 {
+                frames.changed(joint);
                 break; // the joint cannot change this wheel's height here; keep the guess
             }
             goals_rad[joint - 1] = q - err / slope;
+            frames.changed(joint);
         }
     }
     goals_rad[tilt_joint - 1] - commanded_tilt_joint
+}
+
+/// The chain of the lift solve, brought up to date only as far as a wheel needs: each Newton
+/// step turns one pitch joint, which moves only the frames behind it, and a wheel's height
+/// depends only on the frames up to its own.
+struct Frames {
+    chain: Chain,
+    /// Frames with a 0-based index below this one match the goals.
+    valid: usize,
+}
+
+impl Frames {
+    /// Joint `joint`'s goal has changed: the frames behind it are stale.
+    fn changed(&mut self, joint: usize) {
+        self.valid = self.valid.min(joint);
+    }
+
+    /// Height (m) of wheel pair `wheel`'s centre with the joints at `goals_rad`.
+    fn wheel_z(&mut self, goals_rad: &[f64], wheel: usize) -> f64 {
+        let n = self.chain.geometry().n;
+        // The centre is on frame 2·wheel+1 (0-based 2·wheel); the tail tip hangs off the last.
+        let through = if wheel < n { 2 * wheel } else { 2 * n - 1 };
+        if self.valid <= through {
+            self.chain.update_frames(goals_rad, self.valid, through);
+            self.valid = through + 1;
+        }
+        self.chain.wheel_center(wheel).z
+    }
 }
 
 /// Height accuracy of the solved lift (m).

@@ -126,10 +126,19 @@ impl Chain {
         assert_eq!(psi.len(), self.geometry.joint_count(), "ψ has 2n−1 entries");
         self.head_pose = *head_pose;
         self.rate_axes = euler_rate_axes(head_pose[4], head_pose[5]);
-        let l = self.geometry.link_length_m;
         self.origins[0] = DVec3::new(head_pose[0], head_pose[1], head_pose[2]);
         self.rotations[0] = rot_zyx(head_pose[3], head_pose[4], head_pose[5]);
-        for k in 1..self.origins.len() {
+        self.update_frames(psi, 1, self.origins.len() - 1);
+    }
+
+    /// Recomputes frames `from + 1 ..= through + 1` (as numbered by [`Chain::origin`]; `from ≥ 1`)
+    /// the way [`Chain::update`] does, from frame `from` and joints `from ..= through` of `ψ`.
+    /// Frame k+1 depends only on frame k and joint k, so when only joints `from` and beyond have
+    /// changed since the last update this gives those frames bit for bit as a full update would,
+    /// for the cost of the frames recomputed; the frames beyond `through + 1` are then stale.
+    pub fn update_frames(&mut self, psi: &[f64], from: usize, through: usize) {
+        let l = self.geometry.link_length_m;
+        for k in from.max(1)..=through.min(self.origins.len() - 1) {
             let r = self.rotations[k - 1];
             self.origins[k] = self.origins[k - 1] - l * r.x_axis;
             let angle = psi[k - 1];

@@ -292,3 +292,35 @@ fn tail_yaw_rows_stay_bounded_with_the_tail_link_vertical() {
         assert!((1.0 / (q_sq * q_sq)).is_finite());
     }
 }
+
+#[test]
+fn a_partial_frame_update_matches_a_full_update_bit_for_bit() {
+    let (g, p, psi_m) = check_value_posture();
+    let mut psi = vec![0.0; g.joint_count()];
+    g.expand_model(&psi_m, &mut psi);
+    let last = 2 * g.n - 1;
+    for joint in [1, 2, 7, 2 * g.n_h + 4, g.joint_count()] {
+        let mut partial = Chain::new(&g, &p, &psi);
+        let mut moved = psi.clone();
+        moved[joint - 1] += 0.3;
+        partial.update_frames(&moved, joint, last);
+        let full = Chain::new(&g, &p, &moved);
+        for frame in 1..=2 * g.n {
+            assert_eq!(partial.origin(frame), full.origin(frame), "joint {joint}");
+            assert_eq!(
+                partial.rotation(frame),
+                full.rotation(frame),
+                "joint {joint}"
+            );
+        }
+        assert_eq!(partial.tail_tip(), full.tail_tip());
+        // From one joint too far on, the moved joint's own frame is stale.
+        let mut late = Chain::new(&g, &p, &psi);
+        late.update_frames(&moved, joint + 1, last);
+        assert_ne!(
+            late.rotation(joint + 1),
+            full.rotation(joint + 1),
+            "joint {joint}"
+        );
+    }
+}
