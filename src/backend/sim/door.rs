@@ -274,7 +274,8 @@ impl Door {
         }
         for (i, link) in body.iter().enumerate() {
             if !have_prev || self.prev_body[i] != *link {
-                self.intervals[i] = self.blocked_interval(link);
+                let hint = self.intervals[i].filter(|(a, b)| a.is_finite() && b.is_finite());
+                self.intervals[i] = self.blocked_interval(link, hint);
             }
         }
         let (mut lo, mut hi) = (0.0, self.params.max_opening_rad);
@@ -339,8 +340,9 @@ impl Door {
     /// radii, within the leaf's width of the hinge: when the ray from the hinge at θ meets the
     /// convex set `K ∩ disk(hinge, width)`. Seen from the hinge (outside `K`) a convex set fills
     /// one interval of directions narrower than π, which holds the direction `φ` of the link's
-    /// point nearest the hinge; both ends are found by bisection within `φ ± π`.
-    fn blocked_interval(&self, link: &Capsule) -> Option<(f64, f64)> {
+    /// point nearest the hinge; both ends are found by bisection within `φ ± π`. `hint`, the
+    /// interval of the link a step earlier, only makes the bisection cheaper ([`Door::boundary`]).
+    fn blocked_interval(&self, link: &Capsule, hint: Option<(f64, f64)>) -> Option<(f64, f64)> {
         let h = flat(self.params.frame.hinge);
         let (a, b) = (flat(link.a), flat(link.b));
         let reach = link.radius_m + 0.5 * self.params.thickness_m;
@@ -367,17 +369,32 @@ impl Door {
             phi += tau;
         }
         let pi = std::f64::consts::PI;
-        let lower = self.boundary(phi, phi - pi, link);
-        let upper = self.boundary(phi, phi + pi, link);
+        let lower = self.boundary(phi, phi - pi, link, hint.map(|h| h.0));
+        let upper = self.boundary(phi, phi + pi, link, hint.map(|h| h.1));
         Some((lower, upper))
     }
 
     /// The boundary between an overlapping angle `bad` and a clear angle `good` of the leaf
     /// against one link, on the clear side (48 halvings of at most π: ≈1e-14 rad).
-    fn boundary(&self, mut bad: f64, mut good: f64, link: &Capsule) -> f64 {
+    ///
+    /// With a `hint` near the boundary the halvings are the same but most need no clearance:
+    /// [`Door::bracket`] finds angles `x_bad`, `x_good` on either side of the boundary, closer
+    /// than [`BRACKET_HALF_WIDTH_RAD`] to it; the angles of the leaf overlapping the link form
+    /// one interval holding `bad` (see [`Door::blocked_interval`]), so every angle from `bad` to
+    /// `x_bad` overlaps and every angle from `x_good` to `good` is clear, and only the halvings
+    /// between them are evaluated. The result is the bisection's, bit for bit.
+    fn boundary(&self, mut bad: f64, mut good: f64, link: &Capsule, hint: Option<f64>) -> f64 {
+        let clear = |theta: f64| self.leaf(theta).clearance(link) >= 0.0;
+        let dir = good - bad;
+        let bracket = hint.and_then(|h| self.bracket(bad, good, h, link));
         for _ in 0..48 {
             let mid = 0.5 * (bad + good);
-            if self.leaf(mid).clearance(link) >= 0.0 {
+            let is_clear = match bracket {
+                Some((x_bad, _)) if (mid - x_bad) * dir <= 0.0 => false,
+                Some((_, x_good)) if (mid - x_good) * dir >= 0.0 => true,
+                _ => clear(mid),
+            };
+            if is_clear {
                 good = mid;
             } else {
                 bad = mid;
@@ -385,7 +402,51 @@ impl Door {
         }
         good
     }
+
+    /// Angles `(x_bad, x_good)` strictly between `bad` and `good`, the first overlapping the
+    /// link and the second clear of it, [`BRACKET_HALF_WIDTH_RAD`] either side of the boundary
+    /// as found by the secant method from `hint`; `None` where the secant leaves the range or
+    /// the two angles do not check out (the caller then bisects the whole range).
+    fn bracket(&self, bad: f64, good: f64, hint: f64, link: &Capsule) -> Option<(f64, f64)> {
+        let clearance = |theta: f64| self.leaf(theta).clearance(link);
+        let dir = (good - bad).signum();
+        let within = |theta: f64| (theta - bad) * dir > 0.0 && (good - theta) * dir > 0.0;
+        let (mut t0, mut t1) = (hint, hint + SECANT_FIRST_STEP_RAD * dir);
+        if !(within(t0) && within(t1)) {
+            return None;
+        }
+        let (mut c0, mut c1) = (clearance(t0), clearance(t1));
+        for _ in 0..SECANT_MAX_STEPS {
+            let t2 = t1 - c1 * (t1 - t0) / (c1 - c0);
+            if !within(t2) {
+                return None;
+            }
+            (t0, c0) = (t1, c1);
+            t1 = t2;
+            if (t1 - t0).abs() < SECANT_DONE_RAD {
+                break;
+            }
+            c1 = clearance(t1);
+        }
+        let (x_bad, x_good) = (
+            t1 - BRACKET_HALF_WIDTH_RAD * dir,
+            t1 + BRACKET_HALF_WIDTH_RAD * dir,
+        );
+        (within(x_bad) && within(x_good) && clearance(x_bad) < 0.0 && clearance(x_good) >= 0.0)
+            .then_some((x_bad, x_good))
+    }
 }
+
+/// Half the width (rad) of the bracket [`Door::bracket`] puts about a boundary: far above the
+/// rounding of the boundary angle (a clearance rounds at about 1e-16 m, on a lever of
+/// centimetres: 1e-14 rad), so that no bisection angle outside it is near enough to the boundary
+/// for rounding to decide its side.
+const BRACKET_HALF_WIDTH_RAD: f64 = 1e-9;
+/// The secant's first step from the hint (rad), and the step below which it stops.
+const SECANT_FIRST_STEP_RAD: f64 = 1e-6;
+const SECANT_DONE_RAD: f64 = 1e-11;
+/// Secant steps at most: from a hint a step old it converges in three or four.
+const SECANT_MAX_STEPS: usize = 8;
 
 #[cfg(test)]
 mod tests {
@@ -403,6 +464,48 @@ mod tests {
         (0..(seconds / 0.01).round() as usize)
             .map(|_| d.step(0.01, hook, body))
             .collect()
+    }
+
+    #[test]
+    fn a_hinted_blocked_interval_is_the_bisection_bit_for_bit() {
+        let d = door();
+        let mut bracketed = 0;
+        let mut links = 0;
+        for r in [0.12, 0.25, 0.38, 0.5] {
+            for alpha_deg in [5.0f64, 30.0, 60.0, 95.0] {
+                for heading_deg in [0.0f64, 50.0, 120.0] {
+                    let (alpha, heading) = (alpha_deg.to_radians(), heading_deg.to_radians());
+                    let centre = DVec3::new(r * alpha.sin(), r * alpha.cos(), 0.0);
+                    let half = 0.03 * DVec3::new(heading.cos(), heading.sin(), 0.0);
+                    let link = |shift: DVec3| Capsule {
+                        a: centre - half + shift,
+                        b: centre + half + shift,
+                        radius_m: 0.045,
+                    };
+                    let Some(before) = d.blocked_interval(&link(DVec3::ZERO), None) else {
+                        continue;
+                    };
+                    links += 1;
+                    for shift in [DVec3::new(4e-4, -2e-4, 0.0), DVec3::new(-1e-3, 1.5e-3, 0.0)] {
+                        let moved = link(shift);
+                        let plain = d.blocked_interval(&moved, None);
+                        assert_eq!(d.blocked_interval(&moved, Some(before)), plain);
+                        let Some((a, b)) = plain else { continue };
+                        let pi = std::f64::consts::PI;
+                        if d.bracket(a + 1.0, a - pi, before.0, &moved).is_some()
+                            || d.bracket(b - 1.0, b + pi, before.1, &moved).is_some()
+                        {
+                            bracketed += 1;
+                        }
+                    }
+                }
+            }
+        }
+        // The shortcut is taken, not only the fallback.
+        assert!(
+            links >= 20 && bracketed >= links,
+            "{links} links, {bracketed} bracketed"
+        );
     }
 
     fn body_along_x(y: f64) -> Vec<Capsule> {
