@@ -10,6 +10,12 @@
 //! Collisions are *recorded*, never faults: the mission decides. A record is made at the onset
 //! of each (link, obstacle) overlap; an overlap that persists is not recorded again until it
 //! has cleared.
+//!
+//! Pairs that cannot matter are not measured: a pair of links whose bounding spheres, or a link
+//! and a wall or the leaf whose top-view boxes, lie farther apart than both radii and
+//! [`BROAD_PHASE_MARGIN_M`] cannot overlap, and a wall pair that far beyond the closest wall
+//! clearance so far cannot lower it. The records and the closest clearance are those of
+//! measuring every pair.
 
 use super::capsule::Capsule;
 use super::world::Wall;
@@ -91,9 +97,20 @@ impl CollisionTracker {
         leaf: Option<&Capsule>,
         log: &mut Vec<CollisionRecord>,
     ) {
+        // Top-view boxes: a pair whose boxes are farther apart than both radii and the margin
+        // cannot overlap, nor come closer than the closest wall clearance so far when that is
+        // smaller (module docs); its clearance need not be computed.
+        let leaf_box = leaf.map(TopBox::of);
         for (i, link) in links.iter().enumerate() {
             let top = link.top_view();
+            let link_box = TopBox::of(&top);
             for (w, wall) in walls.iter().enumerate() {
+                let floor = self.closest_wall.map_or(f64::INFINITY, |(m, _, _)| m);
+                let bound = link_box.clearance_bound(&TopBox::of(&wall.capsule));
+                if bound - BROAD_PHASE_MARGIN_M >= floor.max(-OVERLAP_TOLERANCE_M) {
+                    self.active_walls[i][w] = false;
+                    continue;
+                }
                 let c = top.clearance(&wall.capsule);
                 if self.closest_wall.is_none_or(|(m, _, _)| c < m) {
                     self.closest_wall = Some((c, i + 1, w));
@@ -109,7 +126,15 @@ impl CollisionTracker {
                 }
                 self.active_walls[i][w] = hit;
             }
-            let c = leaf.map_or(f64::INFINITY, |l| l.clearance(&top));
+            let c = match (leaf, &leaf_box) {
+                (Some(l), Some(b))
+                    if link_box.clearance_bound(b) - BROAD_PHASE_MARGIN_M
+                        < -OVERLAP_TOLERANCE_M =>
+                {
+                    l.clearance(&top)
+                }
+                _ => f64::INFINITY,
+            };
             let hit = c < -OVERLAP_TOLERANCE_M;
             if hit && !self.active_leaf[i] {
                 log.push(CollisionRecord {
@@ -134,7 +159,8 @@ impl CollisionTracker {
             for j in i + 2..links.len() {
                 let slot = i * self.links + j;
                 let ((mi, ri), (mj, rj)) = (self.spheres[i], self.spheres[j]);
-                if (mi - mj).length() - ri - rj > BROAD_PHASE_MARGIN_M {
+                let apart = ri + rj + BROAD_PHASE_MARGIN_M;
+                if (mi - mj).length_squared() > apart * apart {
                     self.active_self[slot] = false;
                     continue;
                 }
@@ -151,6 +177,31 @@ impl CollisionTracker {
                 self.active_self[slot] = hit;
             }
         }
+    }
+}
+
+/// The top-view bounding box of a capsule: its segment's extent in x and y, and its radius.
+#[derive(Debug, Clone, Copy)]
+struct TopBox {
+    min: [f64; 2],
+    max: [f64; 2],
+    radius_m: f64,
+}
+
+impl TopBox {
+    fn of(c: &Capsule) -> TopBox {
+        TopBox {
+            min: [c.a.x.min(c.b.x), c.a.y.min(c.b.y)],
+            max: [c.a.x.max(c.b.x), c.a.y.max(c.b.y)],
+            radius_m: c.radius_m,
+        }
+    }
+
+    /// A lower bound of the top-view clearance of the two capsules (m): the larger gap between
+    /// the boxes along x or y is at most the distance between any two points of the segments.
+    fn clearance_bound(&self, other: &TopBox) -> f64 {
+        let gap = |k: usize| (other.min[k] - self.max[k]).max(self.min[k] - other.max[k]);
+        gap(0).max(gap(1)) - self.radius_m - other.radius_m
     }
 }
 
@@ -258,6 +309,101 @@ mod tests {
         assert_eq!(leaf_hits.len(), 1, "{log:?}");
         assert_eq!(leaf_hits[0].0, 1);
         assert!((leaf_hits[0].1 - 0.005).abs() < 1e-12);
+    }
+
+    /// Sweeps a chain of 30 links from x = 0.8 m to `x_end_m` past two walls along x = 0 with a
+    /// doorway between them and a swinging leaf, with one tracker; returns its records against
+    /// walls and leaf and its closest wall clearance, and the same measured on every pair.
+    #[allow(clippy::type_complexity)]
+    fn sweep_past_walls(
+        x_end_m: f64,
+    ) -> [(Vec<(f64, usize, Obstacle)>, Option<(f64, usize, usize)>); 2] {
+        let wall = |name: &str, y0: f64, y1: f64| Wall {
+            name: name.into(),
+            capsule: Capsule {
+                a: DVec3::new(0.0, y0, 0.0),
+                b: DVec3::new(0.0, y1, 0.0),
+                radius_m: 0.02,
+            },
+        };
+        let walls = [wall("a", -4.0, -0.03), wall("b", 0.5, 4.0)];
+        let mut rng = crate::backend::sim::rng::SplitMix64::new(11);
+        let mut tracker = CollisionTracker::new(30, walls.len());
+        let (mut log, mut expected) = (Vec::new(), Vec::new());
+        let mut active = [[false; 3]; 30];
+        let mut closest: Option<(f64, usize, usize)> = None;
+        let steps = 400;
+        for step in 0..steps {
+            let t = step as f64 * 0.01;
+            let angle = 1.4 * (0.5 + 0.5 * (0.05 * step as f64).sin());
+            let leaf = Capsule {
+                a: DVec3::ZERO,
+                b: 0.47 * DVec3::new(angle.sin(), angle.cos(), 0.0),
+                radius_m: 0.01,
+            };
+            let x = 0.8 + (x_end_m - 0.8) * step as f64 / steps as f64;
+            let mut p = DVec3::new(x, -0.3 + 0.3 * rng.next_open01(), 0.0);
+            let links: Vec<Capsule> = (0..30)
+                .map(|_| {
+                    let a = p;
+                    p += 0.09 * DVec3::new(0.3 * (rng.next_open01() - 0.5), 1.0, 0.0).normalize();
+                    Capsule {
+                        a,
+                        b: p,
+                        radius_m: 0.045,
+                    }
+                })
+                .collect();
+            tracker.check(t, &links, &walls, Some(&leaf), &mut log);
+            for (i, link) in links.iter().enumerate() {
+                let top = link.top_view();
+                let clearances = walls.iter().map(|w| top.clearance(&w.capsule));
+                for (k, c) in clearances.chain([leaf.clearance(&top)]).enumerate() {
+                    if k < walls.len() && closest.is_none_or(|(m, _, _)| c < m) {
+                        closest = Some((c, i + 1, k));
+                    }
+                    let hit = c < -OVERLAP_TOLERANCE_M;
+                    if hit && !active[i][k] {
+                        let name = walls.get(k).map_or(LEAF_OBSTACLE, |w| &w.name);
+                        expected.push((t, i + 1, Obstacle::Wall(name.into())));
+                    }
+                    active[i][k] = hit;
+                }
+            }
+        }
+        let walls_and_leaf = log
+            .into_iter()
+            .filter(|c| matches!(c.with, Obstacle::Wall(_)))
+            .map(|c| (c.time_s, c.link, c.with))
+            .collect();
+        [
+            (walls_and_leaf, tracker.closest_wall()),
+            (expected, closest),
+        ]
+    }
+
+    #[test]
+    fn the_box_cull_keeps_every_wall_and_leaf_overlap_and_the_closest_wall_clearance() {
+        // Through the doorway into the walls, and short of them (the closest clearance stays
+        // positive, and only the pairs near it are measured).
+        for x_end_m in [-0.8, 0.3] {
+            let [got, expected] = sweep_past_walls(x_end_m);
+            assert_eq!(got, expected, "to x = {x_end_m} m");
+            let leaf_hits = expected
+                .0
+                .iter()
+                .filter(|r| r.2 == Obstacle::Wall(LEAF_OBSTACLE.into()));
+            assert!(
+                leaf_hits.count() > 5,
+                "to x = {x_end_m} m: the leaf must hit"
+            );
+            let closest = expected.1.map(|c| c.0);
+            if x_end_m > 0.0 {
+                assert!(closest.is_some_and(|c| c > 0.05), "{closest:?}");
+            } else {
+                assert!(expected.0.len() > 20, "{:?}", expected.0);
+            }
+        }
     }
 
     #[test]
