@@ -42,7 +42,7 @@ pub use sandbox::{
     check_syntax, stays_inside, stdlib_module, NativeFunctions, SandboxResolver, ScriptError,
     ScriptLimits, StdlibModule, API, STDLIB_ENV,
 };
-use state::{RhaiCache, StateView};
+use state::{RhaiCache, StateView, STATE_KEYS};
 
 /// Which script of a phase.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -62,18 +62,58 @@ pub enum Slot {
 struct Compiled {
     ast: AST,
     script: Script,
-    /// Whether the script can see `state` ([`reads_state`]); if not, it runs with an empty map
-    /// there instead of the converted state.
-    reads_state: bool,
+    /// What of `state` the script can see ([`state_use`]): only that is converted.
+    state_use: StateUse,
 }
 
-/// Whether a script's source can read the scope's `state`: true when its text contains
-/// `state` anywhere (as a name, in a string, in a comment) or calls `is_def_var`. Only the
-/// script's own statements run in the scope (the library contributes functions, which see
-/// their arguments only), so a script without the word cannot observe the map: this is a
-/// conservative test, never a guess.
-fn reads_state(source: &str) -> bool {
-    source.contains("state") || source.contains("is_def_var")
+/// What of the scope's `state` a script's statements can observe.
+#[derive(Debug, Clone, PartialEq)]
+enum StateUse {
+    /// Nothing: it runs with an empty map there.
+    Nothing,
+    /// Only these entries, each read as `state.<key>`: it runs with a map of just those.
+    Keys(Vec<&'static str>),
+    /// The whole map.
+    All,
+}
+
+/// What a script's source can observe of `state`. Only the script's own statements run in the
+/// scope (the library contributes functions, which see their arguments only), so a script
+/// whose text never holds the word `state` (as a name, in a string or a comment) nor calls
+/// `is_def_var` cannot observe the map at all, and one whose every `state` is directly followed
+/// by `.key` for a key of the map (and not a call, `.key(`) observes those entries only. Any
+/// other occurrence — `state` alone, passed to a function, indexed, part of a longer name —
+/// gets the whole map: a conservative test, never a guess.
+fn state_use(source: &str) -> StateUse {
+    if source.contains("is_def_var") {
+        return StateUse::All;
+    }
+    let is_name = |c: char| c.is_alphanumeric() || c == '_';
+    let mut keys = Vec::new();
+    for (at, word) in source.match_indices("state") {
+        let after = &source[at + word.len()..];
+        if source[..at].chars().next_back().is_some_and(is_name) {
+            return StateUse::All;
+        }
+        let Some(field) = after.strip_prefix('.') else {
+            return StateUse::All;
+        };
+        let name = &field[..field.find(|c: char| !is_name(c)).unwrap_or(field.len())];
+        let called = field[name.len()..].starts_with('(');
+        match STATE_KEYS.iter().find(|k| **k == name) {
+            Some(key) if !called => {
+                if !keys.contains(key) {
+                    keys.push(*key);
+                }
+            }
+            _ => return StateUse::All,
+        }
+    }
+    if keys.is_empty() {
+        StateUse::Nothing
+    } else {
+        StateUse::Keys(keys)
+    }
 }
 
 /// Owns the engine and every compiled script of one mission (compiled once, at load).
@@ -226,7 +266,7 @@ impl ScriptHost {
                         Compiled {
                             ast: lib.merge(&ast),
                             script: s.clone(),
-                            reads_state: reads_state(&s.source),
+                            state_use: state_use(&s.source),
                         },
                     );
                 }
@@ -287,10 +327,10 @@ impl ScriptHost {
         let Some(c) = self.scripts.get(&(phase, slot)) else {
             return Ok(None);
         };
-        let state = if c.reads_state {
-            state.to_rhai_with(&mut self.state_cache)
-        } else {
-            Dynamic::from_map(Map::new())
+        let state = match &c.state_use {
+            StateUse::All => state.to_rhai_with(&mut self.state_cache),
+            StateUse::Keys(keys) => state.to_rhai_keys(&mut self.state_cache, keys),
+            StateUse::Nothing => Dynamic::from_map(Map::new()),
         };
         // `mem` moves into the scope and back out (the last variable of that name, as a script
         // that shadows it leaves it), whether the script succeeded or not.
@@ -518,36 +558,77 @@ mod tests {
     }
 
     #[test]
-    fn only_a_script_that_names_state_gets_it_converted() {
-        for (src, reads) in [
-            ("state.hook == \"engaged\"", true),
-            ("let s = state; s.t > 1.0", true),
-            ("door_centred(mem.door, state)", true),
-            ("is_def_var(\"st\" + \"ate\")", true),
-            ("// the state is not needed\nt * 2.0", true),
-            ("door_reach(t, mem.door)", false),
-            ("mem.n = (mem.n ?? 0) + 1; t * 2.0", false),
+    fn a_script_gets_converted_only_what_it_can_see_of_state() {
+        use StateUse::{All, Keys, Nothing};
+        for (src, sees) in [
+            ("state.hook == \"engaged\"", Keys(vec!["hook"])),
+            (
+                "state.phase_t >= door_reach_s(mem.door) + 1.0 && state.hook != \"engaged\"",
+                Keys(vec!["phase_t", "hook"]),
+            ),
+            (
+                "state.t > 1.0 && state.tail[0] < state.t",
+                Keys(vec!["t", "tail"]),
+            ),
+            ("state.sim_truth.door_angle_rad", Keys(vec!["sim_truth"])),
+            ("let s = state; s.t > 1.0", All),
+            ("door_centred(mem.door, state)", All),
+            ("state.keys().len()", All),
+            ("state.hook(1)", All),
+            ("state.nonexistent", All),
+            ("state[\"hook\"]", All),
+            ("mem.state", All),
+            ("mystate.t", All),
+            ("is_def_var(\"st\" + \"ate\")", All),
+            ("// the state is not needed\nt * 2.0", All),
+            ("door_reach(t, mem.door)", Nothing),
+            ("mem.n = (mem.n ?? 0) + 1; t * 2.0", Nothing),
         ] {
-            assert_eq!(reads_state(src), reads, "{src}");
+            assert_eq!(state_use(src), sees, "{src}");
         }
         // A script that does not name `state` runs on the empty map with `t` and `mem` as
-        // before; one that asks for the variable by a computed name gets the state converted.
+        // before; one that reads two keys sees them as the whole map has them, and no other;
+        // one that asks for the variable by a computed name gets the whole map.
         let state = StateView {
             phase_t_s: 1.5,
+            t_s: 4.0,
             ..StateView::default()
         };
         let m = hook("'mem.twice = t * 2.0'");
         let mut h = ScriptHost::new(&m, ScriptLimits::default()).unwrap();
-        assert!(!h.scripts[&(0, Slot::OnTick)].reads_state);
+        assert_eq!(h.scripts[&(0, Slot::OnTick)].state_use, Nothing);
         h.run_hook(0, Slot::OnTick, &state).unwrap();
         let mem = h.mem().clone().cast::<Map>();
         assert_eq!(mem["twice"].as_float().unwrap(), 3.0);
-        let m =
-            hook("'mem.phase_t = if is_def_var(\"st\" + \"ate\") { state.phase_t } else { -1.0 }'");
+        let m = hook(
+            "'mem.seen = [state.phase_t, state.hook]; \
+             mem.all = if is_def_var(\"st\" + \"ate\") { state.keys().len() } else { -1 }'",
+        );
         let mut h = ScriptHost::new(&m, ScriptLimits::default()).unwrap();
         h.run_hook(0, Slot::OnTick, &state).unwrap();
         let mem = h.mem().clone().cast::<Map>();
-        assert_eq!(mem["phase_t"].as_float().unwrap(), 1.5);
+        assert_eq!(mem["all"].as_int().unwrap(), STATE_KEYS.len() as i64);
+        let m = hook("'mem.seen = [state.phase_t, state.hook]'");
+        let mut h = ScriptHost::new(&m, ScriptLimits::default()).unwrap();
+        h.run_hook(0, Slot::OnTick, &state).unwrap();
+        let seen = h.mem().clone().cast::<Map>()["seen"]
+            .clone()
+            .into_array()
+            .unwrap();
+        assert_eq!(seen[0].as_float().unwrap(), 1.5);
+        assert_eq!(seen[1].clone().into_string().unwrap(), "unknown");
+        let only = state.to_rhai_keys(&mut RhaiCache::default(), &["phase_t", "hook"]);
+        assert_eq!(only.cast::<Map>().len(), 2);
+    }
+
+    #[test]
+    fn the_state_map_has_every_key_of_the_list() {
+        let map = StateView::default().to_rhai().cast::<Map>();
+        let mut keys: Vec<&str> = map.keys().map(|k| k.as_str()).collect();
+        let mut listed = STATE_KEYS.to_vec();
+        keys.sort_unstable();
+        listed.sort_unstable();
+        assert_eq!(keys, listed);
     }
 
     #[test]

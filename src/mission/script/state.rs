@@ -152,6 +152,27 @@ fn truth_to_rhai(truth: &Option<SimTruth>) -> Dynamic {
     }
 }
 
+/// The keys of the map `state`, in the order [`StateView::to_rhai`] builds them.
+pub const STATE_KEYS: [&str; 17] = [
+    "t",
+    "phase_t",
+    "phase",
+    "head",
+    "tail",
+    "body",
+    "joints",
+    "mode",
+    "v1",
+    "v2",
+    "v3",
+    "limited",
+    "hook",
+    "operator",
+    "params",
+    "frames",
+    "sim_truth",
+];
+
 impl StateView {
     /// The Rhai object map `state`.
     pub fn to_rhai(&self) -> Dynamic {
@@ -161,61 +182,67 @@ impl StateView {
     /// [`StateView::to_rhai`], with the JSON-converted parts taken from `cache` where they have
     /// not changed (the same map, converted less often).
     pub fn to_rhai_with(&self, cache: &mut RhaiCache) -> Dynamic {
+        self.to_rhai_keys(cache, &STATE_KEYS)
+    }
+
+    /// The map `state` with only the entries `keys` (of [`STATE_KEYS`]; others are ignored).
+    pub fn to_rhai_keys(&self, cache: &mut RhaiCache, keys: &[&str]) -> Dynamic {
         let mut m = Map::new();
-        let mut put = |k: &str, v: Dynamic| {
-            m.insert(k.into(), v);
-        };
-        put("t", Dynamic::from_float(self.t_s));
-        put("phase_t", Dynamic::from_float(self.phase_t_s));
-        put("phase", Dynamic::from(self.phase.clone()));
-        put("head", floats(&self.head));
-        put("tail", floats(&self.tail));
-        put(
-            "body",
-            Dynamic::from_array(self.body.iter().map(|p| floats(p.as_slice())).collect()),
-        );
-        put("joints", floats(&self.joints_rad));
-        put("mode", Dynamic::from(self.mode.clone()));
-        put("v1", Dynamic::from_float(self.v[0]));
-        put("v2", Dynamic::from_float(self.v[1]));
-        put("v3", Dynamic::from_float(self.v[2]));
-        put("limited", Dynamic::from_bool(self.limited));
-        let hook = match self.hook {
-            HookState::Engaged => "engaged",
-            HookState::Free => "free",
-            HookState::Unknown => "unknown",
-        };
-        put("hook", Dynamic::from(hook.to_string()));
-        let mut op = Map::new();
-        op.insert(
-            "buttons".into(),
-            Dynamic::from_array(
-                self.operator
-                    .buttons
-                    .iter()
-                    .map(|b| Dynamic::from(b.clone()))
-                    .collect(),
-            ),
-        );
-        let mut axes = Map::new();
-        for (k, v) in &self.operator.axes {
-            axes.insert(k.as_str().into(), Dynamic::from_float(*v));
+        for key in keys {
+            if let Some(v) = self.entry(key, cache) {
+                m.insert((*key).into(), v);
+            }
         }
-        op.insert("axes".into(), Dynamic::from_map(axes));
-        put("operator", Dynamic::from_map(op));
-        put(
-            "params",
-            cached(&mut cache.params, &self.params, params_to_rhai),
-        );
-        let mut frames = Map::new();
-        for (k, f) in &self.frames {
-            frames.insert(k.as_str().into(), floats(f));
-        }
-        put("frames", Dynamic::from_map(frames));
-        put(
-            "sim_truth",
-            cached(&mut cache.truth, &self.sim_truth, truth_to_rhai),
-        );
         Dynamic::from_map(m)
+    }
+
+    /// The value of the entry `key` of the map `state`.
+    fn entry(&self, key: &str, cache: &mut RhaiCache) -> Option<Dynamic> {
+        Some(match key {
+            "t" => Dynamic::from_float(self.t_s),
+            "phase_t" => Dynamic::from_float(self.phase_t_s),
+            "phase" => Dynamic::from(self.phase.clone()),
+            "head" => floats(&self.head),
+            "tail" => floats(&self.tail),
+            "body" => Dynamic::from_array(self.body.iter().map(|p| floats(p.as_slice())).collect()),
+            "joints" => floats(&self.joints_rad),
+            "mode" => Dynamic::from(self.mode.clone()),
+            "v1" => Dynamic::from_float(self.v[0]),
+            "v2" => Dynamic::from_float(self.v[1]),
+            "v3" => Dynamic::from_float(self.v[2]),
+            "limited" => Dynamic::from_bool(self.limited),
+            "hook" => Dynamic::from(
+                match self.hook {
+                    HookState::Engaged => "engaged",
+                    HookState::Free => "free",
+                    HookState::Unknown => "unknown",
+                }
+                .to_string(),
+            ),
+            "operator" => {
+                let mut op = Map::new();
+                let buttons = self.operator.buttons.iter();
+                op.insert(
+                    "buttons".into(),
+                    Dynamic::from_array(buttons.map(|b| Dynamic::from(b.clone())).collect()),
+                );
+                let mut axes = Map::new();
+                for (k, v) in &self.operator.axes {
+                    axes.insert(k.as_str().into(), Dynamic::from_float(*v));
+                }
+                op.insert("axes".into(), Dynamic::from_map(axes));
+                Dynamic::from_map(op)
+            }
+            "params" => cached(&mut cache.params, &self.params, params_to_rhai),
+            "frames" => {
+                let mut frames = Map::new();
+                for (k, f) in &self.frames {
+                    frames.insert(k.as_str().into(), floats(f));
+                }
+                Dynamic::from_map(frames)
+            }
+            "sim_truth" => cached(&mut cache.truth, &self.sim_truth, truth_to_rhai),
+            _ => return None,
+        })
     }
 }
