@@ -60,27 +60,37 @@ fn door_defaults() {
 /// The lesser of two numbers.
 fn door_lesser(a, b) { if a < b { a } else { b } }
 
+// Every helper of the door `d` or of the plan `p` below has a method form as well,
+// `d.door_point(along, inside, up)` or `p.door_head_at(lateral, depth)`, which reads the map in
+// place: a function's arguments are copies, and these maps are large. The library calls the
+// method forms; the function forms forward to them.
+
 /// World point `[x, y, z]` of door-frame coordinates.
-fn door_point(d, along_m, inside_m, up_m) {
-    [d.hinge_m[0] + along_m * d.along[0] + inside_m * d.inside[0],
-     d.hinge_m[1] + along_m * d.along[1] + inside_m * d.inside[1],
+fn door_point(d, along_m, inside_m, up_m) { d.door_point(along_m, inside_m, up_m) }
+fn door_point(along_m, inside_m, up_m) {
+    [this.hinge_m[0] + along_m * this.along[0] + inside_m * this.inside[0],
+     this.hinge_m[1] + along_m * this.along[1] + inside_m * this.inside[1],
      up_m]
 }
 
 /// World vector of a door-frame vector (no origin).
-fn door_vector(d, along, inside) {
-    [along * d.along[0] + inside * d.inside[0], along * d.along[1] + inside * d.inside[1]]
+fn door_vector(d, along, inside) { d.door_vector(along, inside) }
+fn door_vector(along, inside) {
+    [along * this.along[0] + inside * this.inside[0],
+     along * this.along[1] + inside * this.inside[1]]
 }
 
 /// Door-frame coordinates `[along, inside]` of a world point `[x, y, ..]`.
-fn door_coords(d, p) {
-    let dx = p[0] - d.hinge_m[0];
-    let dy = p[1] - d.hinge_m[1];
-    [dx * d.along[0] + dy * d.along[1], dx * d.inside[0] + dy * d.inside[1]]
+fn door_coords(d, p) { d.door_coords(p) }
+fn door_coords(p) {
+    let dx = p[0] - this.hinge_m[0];
+    let dy = p[1] - this.hinge_m[1];
+    [dx * this.along[0] + dy * this.along[1], dx * this.inside[0] + dy * this.inside[1]]
 }
 
 /// World yaw of a door-frame yaw (0 = along, π/2 = inside), continuous in the frame's yaw.
-fn door_yaw(d, yaw_door) { d.frame_yaw_rad + d.hand * yaw_door }
+fn door_yaw(d, yaw_door) { d.door_yaw(yaw_door) }
+fn door_yaw(yaw_door) { this.frame_yaw_rad + this.hand * yaw_door }
 
 /// The hook tip of head pose `h` `[x, y, z, R, P, Y]` with hook offset `o` in the head frame.
 fn door_hook_of(h, o) {
@@ -122,24 +132,27 @@ fn door_plan(opts) {
     // cap + depth1): safe then, and its capture band meets the first one's.
     let depth2 = depth1 + cap + door_lesser(safe, cap) - 0.005;
     #{ o: o, d: d, r: r, depth: [depth1, depth2], fix: [0.0, 0.0], tries: 0,
-       facing: door_yaw(d, PI() / 2.0), from: [], caught_in: "reach" }
+       facing: d.door_yaw(PI() / 2.0), from: [], caught_in: "reach" }
 }
 
 /// World hook point `lateral_m` along the leaf and `depth_m` toward it from the knob estimate.
-fn door_hook_point(p, lateral_m, depth_m) {
-    let k = p.d.knob.door_m;
-    door_point(p.d, k[0] + p.fix[0] + lateral_m, k[1] + p.fix[1] + depth_m, k[2])
+fn door_hook_point(p, lateral_m, depth_m) { p.door_hook_point(lateral_m, depth_m) }
+fn door_hook_point(lateral_m, depth_m) {
+    let k = this.d.knob.door_m;
+    this.d.door_point(k[0] + this.fix[0] + lateral_m, k[1] + this.fix[1] + depth_m, k[2])
 }
 
 /// The head pose with the hook at that point, facing the door.
-fn door_head_at(p, lateral_m, depth_m) {
-    door_head_for(door_hook_point(p, lateral_m, depth_m), p.o.head_pitch_rad, p.facing,
-                  p.r.hook_offset_m)
+fn door_head_at(p, lateral_m, depth_m) { p.door_head_at(lateral_m, depth_m) }
+fn door_head_at(lateral_m, depth_m) {
+    door_head_for(this.door_hook_point(lateral_m, depth_m), this.o.head_pitch_rad, this.facing,
+                  this.r.hook_offset_m)
 }
 
 /// Minimum-jerk move through head poses `poses` reached at times `times` (s), from `p.from`.
-fn door_path(t, p, times, poses) {
-    let a = p.from;
+fn door_path(t, p, times, poses) { p.door_path(t, times, poses) }
+fn door_path(t, times, poses) {
+    let a = this.from;
     let t0 = 0.0;
     for i in 0..times.len() {
         if t < times[i] {
@@ -178,7 +191,7 @@ fn door_reach_enter(mem, state) { door_reach_enter(mem, state, #{}) }
 
 /// `reach`: the hook to the knob estimate at the first search depth.
 fn door_reach(t, p) {
-    door_path(t, p, [p.o.reach_s], [door_head_at(p, 0.0, p.depth[0])])
+    p.door_path(t, [p.o.reach_s], [p.door_head_at(0.0, p.depth[0])])
 }
 
 /// Duration of `reach` (s).
@@ -188,10 +201,10 @@ fn door_reach_s(p) { p.o.reach_s }
 fn door_search(t, p) {
     let w = p.o.search_lateral_m;
     let s = p.o.search_sweep_s;
-    door_path(t, p, [s, 3.0 * s, 3.0 * s + 1.0, 5.0 * s + 1.0, 6.0 * s + 1.0],
-              [door_head_at(p, w, p.depth[0]), door_head_at(p, -w, p.depth[0]),
-               door_head_at(p, -w, p.depth[1]), door_head_at(p, w, p.depth[1]),
-               door_head_at(p, 0.0, p.depth[1])])
+    p.door_path(t, [s, 3.0 * s, 3.0 * s + 1.0, 5.0 * s + 1.0, 6.0 * s + 1.0],
+              [p.door_head_at(w, p.depth[0]), p.door_head_at(-w, p.depth[0]),
+               p.door_head_at(-w, p.depth[1]), p.door_head_at(w, p.depth[1]),
+               p.door_head_at(0.0, p.depth[1])])
 }
 
 /// Entry of `search`: a catch from here on comes from a lateral sweep.
@@ -204,7 +217,8 @@ fn door_search_enter(p, state) {
 fn door_search_s(p) { 6.0 * p.o.search_sweep_s + 1.0 }
 
 /// Door-frame coordinates `[along, inside]` of the estimated hook tip.
-fn door_hook_coords(p, state) { door_coords(p.d, door_hook_of(state.head, p.r.hook_offset_m)) }
+fn door_hook_coords(p, state) { p.door_hook_coords(state) }
+fn door_hook_coords(state) { this.d.door_coords(door_hook_of(state.head, this.r.hook_offset_m)) }
 
 /// A probe of the centring: the hook from `along_m` toward `to_m` along the leaf, at the
 /// catch's inside coordinate and the knob's height, starting at phase time `t0_s`.
@@ -218,7 +232,7 @@ fn door_probe(p, t0_s, along_m, to_m) {
 /// pull arc. So the hook first moves toward the hinge until it loses the knob. After a
 /// recapture the knob's place along the leaf is known: no probe (stage 4).
 fn door_centre_enter(p, state) {
-    let h = door_hook_coords(p, state);
+    let h = p.door_hook_coords(state);
     let stage = if "knob_along_m" in p { 4 } else { 0 };
     let to = if stage == 4 { h[0] } else { h[0] - p.o.centre_probe_m };
     p.centre = #{ stage: stage, inside: h[1], caught_at: h[0], lost: [],
@@ -232,7 +246,7 @@ fn door_centre_enter(p, state) {
 fn door_centre_tick(p, state) {
     let c = p.centre;
     let engaged = state.hook == "engaged";
-    let a = door_hook_coords(p, state)[0];
+    let a = p.door_hook_coords(state)[0];
     if c.stage == 0 && !engaged {
         c.lost.push(a);
         c.stage = 1;
@@ -253,8 +267,8 @@ fn door_centre(t, p) {
     let c = p.centre.probe;
     let law = door_ramped(t - c.t0, c.s, p.o.centre_ramp_s);
     let a = c.along + (c.to - c.along) * law[0];
-    let hook = door_point(p.d, a, p.centre.inside, p.d.knob.height_m);
-    let v = door_vector(p.d, (c.to - c.along) * law[1], 0.0);
+    let hook = p.d.door_point(a, p.centre.inside, p.d.knob.height_m);
+    let v = p.d.door_vector((c.to - c.along) * law[1], 0.0);
     #{ pose: door_head_for(hook, p.o.head_pitch_rad, p.facing, p.r.hook_offset_m),
        rate: [v[0], v[1], 0.0, 0.0, 0.0, 0.0] }
 }
@@ -273,10 +287,11 @@ fn door_centre_s(p) {
 }
 
 /// The door opening (rad) at which the free edge has moved by `pull_chord_m`, short of the stop.
-fn door_pull_opening(p) {
-    let half = p.o.pull_chord_m / (2.0 * p.d.width_m);
+fn door_pull_opening(p) { p.door_pull_opening() }
+fn door_pull_opening() {
+    let half = this.o.pull_chord_m / (2.0 * this.d.width_m);
     let theta = if half >= 1.0 { PI() } else { 2.0 * asin(half) };
-    door_lesser(theta, p.d.max_opening_rad - 0.1)
+    door_lesser(theta, this.d.max_opening_rad - 0.1)
 }
 
 /// Entry of `pull`: the hook has the knob. On the first catch the knob estimate is corrected:
@@ -287,7 +302,7 @@ fn door_pull_opening(p) {
 /// centred on the hinge moved with the knob. On a recapture the correction stays; the arc
 /// starts where the hook caught the (closing) knob.
 fn door_pull_enter(p, state) {
-    let h = door_hook_coords(p, state);
+    let h = p.door_hook_coords(state);
     let k = p.d.knob.door_m;
     if !("pull" in p) {
         let depth = p.o.engaged_depth_m;
@@ -306,7 +321,7 @@ fn door_pull_enter(p, state) {
         let i = h[1] - p.fix[1];
         let from = atan(-i, a);
         p.pull = #{ radius_m: sqrt(a * a + i * i), from_rad: from,
-                    to_rad: from + door_pull_opening(p) };
+                    to_rad: from + p.door_pull_opening() };
     } else {
         let a = h[0] - p.fix[0];
         let i = h[1] - p.fix[1];
@@ -343,8 +358,8 @@ fn door_pull(t, p) {
     let r = p.pull.radius_m;
     let a = p.fix[0] + r * cos(phi);
     let i = p.fix[1] - r * sin(phi);
-    let hook = door_point(p.d, a, i, p.d.knob.height_m);
-    let v = door_vector(p.d, -r * sin(phi) * rate, -r * cos(phi) * rate);
+    let hook = p.d.door_point(a, i, p.d.knob.height_m);
+    let v = p.d.door_vector(-r * sin(phi) * rate, -r * cos(phi) * rate);
     #{ pose: door_head_for(hook, p.o.head_pitch_rad, p.facing, p.r.hook_offset_m),
        rate: [v[0], v[1], 0.0, 0.0, 0.0, 0.0] }
 }
@@ -360,7 +375,7 @@ fn door_recapture_enter(p, state) {
 
 /// `recapture`: back off from the closing door to `back_off_m` outside the knob estimate.
 fn door_back_off(t, p) {
-    door_path(t, p, [p.o.back_off_s], [door_head_at(p, 0.0, p.depth[0] - p.o.back_off_m)])
+    p.door_path(t, [p.o.back_off_s], [p.door_head_at(0.0, p.depth[0] - p.o.back_off_m)])
 }
 
 /// Duration of the back-off (s).
@@ -377,13 +392,13 @@ fn door_enter_enter(p, state) {
 fn door_tail(t, p) {
     let times = [];
     let poses = [];
-    let yaw = door_yaw(p.d, -PI() / 2.0);
+    let yaw = p.d.door_yaw(-PI() / 2.0);
     for w in p.o.tail_path {
-        let q = door_point(p.d, p.d.width_m + w[1] + p.fix[0], w[2] + p.fix[1], 0.0);
+        let q = p.d.door_point(p.d.width_m + w[1] + p.fix[0], w[2] + p.fix[1], 0.0);
         times.push(w[0]);
         poses.push([q[0], q[1], yaw]);
     }
-    door_path(t, p, times, poses)
+    p.door_path(t, times, poses)
 }
 
 /// Duration of the tail's path (s).
@@ -393,15 +408,16 @@ fn door_tail_s(p) { p.o.tail_path[p.o.tail_path.len() - 1][0] }
 /// estimated body `body` (`state.body`), 0 if nothing is in its way: closing, the leaf (a
 /// segment from the corrected hinge, the width long) first meets a body point on its closing
 /// side within the body radius plus half the leaf's thickness. Checked at 100 openings.
-fn door_leaf_rest(p, body) {
-    let open = door_pull_opening(p);
-    let reach = p.r.body_radius_m + 0.5 * p.d.thickness_m;
-    let w = p.d.width_m;
+fn door_leaf_rest(p, body) { p.door_leaf_rest(body) }
+fn door_leaf_rest(body) {
+    let open = this.door_pull_opening();
+    let reach = this.r.body_radius_m + 0.5 * this.d.thickness_m;
+    let w = this.d.width_m;
     let pts = [];
     for q in body {
-        let c = door_coords(p.d, q);
-        let a = c[0] - p.fix[0];
-        let i = c[1] - p.fix[1];
+        let c = this.d.door_coords(q);
+        let a = c[0] - this.fix[0];
+        let i = c[1] - this.fix[1];
         // Only points on the closing side of the open leaf can hold it.
         if atan(-i, a) < open { pts.push([a, i]); }
     }
@@ -427,7 +443,7 @@ fn door_enter_tick(p, state) {
     if state.hook == "engaged" || "handed_over" in p { return p; }
     if !("let_go_s" in p) { p.let_go_s = state.phase_t; }
     if state.phase_t >= p.let_go_s + 0.5 {
-        let rest = door_leaf_rest(p, state.body);
+        let rest = p.door_leaf_rest(state.body);
         p.handed_over = 2.0 * p.d.width_m * sin(0.5 * rest) >= 2.0 * p.r.body_radius_m;
     }
     p
@@ -437,7 +453,7 @@ fn door_enter_tick(p, state) {
 fn door_shut_out(p) { "handed_over" in p && !p.handed_over }
 
 /// The inside coordinate (m) of the estimated tail `[x, y, Y]`, relative to the door estimate.
-fn door_tail_inside(p, tail) { door_coords(p.d, tail)[1] - p.fix[1] }
+fn door_tail_inside(p, tail) { p.d.door_coords(tail)[1] - p.fix[1] }
 
 /// How long to push (s): the body's length plus `push_extra_m` at `push_speed_m_s`.
 fn door_push_s(p) { (p.r.length_m + p.o.push_extra_m) / p.o.push_speed_m_s }

@@ -499,6 +499,52 @@ mod tests {
     }
 
     #[test]
+    fn the_door_helpers_give_the_same_in_function_and_method_style() {
+        // A door whose hinge is at (1, 2) with the leaf along +y, inside toward −x, mirrored.
+        let m = mission(
+            "stdlib: [door]\nphases:\n  - name: a\n    controller: hold\n    on_tick: >-\n      \
+             let d = #{ hinge_m: [1.0, 2.0], along: [0.0, 1.0], inside: [-1.0, 0.0],\n      \
+             frame_yaw_rad: 0.5, hand: -1.0 };\n      \
+             let p = #{ from: [0.0, 0.0] };\n      \
+             mem.f = [door_point(d, 0.3, 0.1, 0.2), door_vector(d, 0.3, 0.1),\n      \
+             door_coords(d, [1.5, 2.5]), [door_yaw(d, 0.4)],\n      \
+             door_path(0.5, p, [1.0], [[1.0, 2.0]]).pose];\n      \
+             mem.m = [d.door_point(0.3, 0.1, 0.2), d.door_vector(0.3, 0.1),\n      \
+             d.door_coords([1.5, 2.5]), [d.door_yaw(0.4)],\n      \
+             p.door_path(0.5, [1.0], [[1.0, 2.0]]).pose]\n",
+        );
+        let mut h = ScriptHost::new(&m, ScriptLimits::default()).unwrap();
+        h.run_hook(0, Slot::OnTick, &StateView::default()).unwrap();
+        let mem = h.mem().clone().cast::<Map>();
+        let numbers = |key: &str| -> Vec<Vec<f64>> {
+            let rows = mem[key].clone().into_array().unwrap();
+            let row = |r: Dynamic| -> Vec<f64> {
+                let values = r.into_array().unwrap();
+                values.iter().map(|x| x.as_float().unwrap()).collect()
+            };
+            rows.into_iter().map(row).collect()
+        };
+        // hinge + 0.3·along + 0.1·inside; the vector without the hinge; (0.5, 0.5) from the
+        // hinge is 0.5 along and −0.5 inside; 0.5 − 0.4 for the mirrored hand; half way from
+        // the start to (1, 2) at t = 0.5 s of a minimum-jerk second.
+        let expected = [
+            vec![0.9, 2.3, 0.2],
+            vec![-0.1, 0.3],
+            vec![0.5, -0.5],
+            vec![0.1],
+            vec![0.5, 1.0],
+        ];
+        for key in ["f", "m"] {
+            for (got, want) in numbers(key).iter().zip(&expected) {
+                assert_eq!(got.len(), want.len(), "{key}");
+                for (g, w) in got.iter().zip(want) {
+                    assert!((g - w).abs() < 1e-12, "{key}: {got:?} against {want:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
     fn native_functions_are_visible_to_scripts() {
         let natives = NativeFunctions::new().with(|e: &mut Engine| {
             e.register_fn("twice", |x: i64| 2 * x);
