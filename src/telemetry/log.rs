@@ -73,7 +73,16 @@ impl TelemetryWriter {
         };
         self.buf.clear();
         serde_json::to_writer(&mut self.buf, line).map_err(|e| io(std::io::Error::other(e)))?;
-        if let Err(e) = serde_json::from_slice::<Line>(&self.buf) {
+        // Only a line with a non-finite number can fail to read back: one without is written
+        // as it is, without parsing it again ([`super::finite`]).
+        let reads_back = || {
+            if super::finite::all_finite(line) {
+                Ok(())
+            } else {
+                serde_json::from_slice::<Line>(&self.buf).map(|_| ())
+            }
+        };
+        if let Err(e) = reads_back() {
             let Line::Tick(t) = line else {
                 return Err(io(std::io::Error::other(format!(
                     "a line that would not read back ({e}): a non-finite number"

@@ -7,6 +7,7 @@
 //! - [`observer`]: what a run shows as it goes gets each tick record ([`progress`]: the bar).
 //! - [`mcap`]: export to MCAP with Foxglove's schemas ([`foxglove`]: the schemas, as JSON).
 
+mod finite;
 pub mod foxglove;
 pub mod live;
 pub mod log;
