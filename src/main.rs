@@ -799,6 +799,7 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
         time_limit_s: Some(args.time_limit_s),
         estimate_source: args.estimate,
         observers: run_observers(args, live.is_some())?,
+        telemetry_only: false,
     };
     let realtime = args.realtime || live.is_some() || args.live.is_some();
     let quiet = args.noise.quiet;

@@ -13,6 +13,7 @@ use super::path::FileKind;
 use super::spec::{BackendKind, Sweep, Trees};
 use crate::backend::sim::World;
 use crate::mission::launch::{run_loaded_in_physics, run_loaded_in_sim, RunOptions, SimRun};
+use crate::telemetry::report::write_report;
 
 use crate::mission::{Mission, MissionError};
 use crate::robot::Robot;
@@ -229,8 +230,9 @@ pub fn judge(sweep: &Sweep, mission: &Mission, s: &Summary) -> String {
     String::new()
 }
 
-/// Draws, sets up, runs and judges case `i`. Telemetry and report go to `dir/runs/<i>/`; they
-/// are removed afterwards if the case passed and `keep_passed` is false.
+/// Draws, sets up, runs and judges case `i`. Telemetry goes to `dir/runs/<i>/`, and is removed
+/// afterwards if the case passed and `keep_passed` is false; a case kept gets its report
+/// there too (written after the judgement, so that a case removed costs none).
 pub fn run_case(sweep: &Sweep, trees: &Trees, i: u64, dir: &Path, keep_passed: bool) -> CaseRecord {
     let start = Instant::now();
     let rel = run_dir(i);
@@ -244,6 +246,7 @@ pub fn run_case(sweep: &Sweep, trees: &Trees, i: u64, dir: &Path, keep_passed: b
         let opts = RunOptions {
             out_dir: Some(out.clone()),
             time_limit_s: sweep.time_limit_s,
+            telemetry_only: true,
             ..Default::default()
         };
         match sweep.backend {
@@ -285,8 +288,16 @@ pub fn run_case(sweep: &Sweep, trees: &Trees, i: u64, dir: &Path, keep_passed: b
         }
     }
     let keep = record.status != Status::Passed || keep_passed;
-    if keep && out.join("telemetry.jsonl").is_file() {
+    let telemetry = out.join("telemetry.jsonl");
+    if keep && telemetry.is_file() {
         record.telemetry = Some(rel.join("telemetry.jsonl").display().to_string());
+        if let Err(e) = write_report(&telemetry, &out.join("report.html")) {
+            // As a run whose report fails: a run error.
+            let e = CaseError::Run(e.to_string());
+            record.status = Status::Invalid;
+            record.reason = invalid_reason(&e);
+            record.error = Some(format!("case {i} ({shown}): {e}"));
+        }
     } else {
         let _ = std::fs::remove_dir_all(&out);
     }

@@ -83,6 +83,9 @@ pub struct RunOptions {
     pub estimate_source: Option<EstimateSource>,
     /// Shown every tick record as it is made (progress bar, live view).
     pub observers: crate::telemetry::TickObservers,
+    /// Write `telemetry.jsonl` only, no `report.html` (a sweep writes the report of a case it
+    /// keeps, once it has judged it).
+    pub telemetry_only: bool,
 }
 
 /// A run on the kinematic simulator: every run's options and the simulator's own.
@@ -252,12 +255,9 @@ fn run_setup(
     }
 }
 
-/// Writes `report.html` next to the telemetry, if the run had an output folder.
-fn write_report_if(
-    telemetry_path: &Option<PathBuf>,
-    out_dir: &Option<PathBuf>,
-) -> Result<(), LaunchError> {
-    if let (Some(t), Some(d)) = (telemetry_path, out_dir) {
+/// Writes `report.html` next to the telemetry, if the run had an output folder and a report.
+fn write_report_if(telemetry_path: &Option<PathBuf>, opts: &RunOptions) -> Result<(), LaunchError> {
+    if let (Some(t), Some(d), false) = (telemetry_path, &opts.out_dir, opts.telemetry_only) {
         crate::telemetry::report::write_report(t, &d.join("report.html"))?;
     }
     Ok(())
@@ -380,7 +380,7 @@ fn run_prepared<B: crate::backend::Backend>(
     let setup = run_setup(mission, frames, &world, posture, operator, paced, functions);
     let telemetry_path = setup.telemetry_path.clone();
     let summary = super::run(mission, &robot, &mut backend, setup, progress)?;
-    write_report_if(&telemetry_path, &paced.opts.out_dir)?;
+    write_report_if(&telemetry_path, paced.opts)?;
     Ok(summary)
 }
 
@@ -559,6 +559,6 @@ pub fn run_on_dynamixel(
     );
     let telemetry_path = setup.telemetry_path.clone();
     let summary = super::run(&mission, &robot, &mut backend, setup, progress)?;
-    write_report_if(&telemetry_path, &opts.out_dir)?;
+    write_report_if(&telemetry_path, opts)?;
     Ok((mission, summary))
 }
