@@ -253,12 +253,13 @@ impl SimBackend {
         if report.no_support_plane {
             self.push_event(PlantEventKind::NoSupportPlane);
         }
+        // The links as the door and the collision checks see them, once per step.
+        link_capsules(
+            self.plant.chain(),
+            self.robot.body_radius_m,
+            &mut self.capsules,
+        );
         if let Some(mut door) = self.door.take() {
-            link_capsules(
-                self.plant.chain(),
-                self.robot.body_radius_m,
-                &mut self.capsules,
-            );
             self.top_capsules.clear();
             self.top_capsules
                 .extend(self.capsules.iter().map(Capsule::top_view));
@@ -279,14 +280,10 @@ impl SimBackend {
         self.observe();
     }
 
-    /// Collisions, support and passing checks on the present state.
+    /// Collisions, support and passing checks on the present state (the link capsules as
+    /// [`SimBackend::step`] has just computed them).
     fn observe(&mut self) {
         let t = self.plant.time_s();
-        link_capsules(
-            self.plant.chain(),
-            self.robot.body_radius_m,
-            &mut self.capsules,
-        );
         let leaf = self.door.as_ref().map(|d| d.leaf(d.angle_rad()).top_view());
         self.tracker.check(
             t,

@@ -67,6 +67,8 @@ pub struct CollisionTracker {
     closest_wall: Option<(f64, usize, usize)>,
     /// Scratch: each link's bounding sphere (centre, radius in m).
     spheres: Vec<(crate::math::DVec3, f64)>,
+    /// Scratch: each wall's top-view box.
+    wall_boxes: Vec<TopBox>,
 }
 
 impl CollisionTracker {
@@ -78,6 +80,7 @@ impl CollisionTracker {
             links,
             closest_wall: None,
             spheres: Vec::with_capacity(links),
+            wall_boxes: Vec::with_capacity(walls),
         }
     }
 
@@ -101,12 +104,15 @@ impl CollisionTracker {
         // cannot overlap, nor come closer than the closest wall clearance so far when that is
         // smaller (module docs); its clearance need not be computed.
         let leaf_box = leaf.map(TopBox::of);
+        self.wall_boxes.clear();
+        self.wall_boxes
+            .extend(walls.iter().map(|w| TopBox::of(&w.capsule)));
         for (i, link) in links.iter().enumerate() {
             let top = link.top_view();
             let link_box = TopBox::of(&top);
             for (w, wall) in walls.iter().enumerate() {
                 let floor = self.closest_wall.map_or(f64::INFINITY, |(m, _, _)| m);
-                let bound = link_box.clearance_bound(&TopBox::of(&wall.capsule));
+                let bound = link_box.clearance_bound(&self.wall_boxes[w]);
                 if bound - BROAD_PHASE_MARGIN_M >= floor.max(-OVERLAP_TOLERANCE_M) {
                     self.active_walls[i][w] = false;
                     continue;
