@@ -291,8 +291,13 @@ pub fn run_case(sweep: &Sweep, trees: &Trees, i: u64, dir: &Path, keep_passed: b
     let telemetry = out.join("telemetry.jsonl");
     if keep && telemetry.is_file() {
         record.telemetry = Some(rel.join("telemetry.jsonl").display().to_string());
-        if let Err(e) = write_report(&telemetry, &out.join("report.html")) {
-            // As a run whose report fails: a run error.
+        // A run that ended gets its report (one that failed with an error never had one); a
+        // report that cannot be written is a run error, as a run's own report was.
+        let report = match record.error {
+            None => write_report(&telemetry, &out.join("report.html")),
+            Some(_) => Ok(()),
+        };
+        if let Err(e) = report {
             let e = CaseError::Run(e.to_string());
             record.status = Status::Invalid;
             record.reason = invalid_reason(&e);
