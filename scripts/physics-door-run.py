@@ -30,17 +30,8 @@ import os
 import statistics
 import sys
 
-# A joint counts as saturated at this fraction of its stall torque (the servo law bounds the
-# torque at the stall torque; the truth's torque is that law's own, so it reaches it exactly).
-SATURATED = 0.98
+from physics_ticks import SATURATED, fmt, fold_maxima, new_maxima, records
 
-
-def records(path):
-    with open(path) as f:
-        for line in f:
-            line = line.strip()
-            if line:
-                yield json.loads(line)
 
 
 def plane_dist(a, b):
@@ -71,19 +62,14 @@ def read_run(out, stall_n_m):
             per[ph] = {
                 "t0": d["t"],
                 "t1": d["t"],
-                "door_max": 0.0,
-                "door_min": 1e9,
+                **new_maxima(),
                 "door_end": 0.0,
-                "hook_max": 0.0,
-                "torque_max": 0.0,
-                "torque_joint": None,
                 "saturated_s": {},
                 "slips": [],
                 "grounded": [],
                 "onsets": {},
                 "est_err_max": 0.0,
                 "head_err_end": None,
-                "push_max": 0.0,
                 "as_mode": 0,
                 "ticks": 0,
                 "first": None,
@@ -97,17 +83,8 @@ def read_run(out, stall_n_m):
         dt = 0.0 if prev_t is None else d["t"] - prev_t
         prev_t = d["t"]
         s["t1"] = d["t"]
-        # The closed stop is soft: a closed door reads a hair below 0.
-        deg = max(0.0, math.degrees(tr.get("door_angle_rad", 0.0)))
-        s["door_max"] = max(s["door_max"], deg)
-        s["door_min"] = min(s["door_min"], deg)
-        s["door_end"] = deg
-        s["hook_max"] = max(s["hook_max"], fo.get("hook_pull_n", 0.0))
-        s["push_max"] = max(s["push_max"], fo.get("door_push_n", 0.0))
+        s["door_end"] = fold_maxima(s, tr, fo)
         for k, tau in enumerate(fo.get("joint_torque_n_m", [])):
-            if abs(tau) > s["torque_max"]:
-                s["torque_max"] = abs(tau)
-                s["torque_joint"] = k + 1
             if abs(tau) >= SATURATED * stall_n_m:
                 s["saturated_s"][k + 1] = s["saturated_s"].get(k + 1, 0.0) + dt
         grounded = tr.get("grounded") or []
@@ -160,10 +137,6 @@ def link_span(links):
     return "%d" % lo if lo == hi else "%d–%d" % (lo, hi)
 
 
-def fmt(x, spec="%.1f"):
-    return "—" if x is None else spec % x
-
-
 def print_run(out, stall_n_m):
     phases, per, summary, last = read_run(out, stall_n_m)
     print("## %s" % out)
@@ -198,10 +171,10 @@ def print_run(out, stall_n_m):
                 ph,
                 s["t0"],
                 s["t1"],
-                s["door_max"],
-                s["door_min"],
+                s["door_max_deg"],
+                s["door_min_deg"],
                 s["door_end"],
-                s["hook_max"],
+                s["hook_max_n"],
                 s["torque_max"],
                 s["torque_joint"],
                 100 * s["torque_max"] / stall_n_m,
@@ -214,7 +187,7 @@ def print_run(out, stall_n_m):
                 fmt(100 * s["est_err_max"], "%.1f cm"),
                 "—" if s["first_1s"] is None else "%.1f / %.1f cm" % tuple(100 * x for x in s["first_1s"]),
                 100.0 * s["as_mode"] / max(1, s["ticks"]),
-                s["push_max"],
+                s["push_max_n"],
                 fmt(s["est_to_target_end"] and 100 * s["est_to_target_end"], "%.1f cm"),
                 fmt(s["lag_end"] and 1000 * s["lag_end"], "%.0f mrad"),
                 fmt(s["tail_err_end"] and 100 * s["tail_err_end"], "%.1f cm"),
@@ -296,9 +269,9 @@ def table(outs, stall_n_m):
             "| %s | %s | %s | %s | %s | %s | %s | %s; %s | %s | %s | %s |"
             % (
                 case_label(out),
-                fmt(pull and pull["door_max"], "%.1f°"),
+                fmt(pull and pull["door_max_deg"], "%.1f°"),
                 fmt(pull and pull["head_err_end"] and 100 * pull["head_err_end"], "%.1f cm"),
-                fmt(enter and enter["door_min"], "%.1f°"),
+                fmt(enter and enter["door_min_deg"], "%.1f°"),
                 fmt(enter and enter["head_err_end"] and 100 * enter["head_err_end"], "%.1f cm"),
                 fmt(enter and enter["slips"] and 100 * max(enter["slips"]), "%.1f cm/s"),
                 fmt(enter and 100 * enter["est_err_max"], "%.1f cm"),

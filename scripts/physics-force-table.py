@@ -20,13 +20,11 @@ side by side: the door angle each reaches in the pull, the limit, and whether it
 
 import argparse
 import json
-import math
 import os
 import sys
 
-# A joint counts as saturated at this fraction of its stall torque (the servo law bounds the
-# torque at the stall torque; the truth's torque is that law's own, so it reaches it exactly).
-SATURATED = 0.98
+from physics_ticks import SATURATED, fmt, fold_maxima, new_maxima, ticks
+
 # Side slip (m/s) above which a grounded pair skids rather than creeps.
 SKID_M_S = 0.05
 # The body's centroid moving this far toward the wall (m) during the pull: the robot is dragged
@@ -35,14 +33,6 @@ DRAG_M = 0.05
 # The door angle the mission's enter phase needs: the kinematic simulator's pull reaches 44°,
 # and the tail arm does not fit through the doorway below about 40°.
 ENTRY_DEG = 40.0
-
-
-def ticks(path):
-    with open(path) as f:
-        for line in f:
-            d = json.loads(line)
-            if d.get("type") == "tick":
-                yield d
 
 
 def phase_of(summary, t):
@@ -87,28 +77,14 @@ def case_facts(root, result):
         s = per.setdefault(
             ph,
             {
-                "door_max_deg": 0.0,
-                "door_min_deg": 1e9,
-                "hook_max_n": 0.0,
-                "torque_max": 0.0,
-                "torque_joint": None,
+                **new_maxima(),
                 "slip_max": 0.0,
-                "push_max_n": 0.0,
                 "centroid_first": None,
                 "centroid_last": None,
             },
         )
-        # The closed stop is soft: a closed door reads a hair below 0.
-        deg = max(0.0, math.degrees(tr.get("door_angle_rad", 0.0)))
-        s["door_max_deg"] = max(s["door_max_deg"], deg)
-        s["door_min_deg"] = min(s["door_min_deg"], deg)
-        s["hook_max_n"] = max(s["hook_max_n"], fo.get("hook_pull_n", 0.0))
-        s["push_max_n"] = max(s["push_max_n"], fo.get("door_push_n", 0.0))
+        fold_maxima(s, tr, fo)
         s["slip_max"] = max(s["slip_max"], tr.get("slip_m_s", 0.0))
-        for k, tau in enumerate(fo.get("joint_torque_n_m", [])):
-            if abs(tau) > s["torque_max"]:
-                s["torque_max"] = abs(tau)
-                s["torque_joint"] = k + 1
         body = tr.get("body")
         if body:
             c = [sum(p[i] for p in body) / len(body) for i in range(3)]
@@ -175,10 +151,6 @@ def drag_m(pull):
     if not pull or not pull["centroid_first"]:
         return None
     return pull["centroid_last"][0] - pull["centroid_first"][0]
-
-
-def fmt(x, spec="%.1f"):
-    return "—" if x is None else spec % x
 
 
 def table(cases):
