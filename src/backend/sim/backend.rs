@@ -204,6 +204,7 @@ impl SimBackend {
             support_watch: SupportWatch::default(),
             last_tilt_rad: None,
         };
+        sim.update_capsules();
         sim.observe();
         Ok(sim)
     }
@@ -253,12 +254,7 @@ impl SimBackend {
         if report.no_support_plane {
             self.push_event(PlantEventKind::NoSupportPlane);
         }
-        // The links as the door and the collision checks see them, once per step.
-        link_capsules(
-            self.plant.chain(),
-            self.robot.body_radius_m,
-            &mut self.capsules,
-        );
+        self.update_capsules();
         if let Some(mut door) = self.door.take() {
             self.top_capsules.clear();
             self.top_capsules
@@ -280,8 +276,18 @@ impl SimBackend {
         self.observe();
     }
 
-    /// Collisions, support and passing checks on the present state (the link capsules as
-    /// [`SimBackend::step`] has just computed them).
+    /// The link capsules of the plant's present chain, as the door and the collision checks
+    /// see them (once per state).
+    fn update_capsules(&mut self) {
+        link_capsules(
+            self.plant.chain(),
+            self.robot.body_radius_m,
+            &mut self.capsules,
+        );
+    }
+
+    /// Collisions, support and passing checks on the present state (its link capsules as
+    /// [`SimBackend::update_capsules`] has just computed them).
     fn observe(&mut self) {
         let t = self.plant.time_s();
         let leaf = self.door.as_ref().map(|d| d.leaf(d.angle_rad()).top_view());
