@@ -275,6 +275,13 @@ struct RunArgs {
     /// Solver iterations per step for --backend physics; default 4 (docs/physics.md).
     #[arg(long)]
     physics_iterations: Option<usize>,
+    /// Gauss–Seidel iterations per solver iteration for --backend physics; default 1.
+    #[arg(long)]
+    physics_pgs_iterations: Option<usize>,
+    /// How the wheels turn on their links for --backend physics; default multibody
+    /// (docs/physics.md, "Speed").
+    #[arg(long, value_enum, value_name = "AXLES")]
+    physics_wheel_axles: Option<serpens::backend::physics::WheelAxles>,
     /// What drives the head estimate: the commanded input (the paper's) or the measured joint
     /// motion (docs/control.md, "Estimator"); default: the mission's `estimate:`, else
     /// commanded.
@@ -829,12 +836,16 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
             let params = PhysicsParams {
                 step_s: args.physics_step_s.unwrap_or(d.step_s),
                 solver_iterations: args.physics_iterations.unwrap_or(d.solver_iterations),
+                pgs_iterations: args.physics_pgs_iterations.unwrap_or(d.pgs_iterations),
+                wheel_axles: args.physics_wheel_axles.unwrap_or(d.wheel_axles),
                 realtime,
                 ..d
             };
-            params
-                .validate()
-                .map_err(|e| bad_input(format!("--physics-step-s / --physics-iterations: {e}")))?;
+            params.validate().map_err(|e| {
+                bad_input(format!(
+                    "--physics-step-s / --physics-iterations / --physics-pgs-iterations: {e}"
+                ))
+            })?;
             run_in_physics(&args.mission, &opts, params, &mut progress)
         }
         (BackendChoice::Dynamixel, Some(port)) => {

@@ -8,7 +8,7 @@ use serde_yaml::Value;
 
 use super::path::{as_number, FieldPath, FileKind};
 use super::SweepError;
-use crate::backend::physics::{PhysicsError, PhysicsParams};
+use crate::backend::physics::{PhysicsError, PhysicsParams, WheelAxles};
 use crate::mission::compile::yaml_field_position;
 use crate::mission::Diagnostic;
 
@@ -67,6 +67,12 @@ struct PhysicsSolver {
     /// Solver iterations per step; default 4.
     #[serde(default)]
     solver_iterations: Option<u32>,
+    /// Gauss–Seidel iterations per solver iteration; default 1.
+    #[serde(default)]
+    pgs_iterations: Option<u32>,
+    /// How the wheels turn on their links: `multibody` (default) or `impulse`.
+    #[serde(default)]
+    wheel_axles: Option<WheelAxles>,
 }
 
 /// The physics backend's step and solver iterations that every case of a physics sweep runs
@@ -76,6 +82,15 @@ struct PhysicsSolver {
 pub struct Solver {
     pub step_s: f64,
     pub solver_iterations: usize,
+    /// Absent from the plans of sweeps written before it: their default.
+    #[serde(default = "default_pgs_iterations")]
+    pub pgs_iterations: usize,
+    #[serde(default)]
+    pub wheel_axles: WheelAxles,
+}
+
+fn default_pgs_iterations() -> usize {
+    PhysicsParams::default().pgs_iterations
 }
 
 impl Default for Solver {
@@ -84,6 +99,8 @@ impl Default for Solver {
         Solver {
             step_s: d.step_s,
             solver_iterations: d.solver_iterations,
+            pgs_iterations: d.pgs_iterations,
+            wheel_axles: d.wheel_axles,
         }
     }
 }
@@ -94,6 +111,8 @@ impl Solver {
         PhysicsParams {
             step_s: self.step_s,
             solver_iterations: self.solver_iterations,
+            pgs_iterations: self.pgs_iterations,
+            wheel_axles: self.wheel_axles,
             ..PhysicsParams::default()
         }
     }
@@ -374,6 +393,8 @@ fn check_physics(
         solver_iterations: w
             .solver_iterations
             .map_or(d.solver_iterations, |n| n as usize),
+        pgs_iterations: w.pgs_iterations.map_or(d.pgs_iterations, |n| n as usize),
+        wheel_axles: w.wheel_axles.unwrap_or(d.wheel_axles),
     });
     if let Err(e) = solver.params().validate() {
         match &e {
@@ -752,5 +773,23 @@ fn check_names(c: &mut Checker, vars: &[Variable], derived: &[Derived]) {
             c.error("vary", format!("the field `{f}` is set twice"));
         }
         fields.push(&f.text);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_plan_written_before_the_gauss_seidel_and_axle_settings_reads_as_their_defaults() {
+        let old: Solver = serde_json::from_str(r#"{"step_s":0.005,"solver_iterations":4}"#)
+            .expect("an older plan's solver");
+        assert_eq!(old, Solver::default());
+        let impulse: Solver = serde_json::from_str(
+            r#"{"step_s":0.005,"solver_iterations":4,"pgs_iterations":4,"wheel_axles":"impulse"}"#,
+        )
+        .expect("a plan's solver");
+        assert_eq!(impulse.params().wheel_axles, WheelAxles::Impulse);
+        assert_eq!(impulse.params().pgs_iterations, 4);
     }
 }

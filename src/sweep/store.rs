@@ -163,7 +163,13 @@ impl Plan {
 
 fn describe(solver: Option<Solver>) -> String {
     match solver {
-        Some(s) => format!("{} s, {} iterations", s.step_s, s.solver_iterations),
+        Some(s) => format!(
+            "{} s, {} iterations of {} PGS, {} wheel axles",
+            s.step_s,
+            s.solver_iterations,
+            s.pgs_iterations,
+            s.wheel_axles.name()
+        ),
         None => "(none: not the physics backend)".into(),
     }
 }

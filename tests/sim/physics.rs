@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use serpens::backend::physics::{PhysicsBackend, PhysicsParams};
+use serpens::backend::physics::{PhysicsBackend, PhysicsParams, WheelAxles};
 use serpens::backend::sim::World;
 use serpens::backend::{Backend, Command, Fault, SimTruth};
 use serpens::kinematics::Mode;
@@ -37,12 +37,37 @@ fn hold(b: &mut PhysicsBackend, goals: &[f64], mode: &Mode, seconds: f64) {
 
 #[test]
 fn at_rest_the_floor_carries_the_robots_weight_on_every_wheel() {
-    let r = robot();
-    let mut b = PhysicsBackend::new(&r, None, None, PhysicsParams::default()).unwrap();
-    hold(&mut b, &[0.0; 29], &all_grounded(), 1.0);
+    let mut b = PhysicsBackend::new(&robot(), None, None, PhysicsParams::default()).unwrap();
+    assert_eq!(b.multibody_dofs(), 6 + 29 + 30);
+    rests_on_every_wheel(&mut b);
+}
+
+/// Impulse axles (each wheel its own body on an impulse joint) with four Gauss–Seidel
+/// iterations per substep and 40 g hubs (links 30 g lighter: the same 6.3 kg). The multibody
+/// keeps the links only, and the robot still rests on every wheel as the multibody's does.
+#[test]
+fn with_impulse_axles_and_heavier_hubs_the_robot_rests_on_every_wheel() {
+    let mut r = robot();
+    r.physics.link_mass_kg = 0.17;
+    r.physics.wheel_mass_kg = 0.04;
+    let params = PhysicsParams {
+        wheel_axles: WheelAxles::Impulse,
+        pgs_iterations: 4,
+        ..PhysicsParams::default()
+    };
+    let mut b = PhysicsBackend::new(&r, None, None, params).unwrap();
+    assert_eq!(b.multibody_dofs(), 6 + 29);
+    assert!((b.robot_mass_kg() - 6.3).abs() < 1e-9);
+    rests_on_every_wheel(&mut b);
+}
+
+/// Held at the all-zero posture for 1 s: the floor carries the 6.3 kg robot's weight, every
+/// pair is on the floor, nothing slips, the axles at the wheel radius, the joints near zero.
+fn rests_on_every_wheel(b: &mut PhysicsBackend) {
+    hold(b, &[0.0; 29], &all_grounded(), 1.0);
     let t = b.sim_truth().unwrap();
     let f = t.forces.as_ref().unwrap();
-    // 30 links of 0.2 kg and 30 wheels of 0.01 kg (the robot file's defaults).
+    // 30 links and 30 wheels, 6.3 kg in all (0.2 and 0.01 kg: the robot file's defaults).
     let weight_n = 6.3 * 9.81;
     let total: f64 = f.wheel_normal_n.iter().sum();
     eprintln!(

@@ -154,7 +154,7 @@ fn sweep_error(name: &str, text: &str) -> String {
 #[test]
 fn sweep_file_errors_name_file_line_and_column() {
     // (folder, sweep file body after its `mission:` line, what the error must contain).
-    let cases: [(&str, &str, &[&str]); 8] = [
+    let cases: [(&str, &str, &[&str]); 10] = [
         (
             "unknown",
             "samples: 2\nvary:\n  - field: params.u_lim\n    valuse: [1.0]\n",
@@ -192,6 +192,16 @@ fn sweep_file_errors_name_file_line_and_column() {
             "physics-field",
             "backend: physics\nphysics: { step: 0.01 }\n",
             &["s.yaml:3:", "step"],
+        ),
+        (
+            "physics-axles",
+            "backend: physics\nphysics: { wheel_axles: hinged }\n",
+            &["s.yaml:3:", "hinged", "impulse"],
+        ),
+        (
+            "physics-pgs",
+            "backend: physics\nphysics:\n  pgs_iterations: 0\n",
+            &["s.yaml:4:3:", "got 0"],
         ),
     ];
     for (name, body, expected) in cases {
@@ -265,6 +275,14 @@ fn a_sweep_folder_is_not_resumed_with_another_physics_solver() {
         text.contains("0.005 s, 4 iterations") && text.contains("0.0025 s, 4 iterations"),
         "{text}"
     );
+    let axles = run("physics: { wheel_axles: impulse, pgs_iterations: 4 }\n");
+    assert!(!axles.status.success());
+    let text = common::text(&axles);
+    assert!(
+        text.contains("1 PGS, multibody wheel axles")
+            && text.contains("4 PGS, impulse wheel axles"),
+        "{text}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -282,6 +300,13 @@ fn a_physics_sweep_runs_its_cases_with_the_solver_it_sets() {
     assert_ne!(finer, default);
     let iterations = physics_case_truth("solver-iterations", "physics: { solver_iterations: 2 }\n");
     assert_ne!(iterations, default);
+    let pgs = physics_case_truth("solver-pgs", "physics: { pgs_iterations: 2 }\n");
+    assert_ne!(pgs, default);
+    let axles = physics_case_truth(
+        "solver-axles",
+        "physics: { wheel_axles: impulse, pgs_iterations: 2 }\n",
+    );
+    assert_ne!(axles, pgs);
 }
 
 #[test]

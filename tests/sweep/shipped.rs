@@ -264,3 +264,28 @@ fn the_weak_door_sweep_runs_the_physics_mission_on_doors_below_2_n() {
     }
     assert_eq!(forces, [0.5, 1.0]);
 }
+
+#[test]
+fn the_axles_sweep_runs_the_physics_mission_with_impulse_axles_and_heavier_hubs() {
+    use serpens::backend::physics::WheelAxles;
+    use serpens::control::EstimateSource;
+    let (sweep, trees) =
+        Sweep::load(&root().join("missions/sweeps/physics_door_axles.yaml")).expect("loads");
+    let solver = sweep.solver.expect("a physics sweep");
+    assert_eq!(solver.wheel_axles, WheelAxles::Impulse);
+    assert_eq!(solver.pgs_iterations, 4);
+    assert_eq!(solver.step_s, 0.005, "the default step");
+    assert_eq!(sweep.samples, 1);
+    let (m, r, w) = load_case(&sweep, &trees, 0).expect("case 0");
+    assert_eq!(m.estimate, Some(EstimateSource::Measured));
+    assert_eq!(r.physics.servo_stiffness_n_m_per_rad, Some(200.0));
+    assert_eq!(
+        (r.physics.link_mass_kg, r.physics.wheel_mass_kg),
+        (0.17, 0.04)
+    );
+    assert!(
+        (r.physics.total_mass_kg(r.n) - 6.3).abs() < 1e-9,
+        "the same robot mass"
+    );
+    assert_eq!(w.door.expect("door").closing_force_n, 2.0);
+}

@@ -119,6 +119,7 @@ impl PhysicsBackend {
         let ip = &mut physics.integration_parameters;
         ip.dt = params.step_s;
         ip.num_solver_iterations = params.solver_iterations;
+        ip.num_internal_pgs_iterations = params.pgs_iterations;
         // Lengths of the robot are centimetres: allowed penetration 0.5 mm, not rapier's 5 mm
         // for a metre-sized world.
         ip.length_unit = 0.1;
@@ -128,7 +129,7 @@ impl PhysicsBackend {
             robot.physics.wheel_friction,
             robot.physics.body_friction,
         );
-        let bodies = body::build(&mut physics, robot, &chain, &psi);
+        let bodies = body::build(&mut physics, robot, &chain, &psi, params.wheel_axles);
         let links = 2 * geometry.n;
         let rope = RopeLaw {
             stiffness_n_per_m: params.rope_stiffness_n_per_m,
@@ -191,6 +192,15 @@ impl PhysicsBackend {
     /// Simulated time (s).
     pub fn time_s(&self) -> f64 {
         self.time_s
+    }
+
+    /// Degrees of freedom of the chain's multibody: 6 for the free head link, one per joint,
+    /// and one per wheel whose axle is in it ([`crate::backend::physics::WheelAxles`]).
+    pub fn multibody_dofs(&self) -> usize {
+        self.physics
+            .multibody_joints
+            .get_multibody(self.bodies.multibody)
+            .map_or(0, |mb| mb.ndofs())
     }
 
     /// The robot's mass as rapier has it (kg): every link and wheel body.

@@ -9,6 +9,10 @@
 //! the y axis of frame 2i+1 at its origin, pair n on the y axis of frame 2n at the tail tip;
 //! the two wheels of a pair sit `±track/2` along the axle and turn independently.
 //!
+//! With [`WheelAxles::Impulse`] the wheels are instead free bodies on impulse revolute
+//! joints, solved by the iterations beside the multibody of the links (`docs/physics.md`,
+//! *Speed*).
+//!
 //! The chain is a **multibody** (reduced coordinates): the joints hold exactly whatever the
 //! load, which an iterative solver of 59 impulse joints in series does not (it lets a long
 //! chain stretch and sag). Its joint motors and limits are what the servos need; the one thing
@@ -18,6 +22,7 @@
 use rapier3d_f64::prelude::*;
 
 use super::groups;
+use super::params::WheelAxles;
 use crate::kinematics::Chain;
 use crate::math::{DMat3, DQuat, DVec3};
 use crate::robot::Robot;
@@ -54,6 +59,7 @@ pub fn build(
     robot: &Robot,
     chain: &Chain,
     psi_rad: &[f64],
+    axles: WheelAxles,
 ) -> RobotBodies {
     let n = robot.n;
     let l = robot.link_length_m;
@@ -129,7 +135,16 @@ pub fn build(
                 .local_anchor1(anchors[s])
                 .local_anchor2(DVec3::ZERO)
                 .contacts_enabled(false);
-            world.insert_multibody_joint(links[frame - 1], wheels[i][s], axle);
+            match axles {
+                WheelAxles::Multibody => {
+                    world.insert_multibody_joint(links[frame - 1], wheels[i][s], axle);
+                }
+                WheelAxles::Impulse => {
+                    world
+                        .impulse_joints
+                        .insert(links[frame - 1], wheels[i][s], axle, true);
+                }
+            }
         }
     }
     let root = *world

@@ -21,7 +21,7 @@ pub mod servo;
 use thiserror::Error;
 
 pub use backend::PhysicsBackend;
-pub use params::{PhysicsParams, XM540_W270_STALL_TORQUE_N_M};
+pub use params::{PhysicsParams, WheelAxles, XM540_W270_STALL_TORQUE_N_M};
 
 /// Errors of the physics backend: construction and commands.
 #[derive(Debug, Error)]

@@ -9,14 +9,56 @@ use crate::number::{check, Range};
 /// (<https://emanual.robotis.com/docs/en/dxl/x/xm540-w270/>).
 pub const XM540_W270_STALL_TORQUE_N_M: f64 = 10.6;
 
+/// How each wheel is joined to its link (`docs/physics.md`, *Speed*).
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    serde::Serialize,
+    serde::Deserialize,
+    schemars::JsonSchema,
+    clap::ValueEnum,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum WheelAxles {
+    /// A revolute joint of the chain's multibody: exact axles, and the wheels' 30 degrees of
+    /// freedom in the multibody's mass matrix (its cost grows with links × DOF²).
+    #[default]
+    Multibody,
+    /// Each wheel its own rigid body on an impulse revolute joint to its link, solved by the
+    /// iterations: the multibody shrinks to the 30 links, about four times faster, but the
+    /// axles hold only as well as the iterations make them (a light wheel between its axle and
+    /// the floor chatters).
+    Impulse,
+}
+
+impl WheelAxles {
+    /// The name a file or the command line gives it.
+    pub fn name(self) -> &'static str {
+        match self {
+            WheelAxles::Multibody => "multibody",
+            WheelAxles::Impulse => "impulse",
+        }
+    }
+}
+
 /// Tuning of the physics backend.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PhysicsParams {
     /// Rigid-body time step (s). Default 0.005 (200 Hz); usual range 0.002–0.01. The control
     /// step `t_s` should be a multiple of it.
     pub step_s: f64,
-    /// Solver iterations per step (rapier's `num_solver_iterations`). Default 4; 1–16.
+    /// Solver iterations per step (rapier's `num_solver_iterations`: substeps, each of which
+    /// rebuilds the multibody's mass matrix). Default 4; 1–16.
     pub solver_iterations: usize,
+    /// Projected Gauss–Seidel iterations per substep (rapier's `num_internal_pgs_iterations`).
+    /// Default 1; 1–16. Impulse axles ([`WheelAxles::Impulse`]) need about 4.
+    pub pgs_iterations: usize,
+    /// How the wheels turn on their links. Default [`WheelAxles::Multibody`].
+    pub wheel_axles: WheelAxles,
     /// Servo stall torque (N·m): the torque at zero speed. Default 10.6, the XM540-W270-R at
     /// 12 V.
     pub stall_torque_n_m: f64,
@@ -67,6 +109,8 @@ impl Default for PhysicsParams {
         PhysicsParams {
             step_s: 0.005,
             solver_iterations: 4,
+            pgs_iterations: 1,
+            wheel_axles: WheelAxles::Multibody,
             stall_torque_n_m: XM540_W270_STALL_TORQUE_N_M,
             no_load_speed_rad_s: XM540_W270_NO_LOAD_SPEED_RAD_S,
             servo_stiffness_n_m_per_rad: 60.0,
@@ -88,11 +132,16 @@ impl Default for PhysicsParams {
 impl PhysicsParams {
     /// Every number finite and in range.
     pub fn validate(&self) -> Result<(), PhysicsError> {
-        let fields: [(&'static str, f64, Range); 14] = [
+        let fields: [(&'static str, f64, Range); 15] = [
             ("step_s", self.step_s, Range::OpenClosed(0.0, 0.05)),
             (
                 "solver_iterations",
                 self.solver_iterations as f64,
+                Range::Closed(1.0, 64.0),
+            ),
+            (
+                "pgs_iterations",
+                self.pgs_iterations as f64,
                 Range::Closed(1.0, 64.0),
             ),
             ("stall_torque_n_m", self.stall_torque_n_m, Range::Positive),
