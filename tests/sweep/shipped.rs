@@ -131,11 +131,18 @@ fn the_overhead_sweep_loads() {
 #[test]
 fn the_physics_force_sweeps_are_the_documented_grid() {
     use serpens::sweep::spec::BackendKind;
-    // docs/physics.md: force × mass × torque at 2.5 ms, the paper robot at 3 and 4 N, and at 2
-    // and 5 N with the step halved. (file, step, cases, closing forces)
-    let grids: [(&str, f64, u64, &[f64]); 3] = [
+    // docs/physics.md: force × mass × torque at 2.5 ms (on multibody axles, and on impulse
+    // axles with 40 g hubs), the paper robot at 3 and 4 N, and at 2 and 5 N with the step
+    // halved. (file, step, cases, closing forces)
+    let grids: [(&str, f64, u64, &[f64]); 4] = [
         (
             "missions/sweeps/physics_door_force.yaml",
+            0.0025,
+            24,
+            &[2.0, 5.0, 10.0, 20.0],
+        ),
+        (
+            "missions/sweeps/physics_door_force_axles.yaml",
             0.0025,
             24,
             &[2.0, 5.0, 10.0, 20.0],
@@ -263,6 +270,31 @@ fn the_weak_door_sweep_runs_the_physics_mission_on_doors_below_2_n() {
         forces.push(w.door.expect("door").closing_force_n);
     }
     assert_eq!(forces, [0.5, 1.0]);
+}
+
+#[test]
+fn the_impulse_axle_force_sweep_scales_the_heavier_hubs_with_the_mass() {
+    use serpens::backend::physics::WheelAxles;
+    let (sweep, trees) =
+        Sweep::load(&root().join("missions/sweeps/physics_door_force_axles.yaml")).expect("loads");
+    let solver = sweep.solver.expect("a physics sweep");
+    assert_eq!(
+        (solver.wheel_axles, solver.pgs_iterations),
+        (WheelAxles::Impulse, 4)
+    );
+    let mut masses = std::collections::BTreeSet::new();
+    for i in 0..sweep.samples {
+        let (_, r, _) = load_case(&sweep, &trees, i).expect("case");
+        let p = r.physics;
+        // The hub is 0.04 / 0.17 of a link at every mass factor.
+        assert!((p.wheel_mass_kg / p.link_mass_kg - 0.04 / 0.17).abs() < 1e-12);
+        masses.insert((p.total_mass_kg(r.n) * 1e6).round() as u64);
+    }
+    assert_eq!(
+        masses.into_iter().collect::<Vec<_>>(),
+        [3_150_000, 6_300_000, 12_600_000],
+        "×0.5, ×1, ×2 of 6.3 kg"
+    );
 }
 
 #[test]
