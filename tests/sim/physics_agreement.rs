@@ -21,7 +21,7 @@
 
 use std::path::Path;
 
-use serpens::backend::physics::{PhysicsBackend, PhysicsParams};
+use serpens::backend::physics::{PhysicsBackend, PhysicsParams, WheelAxles};
 use serpens::backend::sim::{Posture, SimBackend, SimParams, World};
 use serpens::backend::{Backend, Command, SimTruth};
 use serpens::kinematics::Mode;
@@ -235,7 +235,25 @@ fn serpenoid(b: &mut dyn Backend, r: &Robot, speed_m_s: f64, seconds: f64) -> Ve
 
 #[test]
 fn serpenoid_progress_on_physics_falls_short_of_the_kinematic_by_what_the_wheels_slip() {
-    let r = robot();
+    serpenoid_agreement(&robot(), PhysicsParams::default());
+}
+
+/// The same on impulse axles with four Gauss–Seidel iterations, on 40 g hubs and 170 g links
+/// (the same 6.3 kg; `docs/physics.md`, *Speed*).
+#[test]
+fn serpenoid_progress_on_impulse_axles_falls_short_by_what_the_wheels_slip() {
+    let mut r = robot();
+    r.physics.link_mass_kg = 0.17;
+    r.physics.wheel_mass_kg = 0.04;
+    let params = PhysicsParams {
+        wheel_axles: WheelAxles::Impulse,
+        pgs_iterations: 4,
+        ..PhysicsParams::default()
+    };
+    serpenoid_agreement(&r, params);
+}
+
+fn serpenoid_agreement(r: &Robot, params: PhysicsParams) {
     let mut start = vec![0.0; r.joint_count()];
     serpenoid_curve().joint_angles(0.0, r.link_length_m, start.len(), &mut start);
     let posture = Posture {
@@ -244,9 +262,8 @@ fn serpenoid_progress_on_physics_falls_short_of_the_kinematic_by_what_the_wheels
         base_yaw_rad: 0.0,
         joints_rad: Some(start),
     };
-    let mut sim = SimBackend::new(&r, None, Some(posture.clone()), SimParams::default()).unwrap();
-    let params = PhysicsParams::default();
-    let mut phys = PhysicsBackend::new(&r, None, Some(posture), params).unwrap();
+    let mut sim = SimBackend::new(r, None, Some(posture.clone()), SimParams::default()).unwrap();
+    let mut phys = PhysicsBackend::new(r, None, Some(posture), params).unwrap();
     let t0 = sim.sim_truth().unwrap();
     let axis = curve_axis(&t0);
     let c0 = wheel_centroid(&t0);
@@ -255,14 +272,14 @@ fn serpenoid_progress_on_physics_falls_short_of_the_kinematic_by_what_the_wheels
         (c[0] - c0[0]) * axis[0] + (c[1] - c0[1]) * axis[1]
     };
     let (speed, seconds) = (0.1, 3.0);
-    let kin = serpenoid(&mut sim, &r, speed, seconds);
-    let phy = serpenoid(&mut phys, &r, speed, seconds);
+    let kin = serpenoid(&mut sim, r, speed, seconds);
+    let phy = serpenoid(&mut phys, r, speed, seconds);
     let (kin_along, phy_along) = (along(kin.last().unwrap()), along(phy.last().unwrap()));
     // Side slip integrated over the run: every cycle's fastest sliding pair for the cycle.
     let slid_m: f64 = phy.iter().map(|t| t.max_slip_m_s * 0.1).sum();
     // The wave's delay by the servos' lag c/k, as progress.
     let lag_m =
-        speed * params.servo_damping_n_m_s_per_rad / servo_stiffness_n_m_per_rad(&r, &params);
+        speed * params.servo_damping_n_m_s_per_rad / servo_stiffness_n_m_per_rad(r, &params);
     let grounded = phy.iter().all(|t| t.grounded.iter().all(|g| *g));
     eprintln!(
         "serpenoid: progress kinematic {:.1} mm, physics {:.1} mm (short by {:.1} mm); side \
