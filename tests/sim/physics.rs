@@ -47,7 +47,16 @@ fn at_rest_the_floor_carries_the_robots_weight_on_every_wheel() {
 /// keeps the links only, and the robot still rests on every wheel as the multibody's does.
 #[test]
 fn with_impulse_axles_and_heavier_hubs_the_robot_rests_on_every_wheel() {
-    let mut r = robot();
+    let (r, params) = on_impulse_axles(robot());
+    let mut b = PhysicsBackend::new(&r, None, None, params).unwrap();
+    assert_eq!(b.multibody_dofs(), 6 + 29);
+    assert!((b.robot_mass_kg() - 6.3).abs() < 1e-9);
+    rests_on_every_wheel(&mut b);
+}
+
+/// `r` with 40 g hubs and 170 g links (the same 6.3 kg), and the physics parameters of impulse
+/// axles with four Gauss–Seidel iterations per substep (`docs/physics.md`, *Speed*).
+pub(super) fn on_impulse_axles(mut r: Robot) -> (Robot, PhysicsParams) {
     r.physics.link_mass_kg = 0.17;
     r.physics.wheel_mass_kg = 0.04;
     let params = PhysicsParams {
@@ -55,10 +64,7 @@ fn with_impulse_axles_and_heavier_hubs_the_robot_rests_on_every_wheel() {
         pgs_iterations: 4,
         ..PhysicsParams::default()
     };
-    let mut b = PhysicsBackend::new(&r, None, None, params).unwrap();
-    assert_eq!(b.multibody_dofs(), 6 + 29);
-    assert!((b.robot_mass_kg() - 6.3).abs() < 1e-9);
-    rests_on_every_wheel(&mut b);
+    (r, params)
 }
 
 /// Held at the all-zero posture for 1 s: the floor carries the 6.3 kg robot's weight, every

@@ -21,7 +21,7 @@
 
 use std::path::Path;
 
-use serpens::backend::physics::{PhysicsBackend, PhysicsParams, WheelAxles};
+use serpens::backend::physics::{PhysicsBackend, PhysicsParams};
 use serpens::backend::sim::{Posture, SimBackend, SimParams, World};
 use serpens::backend::{Backend, Command, SimTruth};
 use serpens::kinematics::Mode;
@@ -242,14 +242,7 @@ fn serpenoid_progress_on_physics_falls_short_of_the_kinematic_by_what_the_wheels
 /// (the same 6.3 kg; `docs/physics.md`, *Speed*).
 #[test]
 fn serpenoid_progress_on_impulse_axles_falls_short_by_what_the_wheels_slip() {
-    let mut r = robot();
-    r.physics.link_mass_kg = 0.17;
-    r.physics.wheel_mass_kg = 0.04;
-    let params = PhysicsParams {
-        wheel_axles: WheelAxles::Impulse,
-        pgs_iterations: 4,
-        ..PhysicsParams::default()
-    };
+    let (r, params) = physics::on_impulse_axles(robot());
     serpenoid_agreement(&r, params);
 }
 
