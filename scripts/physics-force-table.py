@@ -4,7 +4,7 @@
     cargo run --release -- sweep run missions/sweeps/physics_door_force.yaml \
         --keep-passed --out out/physics_force
     python3 scripts/physics-force-table.py out/physics_force [--svg docs/physics_door_force.svg] \
-        [--note "2.5 ms step"] [--compare OTHER_OUT]
+        [--note "2.5 ms step"] [--compare OTHER_OUT]...
 
 Reads every case's result (`results/NNNNNN.json`) and telemetry (`runs/NNNNNN/telemetry.jsonl`,
 kept for every case with `--keep-passed`) and prints, per case, what the truth says phase by
@@ -15,7 +15,8 @@ stall torque, the largest closing force at which the pull opens the door to the 
 at which the robot gets through. With `--svg`, a plot of the door angle reached in the pull
 against the closing force, one line per mass and torque. With `--compare`, the same cases of
 another run of the sweep (e.g. at another time step: the sweep file's `physics: { step_s }`)
-side by side: the door angle each reaches in the pull, the limit, and whether it got through.
+side by side: the door angle each reaches in the pull, the limit, and whether it got through;
+`--compare` given more than once adds a pair of columns per folder.
 """
 
 import argparse
@@ -227,17 +228,33 @@ def largest(cases):
         )
 
 
-def compare(cases, others, label):
+def compare(cases, others):
+    """`others`: (label, cases) of other runs of the same sweep, one pair of columns each."""
     print()
-    print("| force (N) | mass | torque | pull: door | pull: door, %s | limit | limit, %s |" % (label, label))
-    print("|---|---|---|---|---|---|---|")
-    by_index = {f["index"]: f for f in others}
+    labels = [label for label, _ in others]
+    print(
+        "| force (N) | mass | torque | pull: door | %s | limit | %s |"
+        % (
+            " | ".join("pull: door, %s" % l for l in labels),
+            " | ".join("limit, %s" % l for l in labels),
+        )
+    )
+    print("|---|---|---|---|%s---|%s" % ("---|" * len(others), "---|" * len(others)))
+    by_index = [{f["index"]: f for f in o} for _, o in others]
+    door = lambda c: fmt(c and pull_deg(c), "%.1f°")
     for f in cases:
-        o = by_index.get(f["index"])
-        door = lambda c: fmt(c and pull_deg(c), "%.1f°")
+        os_ = [b.get(f["index"]) for b in by_index]
         print(
             "| %g | ×%g | ×%g | %s | %s | %s | %s |"
-            % (f["force_n"], f["mass"], f["torque"], door(f), door(o), limit(f), limit(o) if o else "—")
+            % (
+                f["force_n"],
+                f["mass"],
+                f["torque"],
+                door(f),
+                " | ".join(door(o) for o in os_),
+                limit(f),
+                " | ".join(limit(o) if o else "—" for o in os_),
+            )
         )
 
 
@@ -313,14 +330,19 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("out", help="the sweep's output folder")
     ap.add_argument("--svg", help="write the plot here")
-    ap.add_argument("--compare", help="another output folder of the same sweep")
+    ap.add_argument(
+        "--compare",
+        action="append",
+        default=[],
+        help="another output folder of the same sweep (repeat for more columns)",
+    )
     ap.add_argument("--note", help="added to the plot's title, e.g. the time step")
     a = ap.parse_args()
     cases = read_cases(a.out)
     table(cases)
     largest(cases)
     if a.compare:
-        compare(cases, read_cases(a.compare), os.path.basename(os.path.normpath(a.compare)))
+        compare(cases, [(os.path.basename(os.path.normpath(c)), read_cases(c)) for c in a.compare])
     if a.svg:
         svg(cases, a.svg, a.note)
 
