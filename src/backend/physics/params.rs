@@ -29,9 +29,10 @@ pub enum WheelAxles {
     #[default]
     Multibody,
     /// Each wheel its own rigid body on an impulse revolute joint to its link, solved by the
-    /// iterations: the multibody shrinks to the 30 links, about four times faster, but the
+    /// iterations: the multibody shrinks to the 30 links, three to four times faster, but the
     /// axles hold only as well as the iterations make them (a light wheel between its axle and
-    /// the floor chatters).
+    /// the floor chatters), and the door opens wider than on multibody axles: a faster plant,
+    /// not the same one.
     Impulse,
 }
 
