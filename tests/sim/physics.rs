@@ -193,23 +193,25 @@ fn a_raised_head_sags_by_its_torque_over_the_servo_gain_and_a_weak_servo_cannot_
 
 /// A short run with moving yaw joints on the door world, as a string that prints every f64
 /// exactly, and the readings.
-fn wiggle() -> (String, Vec<Vec<f64>>) {
-    let r = robot();
+fn wiggle(r: &Robot, params: PhysicsParams) -> (String, Vec<Vec<f64>>) {
     let w = World::load(&manifest("missions/worlds/paper_door.yaml")).unwrap();
-    let mut b = PhysicsBackend::new(&r, Some(w), None, PhysicsParams::default()).unwrap();
+    let mut b = PhysicsBackend::new(r, Some(w), None, params).unwrap();
     let readings = crate::determinism::wiggle(&mut b, r.joint_count(), 10);
     (format!("{:?}", b.sim_truth().unwrap()), readings)
 }
 
 #[test]
 fn identical_runs_are_bit_identical() {
-    let (a, ra) = wiggle();
-    let (b, rb) = wiggle();
-    assert!(a.contains("forces: Some"), "{a}");
-    assert_eq!(a, b);
-    assert_eq!(ra, rb);
-    // The run moved: the readings are not all the start posture.
-    assert_ne!(ra[0], ra[9]);
+    let (r, impulse) = on_impulse_axles(robot());
+    for (r, params) in [(robot(), PhysicsParams::default()), (r, impulse)] {
+        let (a, ra) = wiggle(&r, params);
+        let (b, rb) = wiggle(&r, params);
+        assert!(a.contains("forces: Some"), "{a}");
+        assert_eq!(a, b, "{:?}", params.wheel_axles);
+        assert_eq!(ra, rb, "{:?}", params.wheel_axles);
+        // The run moved: the readings are not all the start posture.
+        assert_ne!(ra[0], ra[9]);
+    }
 }
 
 #[test]
