@@ -75,9 +75,9 @@ struct PhysicsSolver {
     wheel_axles: Option<WheelAxles>,
 }
 
-/// The physics backend's step and solver iterations that every case of a physics sweep runs
-/// with: the file's `physics:` section over the defaults (`PhysicsParams::default`). `plan.json`
-/// records them.
+/// The physics backend's solver settings (step, iterations, wheel axles) that every case of a
+/// physics sweep runs with: the file's `physics:` section over the defaults
+/// (`PhysicsParams::default`). `plan.json` records them.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, Deserialize)]
 pub struct Solver {
     pub step_s: f64,

@@ -8,6 +8,7 @@
 
 use std::path::{Path, PathBuf};
 
+use clap::ValueEnum;
 use serde::{Deserialize, Serialize};
 use serde_yaml::Value;
 
@@ -168,7 +169,10 @@ fn describe(solver: Option<Solver>) -> String {
             s.step_s,
             s.solver_iterations,
             s.pgs_iterations,
-            s.wheel_axles.name()
+            // The name the command line and the sweep file give it.
+            s.wheel_axles
+                .to_possible_value()
+                .map_or_else(String::new, |v| v.get_name().to_owned())
         ),
         None => "(none: not the physics backend)".into(),
     }

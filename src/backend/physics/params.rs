@@ -36,16 +36,6 @@ pub enum WheelAxles {
     Impulse,
 }
 
-impl WheelAxles {
-    /// The name a file or the command line gives it.
-    pub fn name(self) -> &'static str {
-        match self {
-            WheelAxles::Multibody => "multibody",
-            WheelAxles::Impulse => "impulse",
-        }
-    }
-}
-
 /// Tuning of the physics backend.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PhysicsParams {
