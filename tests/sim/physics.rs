@@ -54,6 +54,32 @@ fn with_impulse_axles_and_heavier_hubs_the_robot_rests_on_every_wheel() {
     rests_on_every_wheel(&mut b);
 }
 
+/// The robot file's own 10 g wheels on impulse axles, even with four Gauss–Seidel iterations,
+/// do not rest as the multibody's do: after the same second some wheel slides or some axle
+/// sits off the wheel radius by more than the 0.5 mm `rests_on_every_wheel` allows (the reason
+/// the option is documented with heavier hubs). Should they ever hold, this fails, and the
+/// docs' advice is out of date.
+#[test]
+fn the_robot_files_light_wheels_do_not_hold_on_impulse_axles() {
+    let params = PhysicsParams {
+        wheel_axles: WheelAxles::Impulse,
+        pgs_iterations: 4,
+        ..PhysicsParams::default()
+    };
+    let mut b = PhysicsBackend::new(&robot(), None, None, params).unwrap();
+    hold(&mut b, &[0.0; 29], &all_grounded(), 1.0);
+    let t = b.sim_truth().unwrap();
+    let axle_off_m = t
+        .wheel_heights_m
+        .iter()
+        .fold(0.0f64, |m, h| m.max((h - 0.04).abs()));
+    eprintln!(
+        "slip {:.4} m/s, axle off by up to {axle_off_m:.4} m",
+        t.slip_m_s
+    );
+    assert!(t.slip_m_s >= 1e-3 || axle_off_m >= 5e-4);
+}
+
 /// `r` with 40 g hubs and 170 g links (the same 6.3 kg), and the physics parameters of impulse
 /// axles with four Gauss–Seidel iterations per substep (`docs/physics.md`, *Speed*).
 pub(super) fn on_impulse_axles(mut r: Robot) -> (Robot, PhysicsParams) {
