@@ -30,9 +30,9 @@ pub enum WheelAxles {
     Multibody,
     /// Each wheel its own rigid body on an impulse revolute joint to its link, solved by the
     /// iterations: the multibody shrinks to the 30 links, three to four times faster, but the
-    /// axles hold only as well as the iterations make them (a light wheel between its axle and
-    /// the floor chatters), and the door opens wider than on multibody axles: a faster plant,
-    /// not the same one.
+    /// axles hold only as well as the iterations make them (the robot file's 10 g wheels slide
+    /// and sit off their axles at rest; 40 g hubs hold), and the door opens wider than on
+    /// multibody axles: a faster plant, not the same one.
     Impulse,
 }
 
