@@ -43,10 +43,10 @@ pub struct PhysicsParams {
     /// step `t_s` should be a multiple of it.
     pub step_s: f64,
     /// Solver iterations per step (rapier's `num_solver_iterations`: substeps, each of which
-    /// rebuilds the multibody's mass matrix). Default 4; 1–16.
+    /// rebuilds the multibody's mass matrix). Default 4; 1–64.
     pub solver_iterations: usize,
     /// Projected Gauss–Seidel iterations per substep (rapier's `num_internal_pgs_iterations`).
-    /// Default 1; 1–16. Impulse axles ([`WheelAxles::Impulse`]) need about 4.
+    /// Default 1; 1–64. Impulse axles ([`WheelAxles::Impulse`]) need about 4.
     pub pgs_iterations: usize,
     /// How the wheels turn on their links. Default [`WheelAxles::Multibody`].
     pub wheel_axles: WheelAxles,
@@ -182,5 +182,34 @@ impl PhysicsParams {
             }
         })?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_iteration_counts_are_checked_against_their_documented_range() {
+        for (count, ok) in [(0, false), (1, true), (64, true), (65, false)] {
+            let solver = PhysicsParams {
+                solver_iterations: count,
+                ..PhysicsParams::default()
+            };
+            let pgs = PhysicsParams {
+                pgs_iterations: count,
+                ..PhysicsParams::default()
+            };
+            for (params, name) in [(solver, "solver_iterations"), (pgs, "pgs_iterations")] {
+                match params.validate() {
+                    Ok(()) => assert!(ok, "{name} = {count} accepted"),
+                    Err(PhysicsError::Params { field, .. }) => {
+                        assert!(!ok, "{name} = {count} refused");
+                        assert_eq!(field, name);
+                    }
+                    Err(e) => panic!("{name} = {count}: {e}"),
+                }
+            }
+        }
     }
 }
