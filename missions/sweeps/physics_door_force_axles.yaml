@@ -10,7 +10,7 @@
 name: physics_door_force_axles
 mission: ../door_pass.yaml
 backend: physics
-# Half the default step: at 5 ms the pull opens the paper door 6.6° less than at 2.5 ms
+# Half the default step: at 5 ms the pull opens the paper door 8.7° less than at 2.5 ms
 # (docs/physics.md, "Speed"); the cases cost 1.7 times as much.
 physics: { step_s: 0.0025, wheel_axles: impulse, pgs_iterations: 4 }
 design: product
