@@ -64,7 +64,8 @@ fn tracking_start(robot: &Robot) -> (World, Posture) {
 struct Cycle {
     /// The true head pose.
     head: [f64; 6],
-    /// Wheel pair 4's axle height above the floor (m).
+    /// Wheel pairs 3 and 4's axle heights above the floor (m).
+    pair3_m: f64,
     pair4_m: f64,
     /// The readings of the head part's pitch joints 2, 4, 6 (rad).
     pitch_rad: [f64; 3],
@@ -78,6 +79,7 @@ fn track(b: &mut dyn Backend, robot: &Robot, start: &Posture) -> Vec<Cycle> {
         let after = b.read_joints().unwrap().positions_rad;
         out.push(Cycle {
             head: truth.head_pose,
+            pair3_m: truth.wheel_heights_m[2],
             pair4_m: truth.wheel_heights_m[3],
             pitch_rad: [after[1], after[3], after[5]],
         });
@@ -112,7 +114,21 @@ fn head_tip_height_m(r: &Robot, k: f64, goals: [f64; 3]) -> (f64, f64, f64, [f64
 
 #[test]
 fn tracking_on_physics_differs_from_the_kinematic_simulator_by_the_head_parts_sag() {
-    let r = robot();
+    tracking_agreement(&robot(), PhysicsParams::default(), 1.0);
+}
+
+/// On impulse axles the head part's swing after the start decays more slowly than on the
+/// multibody: 1 s in, its trough comes 0.6 mm above the statics' sag (on the multibody it stays
+/// 2.7 mm below), so the comparison with the statics starts at 2 s.
+#[test]
+fn tracking_on_impulse_axles_differs_from_the_kinematic_simulator_by_the_head_parts_sag() {
+    let (r, params) = physics::on_impulse_axles(robot());
+    tracking_agreement(&r, params, 2.0);
+}
+
+/// The tracking case on both backends, compared from `settle_s` on.
+fn tracking_agreement(r: &Robot, params: PhysicsParams, settle_s: f64) {
+    let r = r.clone();
     let (world, start) = tracking_start(&r);
     let mut sim = SimBackend::new(
         &r,
@@ -121,7 +137,6 @@ fn tracking_on_physics_differs_from_the_kinematic_simulator_by_the_head_parts_sa
         SimParams::default(),
     )
     .unwrap();
-    let params = PhysicsParams::default();
     let mut phys = PhysicsBackend::new(&r, Some(world), Some(start.clone()), params).unwrap();
     let kin = track(&mut sim, &r, &start);
     let phy = track(&mut phys, &r, &start);
@@ -133,10 +148,12 @@ fn tracking_on_physics_differs_from_the_kinematic_simulator_by_the_head_parts_sa
     );
     let sag_m = rigid - sagging;
     // Pair 3 (at joint 6) carries the raised head part; the part's moment tips the base
-    // forward about it, lifting pair 4 (2l behind) by `Δz₄`, which lowers the head tip by
-    // `Δz₄ · reach / 2l` more. The truth measures `Δz₄`.
+    // forward about it, lifting pair 4 (2l behind) by `Δz₄` relative to it, which lowers the
+    // head tip by `(Δz₄ − Δz₃) · reach / 2l` more, and pair 3's axle itself may sit lower by
+    // `−Δz₃` (its wheels pressed into the contact under the head's weight, 0.8–0.9 mm on
+    // impulse axles). The truth measures both axle heights.
     let l = r.link_length_m;
-    let settle = (1.0 / 0.1) as usize;
+    let settle = (settle_s / 0.1).round() as usize;
     let mut worst_short: f64 = f64::INFINITY;
     let mut read_residual = (f64::INFINITY, f64::NEG_INFINITY);
     let (mut drop, mut tilt) = (read_residual, read_residual);
@@ -145,7 +162,8 @@ fn tracking_on_physics_differs_from_the_kinematic_simulator_by_the_head_parts_sa
     for (k, p) in kin.iter().zip(&phy).skip(settle) {
         let (hk, hp) = (k.head, p.head);
         let dz = hk[2] - hp[2];
-        let tilt_m = (p.pair4_m - k.pair4_m) * reach / (2.0 * l);
+        let (dz3, dz4) = (p.pair3_m - k.pair3_m, p.pair4_m - k.pair4_m);
+        let tilt_m = (dz4 - dz3) * reach / (2.0 * l) - dz3;
         // The drop as the head part's encoders read it: each pitch joint's reading below the
         // kinematic one, through its lever to the tip.
         let read_m: f64 = (0..3)
@@ -166,7 +184,7 @@ fn tracking_on_physics_differs_from_the_kinematic_simulator_by_the_head_parts_sa
         (a[0] - b[0]).hypot(a[1] - b[1])
     };
     eprintln!(
-        "tracking (after 1 s): head-part statics sag {:.1} mm; drop {:.1} to {:.1} mm, exceeding \
+        "tracking (after {settle_s} s): head-part statics sag {:.1} mm; drop {:.1} to {:.1} mm, exceeding \
          the statics by at least {:.1} mm; the base's tilt about pair 3 {:.1} to {:.1} mm; drop \
          less the read sag and the tilt {:.2} to {:.2} mm (bound {:.2}); in the plane {:.1} mm, \
          yaw {:.1} mrad apart; moved {:.1} (kinematic) / {:.1} mm",
