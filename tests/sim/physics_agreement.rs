@@ -128,35 +128,34 @@ fn tracking_on_impulse_axles_differs_from_the_kinematic_simulator_by_the_head_pa
 
 /// The tracking case on both backends, compared from `settle_s` on.
 fn tracking_agreement(r: &Robot, params: PhysicsParams, settle_s: f64) {
-    let r = r.clone();
-    let (world, start) = tracking_start(&r);
+    let (world, start) = tracking_start(r);
     let mut sim = SimBackend::new(
-        &r,
+        r,
         Some(world.clone()),
         Some(start.clone()),
         SimParams::default(),
     )
     .unwrap();
-    let mut phys = PhysicsBackend::new(&r, Some(world), Some(start.clone()), params).unwrap();
-    let kin = track(&mut sim, &r, &start);
-    let phy = track(&mut phys, &r, &start);
+    let mut phys = PhysicsBackend::new(r, Some(world), Some(start.clone()), params).unwrap();
+    let kin = track(&mut sim, r, &start);
+    let phy = track(&mut phys, r, &start);
     let joints0 = start.joints_rad.clone().unwrap();
     let (rigid, sagging, reach, levers) = head_tip_height_m(
-        &r,
-        servo_stiffness_n_m_per_rad(&r, &params),
+        r,
+        servo_stiffness_n_m_per_rad(r, &params),
         [joints0[1], joints0[3], joints0[5]],
     );
     let sag_m = rigid - sagging;
     // Pair 3 (at joint 6) carries the raised head part; the part's moment tips the base
     // forward about it, lifting pair 4 (2l behind) by `Δz₄` relative to it, which lowers the
     // head tip by `(Δz₄ − Δz₃) · reach / 2l` more, and pair 3's axle itself may sit lower by
-    // `−Δz₃` (its wheels pressed into the contact under the head's weight, 0.8–0.9 mm on
-    // impulse axles). The truth measures both axle heights.
+    // `−Δz₃` (its wheels pressed into the contact under the head's weight). The truth
+    // measures both axle heights.
     let l = r.link_length_m;
     let settle = (settle_s / 0.1).round() as usize;
     let mut worst_short: f64 = f64::INFINITY;
     let mut read_residual = (f64::INFINITY, f64::NEG_INFINITY);
-    let (mut drop, mut tilt) = (read_residual, read_residual);
+    let (mut drop, mut tilt, mut pair3_low) = (read_residual, read_residual, read_residual);
     let mut worst_plane: f64 = 0.0;
     let mut worst_yaw: f64 = 0.0;
     for (k, p) in kin.iter().zip(&phy).skip(settle) {
@@ -173,27 +172,40 @@ fn tracking_agreement(r: &Robot, params: PhysicsParams, settle_s: f64) {
         read_residual = (read_residual.0.min(residual), read_residual.1.max(residual));
         drop = (drop.0.min(dz), drop.1.max(dz));
         tilt = (tilt.0.min(tilt_m), tilt.1.max(tilt_m));
+        pair3_low = (pair3_low.0.min(-dz3), pair3_low.1.max(-dz3));
         worst_short = worst_short.min(dz - sag_m);
         worst_plane = worst_plane.max((hk[0] - hp[0]).hypot(hk[1] - hp[1]));
         worst_yaw = worst_yaw.max(serpens::math::wrap_angle(hk[5] - hp[5]).abs());
     }
     let tick_rad = std::f64::consts::TAU / 4096.0;
     let read_bound_m = tick_rad * levers.iter().sum::<f64>() + 0.5e-3;
+    // How far short of the statics the drop comes from 1 s on, whatever `settle_s` (the
+    // head's swing after the start has not always died out by then).
+    let short_from_1_s = kin
+        .iter()
+        .zip(&phy)
+        .skip(10)
+        .map(|(k, p)| k.head[2] - p.head[2] - sag_m)
+        .fold(f64::INFINITY, f64::min);
     let moved = |run: &[Cycle]| {
         let (a, b) = (run[0].head, run[run.len() - 1].head);
         (a[0] - b[0]).hypot(a[1] - b[1])
     };
     eprintln!(
-        "tracking (after {settle_s} s): head-part statics sag {:.1} mm; drop {:.1} to {:.1} mm, exceeding \
-         the statics by at least {:.1} mm; the base's tilt about pair 3 {:.1} to {:.1} mm; drop \
-         less the read sag and the tilt {:.2} to {:.2} mm (bound {:.2}); in the plane {:.1} mm, \
-         yaw {:.1} mrad apart; moved {:.1} (kinematic) / {:.1} mm",
+        "tracking (after {settle_s} s): head-part statics sag {:.1} mm; drop {:.1} to {:.1} mm, \
+         exceeding the statics by at least {:.1} mm (from 1 s: {:.1} mm); the base's tilt about \
+         pair 3 {:.1} to {:.1} mm, pair 3's axle lower by {:.2} to {:.2} mm; drop less the read \
+         sag and the tilt {:.2} to {:.2} mm (bound {:.2}); in the plane {:.1} mm, yaw {:.1} mrad \
+         apart; moved {:.1} (kinematic) / {:.1} mm",
         1e3 * sag_m,
         1e3 * drop.0,
         1e3 * drop.1,
         1e3 * worst_short,
+        1e3 * short_from_1_s,
         1e3 * tilt.0,
         1e3 * tilt.1,
+        1e3 * pair3_low.0,
+        1e3 * pair3_low.1,
         1e3 * read_residual.0,
         1e3 * read_residual.1,
         1e3 * read_bound_m,
