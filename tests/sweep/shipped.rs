@@ -132,9 +132,9 @@ fn the_overhead_sweep_loads() {
 fn the_physics_force_sweeps_are_the_documented_grid() {
     use serpens::sweep::spec::BackendKind;
     // docs/physics.md: force × mass × torque at 2.5 ms (on multibody axles, and on impulse
-    // axles with 40 g hubs), the paper robot at 3 and 4 N, the first grid with the step
-    // halved, and the paper robot at 5 N with it quartered. (file, step, cases, closing forces)
-    let grids: [(&str, f64, u64, &[f64]); 5] = [
+    // axles with 40 g hubs), the paper robot at 3 and 4 N, and the first grid with the step
+    // halved. (file, step, cases, closing forces)
+    let grids: [(&str, f64, u64, &[f64]); 4] = [
         (
             "missions/sweeps/physics_door_force.yaml",
             0.0025,
@@ -158,12 +158,6 @@ fn the_physics_force_sweeps_are_the_documented_grid() {
             0.00125,
             24,
             &[2.0, 5.0, 10.0, 20.0],
-        ),
-        (
-            "missions/sweeps/physics_door_force_finest_step.yaml",
-            0.000625,
-            1,
-            &[5.0],
         ),
     ];
     for (file, step_s, samples, expected) in grids {
@@ -201,17 +195,20 @@ fn the_solver_variants_of_the_force_sweep_are_its_grid_case_for_case() {
     use serpens::sweep::spec::Solver;
     // docs/physics.md compares these sweeps with the force sweep case by case: each changes one
     // solver setting (the step or the substeps halved, the Gauss–Seidel iterations raised to
-    // four) and nothing else.
+    // four, the step quartered for the paper robot at 5 N) and nothing else. (file, solver, the
+    // force sweep's cases it runs, in order)
     let load = |file: &str| Sweep::load(&root().join(file)).expect(file);
     let (coarse, coarse_trees) = load("missions/sweeps/physics_door_force.yaml");
     let base = coarse.solver.expect("the force sweep's solver");
-    let variants: [(&str, Solver); 3] = [
+    let all: Vec<u64> = (0..coarse.samples).collect();
+    let variants: [(&str, Solver, &[u64]); 4] = [
         (
             "missions/sweeps/physics_door_force_fine_step.yaml",
             Solver {
                 step_s: base.step_s / 2.0,
                 ..base
             },
+            &all,
         ),
         (
             "missions/sweeps/physics_door_force_half_iterations.yaml",
@@ -219,6 +216,7 @@ fn the_solver_variants_of_the_force_sweep_are_its_grid_case_for_case() {
                 solver_iterations: base.solver_iterations / 2,
                 ..base
             },
+            &all,
         ),
         (
             "missions/sweeps/physics_door_force_more_pgs.yaml",
@@ -226,18 +224,28 @@ fn the_solver_variants_of_the_force_sweep_are_its_grid_case_for_case() {
                 pgs_iterations: 4,
                 ..base
             },
+            &all,
+        ),
+        (
+            "missions/sweeps/physics_door_force_finest_step.yaml",
+            Solver {
+                step_s: base.step_s / 4.0,
+                ..base
+            },
+            // Case 1: the paper robot's mass and torque at 5 N.
+            &[1],
         ),
     ];
     assert_eq!(base.pgs_iterations, 1);
-    for (file, solver) in variants {
+    for (file, solver, cases) in variants {
         let (sweep, trees) = load(file);
         assert_eq!(sweep.solver, Some(solver), "{file}");
-        assert_eq!(sweep.samples, coarse.samples, "{file}");
+        assert_eq!(sweep.samples, cases.len() as u64, "{file}");
         assert_eq!(sweep.time_limit_s, coarse.time_limit_s, "{file}");
-        for i in 0..coarse.samples {
+        for (j, &i) in cases.iter().enumerate() {
             let (m0, r0, w0) = load_case(&coarse, &coarse_trees, i).expect("force sweep case");
             let (m1, r1, w1) =
-                load_case(&sweep, &trees, i).unwrap_or_else(|e| panic!("{file}: {e}"));
+                load_case(&sweep, &trees, j as u64).unwrap_or_else(|e| panic!("{file}: {e}"));
             assert_eq!(
                 format!("{r0:?}"),
                 format!("{r1:?}"),
